@@ -1,0 +1,47 @@
+cmake_minimum_required(VERSION 3.25)   # Debian 12 ships 3.25.1
+project(hoidini VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  # Tests must be optimised: Eigen at -O0 is ~100x slower and gradient checks would time out.
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(HOIDINI_NATIVE "Compile for this CPU (-march=native); without it Eigen falls back to SSE2" ON)
+option(HOIDINI_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(HOIDINI_BUILD_TESTS "Build the test suite" ON)
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+find_package(Eigen3 3.4 REQUIRED CONFIG)
+find_package(OpenMP REQUIRED)                      # without it Eigen GEMM is single-threaded
+find_package(nlohmann_json 3.11 REQUIRED CONFIG)
+
+# Options every target of ours compiles with (not propagated to dependencies).
+add_library(hoidini_options INTERFACE)
+target_compile_options(hoidini_options INTERFACE
+  -Wall -Wextra
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>   # GCC 12 false positives inside Eigen's AVX-512 kernels
+  $<$<BOOL:${HOIDINI_NATIVE}>:-march=native>)
+if(HOIDINI_SANITIZE)
+  target_compile_options(hoidini_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
+  target_link_options(hoidini_options INTERFACE -fsanitize=address,undefined)
+endif()
+
+add_subdirectory(core)
+add_subdirectory(api)
+add_subdirectory(tools)
+
+if(HOIDINI_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

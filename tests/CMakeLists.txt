@@ -1,0 +1,31 @@
+find_package(GTest 1.12 REQUIRED CONFIG)
+include(GoogleTest)
+
+# Debian's interpreter: the python3 first on PATH may be another one without torch.
+set(HOIDINI_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with Debian's python3-torch, for the parity twins")
+
+add_library(hoidini_test_support STATIC
+  support/gradcheck.cpp
+  support/compare.cpp
+  support/twin.cpp
+  support/parity.cpp)
+target_include_directories(hoidini_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(hoidini_test_support PRIVATE
+  HOIDINI_PYTHON="${HOIDINI_PYTHON}"
+  HOIDINI_REFERENCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/reference")
+target_link_libraries(hoidini_test_support PUBLIC hoidini_core GTest::gtest PRIVATE hoidini_options)
+
+# hoidini_test(<name> LABEL <unit|gradcheck|parity|integration> SOURCES <files...>)
+function(hoidini_test name)
+  cmake_parse_arguments(T "" "LABEL;TIMEOUT" "SOURCES" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE hoidini_test_support hoidini_core hoidini_options GTest::gtest_main
+                                        Eigen3::Eigen)
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 900)
+  endif()
+  gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} TIMEOUT ${T_TIMEOUT}
+                       DISCOVERY_TIMEOUT 60)
+endfunction()
+
+hoidini_test(test_parity_layers LABEL parity SOURCES parity/test_parity_layers.cpp)
