@@ -1,0 +1,116 @@
+// Text encoders: prompts -> token embeddings [B, L, dim] + key padding mask [B, L].
+//
+// TextEncoder is the interface the denoiser uses. CompactTextEncoder is the small trainable
+// encoder of the embedded profile, shaped like DistilBERT so that a DistilBERT encoder (a later
+// issue) fits the same interface: word + position embeddings -> LayerNorm -> dropout -> post-norm
+// transformer encoder layers. Its parameters live in the model's ParamStore under the binder's
+// scope (e.g. text_encoder.embeddings.word_embeddings.weight, text_encoder.layers.0.linear1.weight).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "nn/arena.h"
+#include "nn/param_store.h"
+#include "nn/run_mode.h"
+#include "nn/tensor.h"
+#include "nn/transformer.h"
+
+namespace hoidini::nn {
+
+// Lowercase word tokenizer: words are runs of letters/digits/apostrophes, every other
+// non-space character is a token of its own; unknown words map to [UNK].
+// Sequences are [CLS] tokens... [SEP], cut to max_len (keeping [SEP]) and padded with [PAD].
+class WordTokenizer {
+ public:
+  static constexpr const char* kPad = "[PAD]";
+  static constexpr const char* kUnk = "[UNK]";
+  static constexpr const char* kCls = "[CLS]";
+  static constexpr const char* kSep = "[SEP]";
+
+  // The vocabulary must hold the four special tokens; ids are positions in the list.
+  explicit WordTokenizer(std::vector<std::string> vocab);
+  static WordTokenizer from_file(const std::string& path);  // one token per line
+  // A vocabulary of the special tokens plus every word of the texts, most frequent first
+  // (ties alphabetically), at most max_size entries in all.
+  static std::vector<std::string> build_vocab(const std::vector<std::string>& texts, size_t max_size);
+  static std::vector<std::string> split(const std::string& text);  // lowercased word pieces
+
+  std::vector<int64_t> encode(const std::string& text, int64_t max_len) const;
+  const std::vector<std::string>& vocab() const { return vocab_; }
+  int64_t size() const { return static_cast<int64_t>(vocab_.size()); }
+  int64_t pad_id() const { return pad_; }
+
+ private:
+  std::vector<std::string> vocab_;
+  std::vector<std::pair<std::string, int64_t>> sorted_;  // for lookup
+  int64_t pad_, unk_, cls_, sep_;
+};
+
+struct TokenBatch {
+  int64_t batch = 0, len = 0;
+  std::vector<int64_t> ids;   // [batch, len]
+  std::vector<uint8_t> pad;   // [batch, len], 1 = padding
+};
+// Pads every prompt to the longest one of the batch (PyTorch tokenizers' padding=True).
+TokenBatch tokenize(const WordTokenizer& tok, const std::vector<std::string>& prompts, int64_t max_len);
+
+template <class T>
+struct TextEncoding {
+  View<T> tokens;            // [batch, len, dim]
+  std::vector<uint8_t> pad;  // [batch, len], 1 = padding
+  int64_t batch = 0, len = 0;
+};
+
+template <class T>
+class TextEncoder {
+ public:
+  virtual ~TextEncoder() = default;
+  virtual int64_t dim() const = 0;
+  // Encodes the prompts into `arena`. With record = true, keeps what backward needs in the arena
+  // (valid until the arena is reset below this call).
+  virtual TextEncoding<T> encode(const std::vector<std::string>& prompts, const RunMode& mode, Arena& arena,
+                                 bool record) = 0;
+  // Parameter gradients of the last recorded encode, accumulated into the gradient weights given
+  // at construction; frozen encoders do nothing.
+  virtual void backward(CView<T> dtokens, Arena& scratch) = 0;
+};
+
+struct CompactTextConfig {
+  std::vector<std::string> vocab;  // with the special tokens
+  int64_t dim = 256, layers = 2, heads = 4, ff = 512, max_len = 32;
+  double dropout = 0.1;
+  double ln_eps = 1e-5;
+};
+
+template <class T>
+struct CompactTextW {
+  View<T> word_embeddings, position_embeddings;  // [vocab, dim], [max_len, dim]
+  LayerNormW<T> embeddings_norm;                 // embeddings.LayerNorm
+  std::vector<EncoderLayerW<T>> layers;
+};
+template <class T>
+CompactTextW<T> bind_compact_text(const Binder<T>& b, const CompactTextConfig& cfg);
+
+template <class T>
+class CompactTextEncoder final : public TextEncoder<T> {
+ public:
+  // grads may be null (no training).
+  CompactTextEncoder(const CompactTextConfig& cfg, CompactTextW<T> w, const CompactTextW<T>* grads);
+  int64_t dim() const override { return cfg_.dim; }
+  TextEncoding<T> encode(const std::vector<std::string>& prompts, const RunMode& mode, Arena& arena,
+                         bool record) override;
+  void backward(CView<T> dtokens, Arena& scratch) override;
+  const WordTokenizer& tokenizer() const { return tokenizer_; }
+
+ private:
+  struct Recorded;
+  CompactTextConfig cfg_;
+  WordTokenizer tokenizer_;
+  CompactTextW<T> w_;
+  const CompactTextW<T>* grads_;
+  std::shared_ptr<Recorded> recorded_;
+};
+
+}  // namespace hoidini::nn
