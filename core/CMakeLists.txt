@@ -13,6 +13,11 @@ add_library(hoidini_core STATIC
   nn/attention.cpp
   nn/transformer.cpp
   nn/embeddings.cpp
+  nn/cphoi_config.cpp
+  nn/cphoi.cpp
+  nn/guided_denoiser.cpp
+  nn/model_file.cpp
+  nn/init.cpp
 )
 target_include_directories(hoidini_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hoidini_core

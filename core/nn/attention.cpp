@@ -225,9 +225,10 @@ void project_kv_forward(View<T> kv, CView<T> m, const MhaW<T>& w) {
 }
 
 template <class T>
-void project_kv_backward(View<T> dm, const MhaW<T>* dw, CView<T> dkv, CView<T> m, const MhaW<T>& w) {
+void project_kv_backward(View<T> dm, const MhaW<T>* dw, CView<T> dkv, CView<T> m, const MhaW<T>& w,
+                         bool accumulate_dm) {
   const LinearW<T> gkv = dw ? dw->kv() : LinearW<T>{};
-  linear_backward<T>(dm, dw ? &gkv : nullptr, dkv, m, w.kv());
+  linear_backward<T>(dm, dw ? &gkv : nullptr, dkv, m, w.kv(), accumulate_dm);
 }
 
 #define HOI_INSTANTIATE(T)                                                                                         \
@@ -244,7 +245,7 @@ void project_kv_backward(View<T> dm, const MhaW<T>* dw, CView<T> dkv, CView<T> m
                                             CView<T>, std::span<const KVSegment<T>>, const MhaW<T>&,               \
                                             const AttentionDims&, const AttentionTape<T>&, Arena&, bool);          \
   template void project_kv_forward<T>(View<T>, CView<T>, const MhaW<T>&);                                          \
-  template void project_kv_backward<T>(View<T>, const MhaW<T>*, CView<T>, CView<T>, const MhaW<T>&);
+  template void project_kv_backward<T>(View<T>, const MhaW<T>*, CView<T>, CView<T>, const MhaW<T>&, bool);
 HOI_INSTANTIATE(float)
 HOI_INSTANTIATE(double)
 #undef HOI_INSTANTIATE

@@ -99,6 +99,7 @@ void cross_attention_backward(View<T> dx, const MhaW<T>* dw, std::span<const KVS
 template <class T>
 void project_kv_forward(View<T> kv, CView<T> m, const MhaW<T>& w);
 template <class T>
-void project_kv_backward(View<T> dm, const MhaW<T>* dw, CView<T> dkv, CView<T> m, const MhaW<T>& w);
+void project_kv_backward(View<T> dm, const MhaW<T>* dw, CView<T> dkv, CView<T> m, const MhaW<T>& w,
+                         bool accumulate_dm = false);
 
 }  // namespace hoidini::nn

@@ -34,7 +34,7 @@ void linear_forward(View<T> y, CView<T> x, const LinearW<T>& p, T beta) {
 template <class T>
 void linear_backward(View<T> dx, const LinearW<T>* dp, CView<T> dy, CView<T> x, const LinearW<T>& p,
                      bool accumulate_dx) {
-  HOI_CHECK(dy.cols() == p.out() && dy.rows() == x.rows(), "linear backward: gradient ", dy.shape.str(),
+  HOI_CHECK(dy.cols() == p.out() && (!dp || dy.rows() == x.rows()), "linear backward: gradient ", dy.shape.str(),
             " does not fit input ", x.shape.str(), " and weight ", p.weight.shape.str());
   if (!dx.empty()) gemm<T>(Op::N, Op::N, T(1), cmat(dy), cmat(p.weight), accumulate_dx ? T(1) : T(0), mat(dx));
   if (dp) {

@@ -27,6 +27,7 @@ template <class T>
 void linear_forward(View<T> y, CView<T> x, const LinearW<T>& p, T beta = T(0));
 
 // dy [M, out] -> dx [M, in] (written, or added when accumulate_dx); dp->weight += dy^T x, dp->bias += sum dy.
+// x is read only for the weight gradient (it may be empty when dp is null).
 template <class T>
 void linear_backward(View<T> dx, const LinearW<T>* dp, CView<T> dy, CView<T> x, const LinearW<T>& p,
                      bool accumulate_dx = false);

@@ -1,0 +1,271 @@
+// hoidini-bench: the C++ half of scripts/bench-denoiser.
+//
+//   hoidini-bench denoiser --config paper|small --out FILE [--reps N] [--threads N] [--text-len L]
+//
+// Builds a CPHOI network with default-initialised weights and a random condition, times one
+// classifier-free-guided denoiser call (cond + uncond batched) forward, and forward plus backward
+// to x_t, and writes weights, inputs and our results to FILE so that the PyTorch side can time the
+// same work and check that it computes the same numbers. Prints one JSON object on stdout.
+#include <omp.h>
+#include <sys/resource.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "nn/cphoi.h"
+#include "nn/gemm.h"
+#include "nn/guided_denoiser.h"
+#include "nn/init.h"
+#include "nn/safetensors.h"
+#include "peak_flops.h"
+
+namespace hoidini::tools {
+namespace {
+
+using nn::Arena;
+using nn::CView;
+using nn::Shape;
+using nn::View;
+using Clock = std::chrono::steady_clock;
+
+struct Args {
+  std::string config = "paper", out;
+  int reps = 10, threads = 2;
+  int64_t text_len = 16;
+  double guidance = 3.0;
+};
+
+[[noreturn]] void usage(const std::string& why) {
+  std::fprintf(stderr,
+               "hoidini-bench: %s\nusage: hoidini-bench denoiser --config paper|small --out FILE [--reps N] "
+               "[--threads N] [--text-len L]\n",
+               why.c_str());
+  std::exit(2);
+}
+
+Args parse(int argc, char** argv) {
+  if (argc < 2 || std::string(argv[1]) != "denoiser") usage("the only benchmark is 'denoiser'");
+  Args a;
+  for (int i = 2; i < argc; ++i) {
+    const std::string k = argv[i];
+    if (i + 1 >= argc) usage("missing value for " + k);
+    const std::string v = argv[++i];
+    try {
+      if (k == "--config") a.config = v;
+      else if (k == "--out") a.out = v;
+      else if (k == "--reps") a.reps = std::stoi(v);
+      else if (k == "--threads") a.threads = std::stoi(v);
+      else if (k == "--text-len") a.text_len = std::stoll(v);
+      else usage("unknown option " + k);
+    } catch (const std::logic_error&) {
+      usage("bad value '" + v + "' for " + k);
+    }
+  }
+  if (a.out.empty()) usage("--out is required");
+  if (a.config != "paper" && a.config != "small") usage("--config must be paper or small");
+  if (a.reps < 1 || a.threads < 1 || a.text_len < 1) usage("--reps, --threads and --text-len must be positive");
+  return a;
+}
+
+nn::CphoiConfig make_config(const std::string& name) {
+  nn::CphoiConfig c = nn::CphoiConfig::paper();
+  c.dropout = 0.0;
+  if (name == "small") {
+    c.latent_dim = 128;
+    c.layers = 4;
+    c.heads = 4;
+    c.ff = 256;
+    c.n_points = 128;
+    c.pointnet.out_dim = 128;
+  }
+  return c;
+}
+
+// GEMM FLOPs of one call over R rows (forward) and of its backward to x_t.
+struct Flops {
+  double fwd = 0, bwd = 0;
+};
+Flops count_flops(const nn::CphoiConfig& c, double R, double L) {
+  const double T = static_cast<double>(c.frames()), P = static_cast<double>(c.pred_len), d = static_cast<double>(c.latent_dim);
+  const double ff = static_cast<double>(c.ff), F = static_cast<double>(c.n_feats);
+  const double nm = 2 + static_cast<double>(c.n_points) + L, M = R * T;
+  const double attn_self = 2 * R * T * T * d, attn_cross = 2 * R * T * nm * d;
+  Flops f;
+  const double layer_fwd = 2 * M * d * 3 * d + 2 * attn_self + 3 * 2 * M * d * d + 2 * attn_cross + 2 * R * d * 2 * d +
+                           2 * 2 * M * d * ff;
+  const double layer_bwd = 2 * M * d * 3 * d + 4 * attn_self + 3 * 2 * M * d * d + 2 * attn_cross + 2 * 2 * M * d * ff;
+  f.fwd = c.layers * layer_fwd + 2 * M * F * d + 2 * R * P * d * F;
+  f.bwd = c.layers * layer_bwd + 2 * R * P * F * d + 2 * R * P * d * F;
+  return f;
+}
+
+struct Stats {
+  double median = 0, min = 0;
+};
+template <class F>
+Stats time_ms(int reps, F&& f) {
+  f();  // warm-up (allocations, caches)
+  std::vector<double> ms;
+  for (int i = 0; i < reps; ++i) {
+    const auto t0 = Clock::now();
+    f();
+    ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+  }
+  std::sort(ms.begin(), ms.end());
+  return {ms[ms.size() / 2], ms.front()};
+}
+
+nlohmann::json gemm_rates(const nn::CphoiConfig& c, int reps) {
+  const int64_t M = 2 * c.frames(), d = c.latent_dim;
+  struct Case {
+    const char* what;
+    int64_t m, k, n;
+    nn::Op opb;
+  };
+  const Case cases[] = {{"self-attn qkv x W^T", M, d, 3 * d, nn::Op::T},   {"out/q proj x W^T", M, d, d, nn::Op::T},
+                        {"ff1 x W^T", M, d, c.ff, nn::Op::T},              {"ff2 x W^T", M, c.ff, d, nn::Op::T},
+                        {"input x W^T", M, c.n_feats, d, nn::Op::T},       {"dX qkv dY W", M, 3 * d, d, nn::Op::N},
+                        {"dX ff1 dY W", M, c.ff, d, nn::Op::N}};
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& cs : cases) {
+    std::vector<float> a(cs.m * cs.k, 0.5f), b(cs.k * cs.n, 0.25f), y(cs.m * cs.n);
+    const nn::MatRef<const float> am{a.data(), cs.m, cs.k, cs.k};
+    const nn::MatRef<const float> bm = cs.opb == nn::Op::T ? nn::MatRef<const float>{b.data(), cs.n, cs.k, cs.k}
+                                                           : nn::MatRef<const float>{b.data(), cs.k, cs.n, cs.n};
+    const Stats s = time_ms(reps * 10, [&] {
+      nn::gemm<float>(nn::Op::N, cs.opb, 1.f, am, bm, 0.f, {y.data(), cs.m, cs.n, cs.n});
+    });
+    out.push_back({{"gemm", cs.what},
+                   {"shape", std::to_string(cs.m) + "x" + std::to_string(cs.k) + "x" + std::to_string(cs.n)},
+                   {"gflops", 2.0 * cs.m * cs.k * cs.n / (s.median * 1e6)}});
+  }
+  return out;
+}
+
+int run(const Args& a) {
+  omp_set_num_threads(a.threads);
+  Eigen::setNbThreads(a.threads);
+  const nn::CphoiConfig cfg = make_config(a.config);
+  const int64_t B = 1, N = cfg.n_points, L = a.text_len, P = cfg.pred_len, C = cfg.context_len, F = cfg.n_feats;
+
+  nn::ParamStore<float> params(nn::cphoi_layout(cfg));
+  nn::init_default(params, 1);
+  nn::Cphoi<float> net(cfg, params);
+
+  // A random condition: points on a 6 cm sphere, a yawed root transform, random text features.
+  nn::Rng rng(7);
+  std::vector<float> pts(B * N * 3), nrm(B * N * 3), tfm(16 * B, 0.f), text(B * L * cfg.text_dim);
+  for (int64_t i = 0; i < B * N; ++i) {
+    double v[3] = {rng.normal(), rng.normal(), rng.normal()};
+    const double r = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    for (int k = 0; k < 3; ++k) {
+      nrm[i * 3 + k] = static_cast<float>(v[k] / r);
+      pts[i * 3 + k] = static_cast<float>(0.06 * v[k] / r);
+    }
+  }
+  const double yaw = 0.7;
+  const float R[16] = {float(std::cos(yaw)), float(-std::sin(yaw)), 0, 0.1f, float(std::sin(yaw)), float(std::cos(yaw)),
+                       0, -0.2f, 0, 0, 1, 0.9f, 0, 0, 0, 1};
+  std::memcpy(tfm.data(), R, sizeof R);
+  for (auto& v : text) v = static_cast<float>(rng.normal());
+  std::vector<float> x_t(B * P * F), prefix(B * C * F), cot(B * P * F);
+  for (auto& v : x_t) v = static_cast<float>(rng.normal());
+  for (auto& v : prefix) v = static_cast<float>(rng.normal());
+  for (auto& v : cot) v = static_cast<float>(rng.normal());
+  const int64_t t = 5;
+
+  CView<float> pos(pts.data(), Shape{B, N, 3});
+  const nn::PointNetGraph graph = nn::build_pointnet_graph<float>(pos, cfg.pointnet, 11);
+  nn::CphoiCondition<float> cond{CView<float>(tfm.data(), Shape{B, 4, 4}), pos,
+                                 CView<float>(nrm.data(), Shape{B, N, 3}), &graph, {}};
+  cond.text.tokens = View<float>(text.data(), Shape{B, L, cfg.text_dim});
+  cond.text.pad.assign(B * L, 0);
+  cond.text.batch = B;
+  cond.text.len = L;
+
+  Arena job_arena, arena;
+  nn::CphoiMemory<float> mem;
+  const auto te0 = Clock::now();
+  net.encode_condition(mem, cond, nn::MemoryRows::guided(B), nn::RunMode{}, job_arena, /*record=*/true);
+  const double encode_ms = std::chrono::duration<double, std::milli>(Clock::now() - te0).count();
+  const nn::GuidedDenoiser<float> den(net, mem, a.guidance);
+
+  std::vector<float> x0(B * P * F), d_xt(B * P * F);
+  View<float> x0v(x0.data(), Shape{B, P, F}), dxv(d_xt.data(), Shape{B, P, F});
+  CView<float> xtv(x_t.data(), Shape{B, P, F}), pv(prefix.data(), Shape{B, C, F}), cv(cot.data(), Shape{B, P, F});
+  auto fwd_bwd = [&] {
+    nn::ArenaScope scope(arena);
+    nn::CphoiTape<float> tape;
+    den.forward(x0v, xtv, pv, t, arena, &tape);
+    den.backward(dxv, cv, tape, arena);
+  };
+  const Stats fb = time_ms(a.reps, fwd_bwd);
+  const Stats fw = time_ms(a.reps, [&] { den.forward(x0v, xtv, pv, t, arena, nullptr); });
+  fwd_bwd();  // leaves the results of one call in x0 and d_xt
+
+  // Weights, inputs and results for the PyTorch side.
+  nn::SafeTensorsWriter w;
+  w.set_metadata("config", cfg.to_json());
+  w.set_metadata("guidance", std::to_string(a.guidance));
+  nn::add_params(w, params, "param.");
+  w.add<float>("input.x_t", xtv);
+  w.add<float>("input.prefix", pv);
+  const int64_t tt = t;
+  w.add<int64_t>("input.t", CView<int64_t>(&tt, Shape{1}));
+  w.add<float>("input.tfm", cond.root_tfm);
+  w.add<float>("input.points", pos);
+  w.add<float>("input.text", cond.text.tokens);
+  std::vector<float> obj_emb(B * N * cfg.pointnet.out_dim);
+  for (int64_t i = 0; i < B * N; ++i)
+    std::memcpy(obj_emb.data() + i * cfg.pointnet.out_dim, mem.point_features.data + i * mem.point_features.cols(),
+                sizeof(float) * cfg.pointnet.out_dim);
+  w.add<float>("input.obj_emb", CView<float>(obj_emb.data(), Shape{B, N, cfg.pointnet.out_dim}));
+  w.add<float>("cotangent.x0", cv);
+  w.add<float>("output.x0", x0v);
+  w.add<float>("grad.input.x_t", dxv);
+  w.write(a.out);
+
+  const Flops fl = count_flops(cfg, 2.0 * B, static_cast<double>(L));
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  const nlohmann::json j = {
+      {"side", "ours"},
+      {"config", a.config},
+      {"threads", a.threads},
+      {"simd", Eigen::SimdInstructionSetsInUse()},
+      {"memory_tokens", 1 + mem.len},
+      {"fma_peak_gflops", measure_fma_peak_gflops(a.threads)},
+      {"encode_condition_ms", encode_ms},
+      {"forward_ms", fw.median},
+      {"forward_min_ms", fw.min},
+      {"forward_backward_ms", fb.median},
+      {"forward_backward_min_ms", fb.min},
+      {"gflop_forward", fl.fwd / 1e9},
+      {"gflop_backward", fl.bwd / 1e9},
+      {"gflops_forward_backward", (fl.fwd + fl.bwd) / (fb.median * 1e6)},
+      {"gemm", gemm_rates(cfg, a.reps)},
+      {"peak_rss_mb", static_cast<double>(ru.ru_maxrss) / 1024.0},
+      {"call_arena_high_water_mb", static_cast<double>(arena.high_water()) / (1 << 20)},
+      {"file", a.out}};
+  std::printf("%s\n", j.dump().c_str());
+  return 0;
+}
+
+}  // namespace
+}  // namespace hoidini::tools
+
+int main(int argc, char** argv) {
+  try {
+    return hoidini::tools::run(hoidini::tools::parse(argc, argv));
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hoidini-bench: %s\n", e.what());
+    return 1;
+  }
+}
