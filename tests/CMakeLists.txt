@@ -29,3 +29,6 @@ function(hoidini_test name)
 endfunction()
 
 hoidini_test(test_parity_layers LABEL parity SOURCES parity/test_parity_layers.cpp)
+hoidini_test(test_parity_text LABEL parity SOURCES parity/test_parity_text.cpp)
+hoidini_test(test_grad_text LABEL gradcheck SOURCES gradcheck/test_grad_text.cpp)
+hoidini_test(test_tokenizer LABEL unit SOURCES unit/test_tokenizer.cpp)
