@@ -13,6 +13,7 @@ add_library(hoidini_core STATIC
   nn/attention.cpp
   nn/transformer.cpp
   nn/embeddings.cpp
+  nn/text_encoder.cpp
   nn/cphoi_config.cpp
   nn/cphoi.cpp
   nn/guided_denoiser.cpp
