@@ -8,7 +8,8 @@ add_library(hoidini_test_support STATIC
   support/gradcheck.cpp
   support/compare.cpp
   support/twin.cpp
-  support/parity.cpp)
+  support/parity.cpp
+  support/cphoi_fixture.cpp)
 target_include_directories(hoidini_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(hoidini_test_support PRIVATE
   HOIDINI_PYTHON="${HOIDINI_PYTHON}"
@@ -32,3 +33,4 @@ hoidini_test(test_parity_layers LABEL parity SOURCES parity/test_parity_layers.c
 hoidini_test(test_parity_text LABEL parity SOURCES parity/test_parity_text.cpp)
 hoidini_test(test_grad_text LABEL gradcheck SOURCES gradcheck/test_grad_text.cpp)
 hoidini_test(test_tokenizer LABEL unit SOURCES unit/test_tokenizer.cpp)
+hoidini_test(test_grad_cphoi LABEL gradcheck SOURCES gradcheck/test_grad_cphoi.cpp)

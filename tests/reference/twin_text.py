@@ -84,11 +84,11 @@ def tokenize(vocab, prompts, max_len):
 
 
 class Embeddings(nn.Module):
-    def __init__(self, vocab_size):
+    def __init__(self, vocab_size, dim=DIM, max_len=MAX_LEN):
         super().__init__()
-        self.word_embeddings = nn.Embedding(vocab_size, DIM)
-        self.position_embeddings = nn.Embedding(MAX_LEN, DIM)
-        self.LayerNorm = nn.LayerNorm(DIM)
+        self.word_embeddings = nn.Embedding(vocab_size, dim)
+        self.position_embeddings = nn.Embedding(max_len, dim)
+        self.LayerNorm = nn.LayerNorm(dim)
 
     def forward(self, ids):
         pos = torch.arange(ids.shape[1])
@@ -96,12 +96,12 @@ class Embeddings(nn.Module):
 
 
 class CompactTextEncoder(nn.Module):
-    def __init__(self, vocab_size):
+    def __init__(self, vocab_size, dim=DIM, layers=LAYERS, heads=HEADS, ff=FF, max_len=MAX_LEN):
         super().__init__()
-        self.embeddings = Embeddings(vocab_size)
+        self.embeddings = Embeddings(vocab_size, dim, max_len)
         self.layers = nn.ModuleList([
-            nn.TransformerEncoderLayer(DIM, HEADS, FF, dropout=0.0, activation="gelu", norm_first=False,
-                                       batch_first=True) for _ in range(LAYERS)])
+            nn.TransformerEncoderLayer(dim, heads, ff, dropout=0.0, activation="gelu", norm_first=False,
+                                       batch_first=True) for _ in range(layers)])
 
     def forward(self, ids, pad):
         x = self.embeddings(ids)
