@@ -13,7 +13,10 @@ add_library(hoidini_core STATIC
   nn/attention.cpp
   nn/transformer.cpp
   nn/embeddings.cpp
+  nn/pointnet2.cpp
 )
+# FPS and radius picks must see distances rounded as PyTorch rounds them: no FMA contraction.
+set_source_files_properties(nn/pointnet2.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 target_include_directories(hoidini_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hoidini_core
   PUBLIC OpenMP::OpenMP_CXX

@@ -15,6 +15,7 @@
 // the choice of neighbours, and positions get no gradient).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -62,34 +63,63 @@ struct PointNetGraph {
   std::vector<int64_t> idx1;                  // [batch, n1]: FPS picks among level-0 points
   std::vector<int64_t> idx2;                  // [batch, n2]: FPS picks among level-1 points
   // Radius neighbourhoods in scan order (CSR over the batch * n1 / batch * n2 centroids).
-  std::vector<int64_t> nbr1_offsets, nbr1;    // level-0 neighbours of each level-1 centroid
-  std::vector<int64_t> nbr2_offsets, nbr2;    // level-1 neighbours of each level-2 centroid
+  std::vector<int64_t> nbr1_offsets, nbr1;  // level-0 neighbours of each level-1 centroid
+  std::vector<int64_t> nbr2_offsets, nbr2;  // level-1 neighbours of each level-2 centroid
+  // kNN interpolation sources, nearest first, with the weights w / sum(w), w = 1 / max(d^2, 1e-16):
+  // FP2 reads k2 level-2 points for each level-1 point, FP1 k1 level-1 points for each level-0 point.
+  // (FP3 spreads the single global feature, whose weight is 1.)
+  int64_t k2 = 0, k1 = 0;
+  std::vector<int64_t> knn2, knn1;  // [batch * n1, k2], [batch * n0, k1]
+  std::vector<double> knn2_w, knn1_w;
 };
 
-// ceil(ratio * n), as torch-cluster's fps.
+// ceil(ratio * n) computed in float32, as torch-cluster's fps does (so ceil(0.3 * 50) is 16, not 15).
 int64_t fps_count(int64_t n, double ratio);
 // Farthest point sampling of `count` points from pts [n, 3] starting at `start`; ties take the lowest index.
 template <class T>
 std::vector<int64_t> farthest_point_sampling(CView<T> pts, int64_t count, int64_t start);
+// Appends, for each centre, the points of src with squared distance < r^2 in increasing index order
+// (at most max_neighbors) to nbrs, and the running end to offsets (which starts as {0} when empty).
+template <class T>
+void radius_neighbors(CView<T> src, CView<T> centers, double r, int64_t max_neighbors,
+                      std::vector<int64_t>& offsets, std::vector<int64_t>& nbrs);
 // FPS starts are drawn per cloud from `seed`; or given explicitly (starts1 [batch], starts2 [batch]).
 template <class T>
 PointNetGraph build_pointnet_graph(CView<T> pos, const PointNetConfig& cfg, uint64_t seed);
 template <class T>
-PointNetGraph build_pointnet_graph(CView<T> pos, const PointNetConfig& cfg, const std::vector<int64_t>& starts1,
-                                   const std::vector<int64_t>& starts2);
+PointNetGraph build_pointnet_graph(CView<T> pos, const PointNetConfig& cfg,
+                                   const std::vector<int64_t>& starts1, const std::vector<int64_t>& starts2);
+
+// What one MLP's backward needs: the input of every layer (past the first, the previous layer's ReLU
+// output, which is positive exactly where the ReLU passes the gradient), and each hidden layer's
+// Linear output with the BatchNorm statistics it was normalised with.
+template <class T>
+struct MlpTape {
+  static constexpr int kMaxLayers = 8;
+  int layers = 0;
+  std::array<View<T>, kMaxLayers> in, pre, mean, rstd;
+};
 
 // What backward needs; views live in the arena passed to forward.
 template <class T>
-struct PointNetTape;
+struct PointNetTape {
+  bool training = false;
+  MlpTape<T> sa1, sa2, sa3, fp3, fp2, fp1;
+  // Per output row and channel, the row that won the max: an edge for SA1/SA2, a level-2 point for SA3.
+  View<int32_t> sa1_arg, sa2_arg, sa3_arg;
+};
 
 // pos, normals [B, N, 3] -> out [B, N, out_dim]. In training BatchNorm uses batch statistics over
-// all rows of the batch (and updates the running statistics of w).
+// all rows of the batch (and updates the running statistics of w). A null tape releases every
+// intermediate before returning (inference).
 template <class T>
-void pointnet_forward(View<T> out, CView<T> pos, CView<T> normals, const PointNetGraph& g, const PointNetW<T>& w,
-                      const PointNetConfig& cfg, const RunMode& mode, Arena& arena, PointNetTape<T>* tape);
+void pointnet_forward(View<T> out, CView<T> pos, CView<T> normals, const PointNetGraph& g,
+                      const PointNetW<T>& w, const PointNetConfig& cfg, const RunMode& mode, Arena& arena,
+                      PointNetTape<T>* tape);
 // Accumulates parameter gradients into dw; writes d_normals when not empty.
 template <class T>
 void pointnet_backward(View<T> d_normals, const PointNetW<T>* dw, CView<T> dout, const PointNetGraph& g,
-                       const PointNetW<T>& w, const PointNetConfig& cfg, const PointNetTape<T>& tape, Arena& scratch);
+                       const PointNetW<T>& w, const PointNetConfig& cfg, const PointNetTape<T>& tape,
+                       Arena& scratch);
 
 }  // namespace hoidini::nn
