@@ -29,3 +29,6 @@ function(hoidini_test name)
 endfunction()
 
 hoidini_test(test_parity_layers LABEL parity SOURCES parity/test_parity_layers.cpp)
+hoidini_test(test_parity_pointnet LABEL parity SOURCES parity/test_parity_pointnet.cpp)
+hoidini_test(test_grad_pointnet LABEL gradcheck SOURCES gradcheck/test_grad_pointnet.cpp)
+hoidini_test(test_unit_pointnet LABEL unit SOURCES unit/test_pointnet_sampling.cpp)
