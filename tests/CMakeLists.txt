@@ -21,7 +21,7 @@ function(hoidini_test name)
   cmake_parse_arguments(T "" "LABEL;TIMEOUT" "SOURCES" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE hoidini_test_support hoidini_core hoidini_options GTest::gtest_main
-                                        Eigen3::Eigen)
+                                        Eigen3::Eigen nlohmann_json::nlohmann_json)
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 900)
   endif()
@@ -37,3 +37,4 @@ hoidini_test(test_grad_cphoi LABEL gradcheck SOURCES gradcheck/test_grad_cphoi.c
 hoidini_test(test_parity_pointnet LABEL parity SOURCES parity/test_parity_pointnet.cpp)
 hoidini_test(test_grad_pointnet LABEL gradcheck SOURCES gradcheck/test_grad_pointnet.cpp)
 hoidini_test(test_unit_pointnet LABEL unit SOURCES unit/test_pointnet_sampling.cpp)
+hoidini_test(test_parity_cphoi LABEL parity SOURCES parity/test_parity_cphoi.cpp)

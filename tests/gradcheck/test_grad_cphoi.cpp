@@ -80,8 +80,11 @@ TEST(GradCphoi, TrainingPathToEveryParameter) {
   inputs.push_back({"x_t", View<double>(fx.x_t.data(), {fx.batch, fx.cfg.pred_len, fx.cfg.n_feats}),
                     nn::CView<double>(dx.data(), {n})});
   GradCheckOptions opt;
-  opt.full_check_limit = 200;  // the larger weight matrices are sampled
-  opt.sampled_indices = 24;
+  // About 150 tensors: small ones element by element, the others at sampled indices, plus joint
+  // random directions over all of them.
+  opt.full_check_limit = 48;
+  opt.sampled_indices = 8;
+  opt.directions = 4;
   EXPECT_EQ(check_gradients([&] { return training_loss(fx, cot, nullptr); }, inputs, opt), "");
 }
 

@@ -89,3 +89,106 @@ class CphoiTwin(nn.Module):
 
 def config_from_metadata(meta):
     return json.loads(meta["config"])
+
+
+# ---- parity fixture: a random model and condition, forward + backward through guidance ----------
+
+def small_config():
+    from twin_pointnet import CONFIGS
+    pn = {k: v for k, v in CONFIGS["small"].items() if k not in ("batch", "points")}
+    return dict(latent_dim=32, layers=2, heads=4, ff=64, n_feats=721, context_len=15, pred_len=100, n_points=64,
+                diffusion_steps=8, nerf_freqs=10, pe_max_len=5000, dropout=0.0, cond_mask_prob=0.1, pointnet=pn,
+                text_encoder="compact", text_dim=768,
+                compact_text=dict(dim=16, layers=1, heads=2, ff=24, max_len=12, dropout=0.0, ln_eps=1e-5))
+
+
+def paper_config():
+    from twin_pointnet import CONFIGS
+    pn = {k: v for k, v in CONFIGS["paper"].items() if k not in ("batch", "points")}
+    return dict(latent_dim=512, layers=8, heads=4, ff=1024, n_feats=721, context_len=15, pred_len=100, n_points=512,
+                diffusion_steps=8, nerf_freqs=10, pe_max_len=5000, dropout=0.0, cond_mask_prob=0.1, pointnet=pn,
+                text_encoder="external", text_dim=768,
+                compact_text=dict(dim=256, layers=2, heads=4, ff=512, max_len=32, dropout=0.1, ln_eps=1e-5))
+
+
+def main():
+    import twin_common as tc
+    import twin_pointnet as tp
+    import twin_text as tt
+    import st_io
+
+    ap = tc.parser()
+    ap.add_argument("--config", default="small", choices=["small", "paper"])
+    args = ap.parse_args()
+    tc.setup(args.seed)
+    cfg = small_config() if args.config == "small" else paper_config()
+    B, N, scale = 2, cfg["n_points"], 2.5
+    meta = {"guidance": str(scale), "torch": torch.__version__}
+
+    obj = tp.Encoder(cfg["pointnet"])
+    text_enc, vocab = None, None
+    if cfg["text_encoder"] == "compact":
+        vocab = tt.build_vocab(tt.CORPUS, tt.MAX_SIZE)
+        ct = cfg["compact_text"]
+        text_enc = tt.CompactTextEncoder(len(vocab), ct["dim"], ct["layers"], ct["heads"], ct["ff"], ct["max_len"])
+        meta["vocab"] = json.dumps(vocab)
+    model = CphoiTwin(cfg, obj, text_enc)
+    # Perturbations at the scale of the default init: 0.1 on 512-wide matrices (std ~0.025) would
+    # make attention so peaked that torch float32 and float64 disagree by ~4e-3 on the gradients.
+    tc.randomize(model, 0.1 if args.config == "small" else 0.02)
+    model.eval()
+    if text_enc is not None:
+        text_enc.train()  # dropout is 0; train() keeps nn.TransformerEncoderLayer on autograd's path
+
+    gen = torch.Generator().manual_seed(2000 + args.seed)
+    clouds = [tp.ellipsoid_cloud(N, torch.tensor([0.25, 0.2, 0.15]) * (1 + b), gen) for b in range(B)]
+    pos = torch.stack([p for p, _ in clouds])
+    normals = torch.stack([n for _, n in clouds])
+    starts1 = torch.randint(0, N, (B,))
+    starts2 = torch.randint(0, tp.fps_count(N, cfg["pointnet"]["sa1_ratio"]), (B,))
+    graph, weights = tp.build_graph(pos, cfg["pointnet"], starts1, starts2)
+
+    if text_enc is not None:
+        prompts = tt.PROMPTS[:B]
+        ids, text_pad = tt.tokenize(vocab, prompts, cfg["compact_text"]["max_len"])
+        meta["prompts"] = "\n".join(prompts)
+        text = None
+    else:
+        length = 12
+        text = torch.randn(B, length, cfg["text_dim"])
+        text_pad = torch.zeros(B, length, dtype=torch.uint8)
+        text_pad[1, length - 4:] = 1
+
+    r = torch.linalg.matrix_exp(torch.tensor([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]) * 0.6)
+    tfm = torch.eye(4).repeat(B, 1, 1)
+    tfm[:, :3, :3] = r
+    tfm[:, :3, 3] = torch.randn(B, 3)
+    x_t = torch.randn(B, cfg["pred_len"], cfg["n_feats"])
+    prefix = torch.randn(B, cfg["context_len"], cfg["n_feats"])
+    t = torch.tensor([3, 6])
+    if args.dtype == "float64":  # same values, computed in double: tells which float32 side is closer
+        model.double()
+        pos, normals, tfm, x_t, prefix = (v.double() for v in (pos, normals, tfm, x_t, prefix))
+        text = text.double() if text_enc is None else text
+        weights = tuple(w.double() for w in weights)  # the float32 sampling is kept: indices are data
+    x_t.requires_grad_()
+
+    if text_enc is not None:
+        text = text_enc(ids, text_pad)
+    obj_emb = tp.encode(obj, pos, normals, graph, weights)
+    x0 = model.guided(x_t, prefix, t, tfm, obj_emb, pos, text, text_pad, scale)
+    cot = torch.randn_like(x0)
+    (cot * x0).sum().backward()
+
+    meta["config"] = json.dumps(cfg)
+    tensors = {"input.x_t": x_t.detach(), "input.prefix": prefix, "input.t": t, "input.tfm": tfm,
+               "input.points": pos, "input.normals": normals, "graph.starts1": starts1, "graph.starts2": starts2,
+               "output.x0": x0.detach(), "cotangent.x0": cot, "grad.input.x_t": x_t.grad}
+    if text_enc is None:
+        tensors.update({"input.text": text, "input.text_pad": text_pad})
+    tensors.update(tc.params_and_grads(model))
+    st_io.save(args.out, tensors, meta)
+
+
+if __name__ == "__main__":
+    main()

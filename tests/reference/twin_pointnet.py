@@ -119,34 +119,12 @@ def ellipsoid_cloud(n, axes, gen):
     return pos, nrm / nrm.norm(dim=1, keepdim=True)
 
 
-def main():
-    ap = tc.parser()
-    ap.add_argument("--config", default="small", choices=sorted(CONFIGS))
-    ap.add_argument("--train", action="store_true")
-    args = ap.parse_args()
-    tc.setup(args.seed)
-    c = CONFIGS[args.config]
-    B, N = c["batch"], c["points"]
-
-    model = Encoder(c)
-    tc.randomize(model)
-    dtype = getattr(torch, args.dtype)
-    model.to(dtype).train(args.train)
-    before = {"param." + k: v.clone() for k, v in model.state_dict().items() if v.is_floating_point()}
-
-    gen = torch.Generator().manual_seed(1000 + args.seed)
-    # Object-sized clouds; the second is twice as large, so that its neighbourhoods stay under the cap.
-    clouds = [ellipsoid_cloud(N, torch.tensor([0.25, 0.2, 0.15]) * (1 + b), gen) for b in range(B)]
-    pos = torch.stack([p for p, _ in clouds]).to(dtype)
-    normals = torch.stack([n for _, n in clouds]).to(dtype).requires_grad_()
-
+def build_graph(pos, c, starts1, starts2):
+    """Sampling and neighbourhoods of the clouds pos (B, N, 3); indices local to their cloud."""
+    B, N = pos.shape[:2]
     n1 = fps_count(N, c["sa1_ratio"])
     n2 = fps_count(n1, c["sa2_ratio"])
-    starts1 = torch.randint(0, N, (B,))
-    starts2 = torch.randint(0, n1, (B,))
     k2, k1 = min(c["fp_k"], n2), min(c["fp_k"], n1)
-
-    # Sampling, per cloud; indices are local to their cloud.
     g = {k: [] for k in ["idx1", "idx2", "nbr1", "nbr2", "knn2", "knn1"]}
     off1, off2, w2, w1 = [torch.tensor([0])], [torch.tensor([0])], [], []
     for b in range(B):
@@ -171,7 +149,16 @@ def main():
         g["idx2"].append(i2)
     graph = {k: torch.cat(v) for k, v in g.items()}
     graph["nbr1_offsets"], graph["nbr2_offsets"] = torch.cat(off1), torch.cat(off2)
-    wt2, wt1 = torch.cat(w2), torch.cat(w1)
+    graph["starts1"], graph["starts2"] = starts1, starts2
+    weights = (torch.cat(w2), torch.cat(w1))
+    return graph, weights
+
+
+def encode(m, pos, normals, graph, weights):
+    """The encoder's forward: pos, normals (B, N, 3) -> per-point features (B, N, out_dim)."""
+    B, N = pos.shape[:2]
+    n1, n2 = len(graph["idx1"]) // B, len(graph["idx2"]) // B
+    wt2, wt1 = weights
 
     # Global row indices over the concatenated batch.
     def cloud(n):
@@ -194,23 +181,48 @@ def main():
         src = (torch.arange(B * n_dst) // n_dst)[:, None] * n_src + idx
         return (x[src] * w[..., None]).sum(1) / w.sum(1, keepdim=True)
 
-    m = model
     x1 = conv(m.sa1_module.conv.local_nn, x0, p0, p1, N, n1, graph["nbr1_offsets"], graph["nbr1"])
     x2 = conv(m.sa2_module.conv.local_nn, x1, p1, p2, n1, n2, graph["nbr2_offsets"], graph["nbr2"])
     h3 = m.sa3_module.nn(torch.cat([x2, p2], dim=1))
     x3 = h3.reshape(B, n2, -1).max(dim=1).values
     # FP3: k = 1 from the global point at the origin.
-    w3 = 1.0 / torch.clamp(sq_dist(p2, torch.zeros(3, dtype=dtype)), min=1e-16)[:, None]
+    w3 = 1.0 / torch.clamp(sq_dist(p2, torch.zeros(3, dtype=pos.dtype)), min=1e-16)[:, None]
     y3 = m.fp3_module.nn(torch.cat([x3[cloud(n2)] * w3 / w3, x2], dim=1))
     y2 = m.fp2_module.nn(torch.cat([interp(y3, n2, n1, graph["knn2"], wt2), x1], dim=1))
-    out = m.fp1_module.nn(torch.cat([interp(y2, n1, N, graph["knn1"], wt1), x0], dim=1)).reshape(B, N, -1)
+    return m.fp1_module.nn(torch.cat([interp(y2, n1, N, graph["knn1"], wt1), x0], dim=1)).reshape(B, N, -1)
+
+
+def main():
+    ap = tc.parser()
+    ap.add_argument("--config", default="small", choices=sorted(CONFIGS))
+    ap.add_argument("--train", action="store_true")
+    args = ap.parse_args()
+    tc.setup(args.seed)
+    c = CONFIGS[args.config]
+    B, N = c["batch"], c["points"]
+
+    model = Encoder(c)
+    tc.randomize(model)
+    dtype = getattr(torch, args.dtype)
+    model.to(dtype).train(args.train)
+    before = {"param." + k: v.clone() for k, v in model.state_dict().items() if v.is_floating_point()}
+
+    gen = torch.Generator().manual_seed(1000 + args.seed)
+    # Object-sized clouds; the second is twice as large, so that its neighbourhoods stay under the cap.
+    clouds = [ellipsoid_cloud(N, torch.tensor([0.25, 0.2, 0.15]) * (1 + b), gen) for b in range(B)]
+    pos = torch.stack([p for p, _ in clouds]).to(dtype)
+    normals = torch.stack([n for _, n in clouds]).to(dtype).requires_grad_()
+
+    starts1 = torch.randint(0, N, (B,))
+    starts2 = torch.randint(0, fps_count(N, c["sa1_ratio"]), (B,))
+    graph, weights = build_graph(pos, c, starts1, starts2)
+    out = encode(model, pos, normals, graph, weights)
 
     cot = torch.randn(out.shape).to(dtype)
     (cot * out).sum().backward()
 
     tensors = {"input.pos": pos, "input.normals": normals.detach(), "output.out": out.detach(),
-               "cotangent.out": cot, "grad.input.normals": normals.grad,
-               "graph.starts1": starts1, "graph.starts2": starts2}
+               "cotangent.out": cot, "grad.input.normals": normals.grad}
     tensors.update({"graph." + k: v for k, v in graph.items()})
     tensors.update(tc.params_and_grads(model))
     tensors.update(before)
