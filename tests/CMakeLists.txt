@@ -29,3 +29,4 @@ function(hoidini_test name)
 endfunction()
 
 hoidini_test(test_parity_layers LABEL parity SOURCES parity/test_parity_layers.cpp)
+hoidini_test(test_safetensors LABEL unit SOURCES unit/test_safetensors.cpp)

@@ -190,10 +190,13 @@ SafeTensorsFile SafeTensorsFile::parse(std::vector<uint8_t> bytes, const std::st
     f.tensors_.push_back(std::move(r));
   }
 
-  // Byte ranges must not overlap (the format also requires them to tile the data section).
+  // Byte ranges must not overlap (the format also requires them to tile the data section). Ties on
+  // begin sort the shorter range first: an empty tensor at the offset where the next one starts is
+  // valid (the writer produces it), and must not be compared against that tensor's end.
   std::vector<const TensorRecord*> order;
   for (const auto& r : f.tensors_) order.push_back(&r);
-  std::sort(order.begin(), order.end(), [](auto* a, auto* b) { return a->begin < b->begin; });
+  std::sort(order.begin(), order.end(),
+            [](auto* a, auto* b) { return a->begin != b->begin ? a->begin < b->begin : a->end < b->end; });
   for (size_t i = 1; i < order.size(); ++i)
     HOI_CHECK(order[i]->begin >= order[i - 1]->end, o, ": tensors '", order[i - 1]->name, "' and '",
               order[i]->name, "' overlap at byte offset ", order[i]->begin);
