@@ -30,3 +30,4 @@ endfunction()
 
 hoidini_test(test_parity_layers LABEL parity SOURCES parity/test_parity_layers.cpp)
 hoidini_test(test_safetensors LABEL unit SOURCES unit/test_safetensors.cpp)
+hoidini_test(test_grad_layers LABEL gradcheck SOURCES gradcheck/test_grad_layers.cpp)
