@@ -13,6 +13,7 @@ add_library(hoidini_core STATIC
   nn/attention.cpp
   nn/transformer.cpp
   nn/embeddings.cpp
+  nn/optim.cpp
 )
 target_include_directories(hoidini_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hoidini_core
