@@ -209,6 +209,8 @@ int run(const Args& a) {
   const Stats fb = time_ms(a.reps, fwd_bwd);
   const Stats fw = time_ms(a.reps, [&] { den.forward(x0v, xtv, pv, t, arena, nullptr); });
   fwd_bwd();  // leaves the results of one call in x0 and d_xt
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);  // before the file is written: the writer holds a copy of the weights
 
   // Weights, inputs and results for the PyTorch side.
   nn::SafeTensorsWriter w;
@@ -233,8 +235,6 @@ int run(const Args& a) {
   w.write(a.out);
 
   const Flops fl = count_flops(cfg, 2.0 * B, static_cast<double>(L));
-  rusage ru{};
-  getrusage(RUSAGE_SELF, &ru);
   const nlohmann::json j = {
       {"side", "ours"},
       {"config", a.config},

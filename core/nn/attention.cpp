@@ -52,6 +52,7 @@ template <class T>
 void core_forward(T* ctx, const T* q, int64_t ld_q, std::span<const KVSegment<T>> segs, const AttentionDims& dims,
                   int64_t d, const RunMode& mode, AttentionTape<T>& tape) {
   const int64_t B = dims.batch, tq = dims.tq, H = dims.heads, dh = d / H, nk = total_len(segs);
+  HOI_CHECK(nk > 0, "attention: no keys to attend to");
   check_shape(tape.probs.shape, Shape{B, H, tq, nk}, "attention weights");
   const T scale = T(1) / std::sqrt(T(dh));
   const bool drop = mode.training && dims.dropout > 0.0;

@@ -66,6 +66,8 @@ void nerf_forward(View<T> y, CView<T> x, int64_t freqs) {
 template <class T>
 void nerf_backward(View<T> dx, CView<T> dy, CView<T> x, int64_t freqs) {
   const int64_t n = x.rows(), od = nerf_dim(freqs);
+  HOI_CHECK(x.cols() == 3 && dx.numel() == x.numel() && dy.rows() == n && dy.cols() == od,
+            "nerf backward: input ", x.shape.str(), " gradient ", dy.shape.str());
   for (int64_t r = 0; r < n; ++r) {
     const T* p = x.data + r * 3;
     const T* g = dy.data + r * od;
@@ -143,6 +145,7 @@ void add_row_vector(View<T> y, CView<T> e) {
 
 template <class T>
 void add_row_vector_backward(View<T> de, CView<T> dy) {
+  HOI_CHECK(de.numel() == dy.cols(), "type embedding backward: ", de.shape.str(), " vs rows of ", dy.cols());
   add_column_sums<T>(de.data, cmat(dy));
 }
 

@@ -56,7 +56,12 @@ ParamStore<T>::ParamStore(const ParamStore& o) : ParamStore(*o.layout_) {
 
 template <class T>
 ParamStore<T>& ParamStore<T>::operator=(const ParamStore& o) {
-  if (this != &o) *this = ParamStore(o);
+  if (this == &o) return *this;
+  // Same layout: copy in place, so views bound to this store (a module's weights) stay valid.
+  if (*layout_ == *o.layout_)
+    std::memcpy(data_.get(), o.data_.get(), sizeof(T) * size());
+  else
+    *this = ParamStore(o);
   return *this;
 }
 

@@ -43,6 +43,7 @@ class ParamStore {
  public:
   explicit ParamStore(ParamLayout layout);
   ParamStore(const ParamStore& o);
+  // With the same layout the values are copied in place (views into this store stay valid).
   ParamStore& operator=(const ParamStore& o);
   ParamStore(ParamStore&&) noexcept = default;
   ParamStore& operator=(ParamStore&&) noexcept = default;

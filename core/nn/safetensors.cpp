@@ -233,8 +233,9 @@ std::vector<T> SafeTensorsFile::values(const std::string& name) const {
 template <class T>
 void SafeTensorsFile::copy_to(const std::string& name, View<T> out) const {
   const TensorRecord& r = get(name);
-  HOI_CHECK(!std::is_floating_point_v<T> || is_floating(r.dtype), origin_, ": tensor '", name, "' is ",
-            dtype_name(r.dtype), ", expected a floating-point dtype");
+  HOI_CHECK(std::is_floating_point_v<T> == is_floating(r.dtype), origin_, ": tensor '", name, "' is ",
+            dtype_name(r.dtype), ", expected ", std::is_floating_point_v<T> ? "a floating-point" : "an integer",
+            " dtype");
   HOI_CHECK(r.numel() == out.numel() && static_cast<int>(r.shape.size()) == out.shape.rank, origin_, ": tensor '",
             name, "' has shape ", shape_str(r.shape), ", expected ", out.shape.str());
   for (int i = 0; i < out.shape.rank; ++i)
@@ -282,39 +283,46 @@ void SafeTensorsWriter::add_raw(const std::string& name, DType dtype, std::vecto
   items_.push_back({name, dtype, std::move(shape), std::vector<uint8_t>(p, p + bytes)});
 }
 
-std::vector<uint8_t> SafeTensorsWriter::serialize() const {
-  nlohmann::ordered_json header = nlohmann::ordered_json::object();
-  if (!metadata_.empty()) header["__metadata__"] = metadata_;
+std::string SafeTensorsWriter::header() const {
+  nlohmann::ordered_json h = nlohmann::ordered_json::object();
+  if (!metadata_.empty()) h["__metadata__"] = metadata_;
   uint64_t offset = 0;
   for (const auto& it : items_) {
-    header[it.name] = {{"dtype", dtype_name(it.dtype)},
-                       {"shape", it.shape},
-                       {"data_offsets", {offset, offset + it.data.size()}}};
+    h[it.name] = {{"dtype", dtype_name(it.dtype)},
+                  {"shape", it.shape},
+                  {"data_offsets", {offset, offset + it.data.size()}}};
     offset += it.data.size();
   }
-  std::string h = header.dump();
-  h.append((8 - h.size() % 8) % 8, ' ');  // keeps the data section 8-byte aligned, as the format recommends
-  std::vector<uint8_t> out(8 + h.size() + offset);
-  const uint64_t n = h.size();
-  std::memcpy(out.data(), &n, 8);
-  std::memcpy(out.data() + 8, h.data(), h.size());
-  uint8_t* p = out.data() + 8 + h.size();
-  for (const auto& it : items_) {
-    if (!it.data.empty()) std::memcpy(p, it.data.data(), it.data.size());
-    p += it.data.size();
-  }
+  std::string text = h.dump();
+  text.append((8 - text.size() % 8) % 8, ' ');  // keeps the data section 8-byte aligned, as the format recommends
+  const uint64_t n = text.size();
+  return std::string(reinterpret_cast<const char*>(&n), 8) + text;
+}
+
+std::vector<uint8_t> SafeTensorsWriter::serialize() const {
+  const std::string h = header();
+  std::vector<uint8_t> out(h.begin(), h.end());
+  for (const auto& it : items_) out.insert(out.end(), it.data.begin(), it.data.end());
   return out;
 }
 
 void SafeTensorsWriter::write(const std::string& path) const {
-  const std::vector<uint8_t> bytes = serialize();
+  // Streamed (no second copy of the data in memory) into a temporary file renamed into place, so a
+  // reader never sees a partial file under the final name.
   const std::string tmp = path + ".partial";
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     HOI_CHECK(out, path, ": cannot open for writing");
-    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    const std::string h = header();
+    out.write(h.data(), static_cast<std::streamsize>(h.size()));
+    for (const auto& it : items_)
+      out.write(reinterpret_cast<const char*>(it.data.data()), static_cast<std::streamsize>(it.data.size()));
     out.flush();
-    HOI_CHECK(out, path, ": write failed");
+    if (!out) {
+      out.close();
+      std::filesystem::remove(tmp);
+      HOI_FAIL(path, ": write failed");
+    }
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);

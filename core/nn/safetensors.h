@@ -72,6 +72,8 @@ class SafeTensorsWriter {
   void add_raw(const std::string& name, DType dtype, std::vector<int64_t> shape, const void* data, size_t bytes);
   std::vector<uint8_t> serialize() const;
   void write(const std::string& path) const;
+  // The 8-byte length followed by the JSON header of what has been added so far.
+  std::string header() const;
 
   template <class T>
   static constexpr DType default_dtype();

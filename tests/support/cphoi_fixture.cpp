@@ -43,10 +43,10 @@ CphoiFixture<T>::CphoiFixture(int64_t b, uint64_t seed, nn::CphoiConfig config)
   nn::init_default(params, seed);
   nn::Rng rng(seed + 1);
   // Off the default init: biases and norm parameters that start at 0 or 1 would hide gradient errors.
-  for (int64_t i = 0; i < params.size(); ++i) params.data()[i] += T(0.05 * rng.normal());
-  for (size_t i = 0; i < params.layout().entries().size(); ++i)
-    if (params.layout().entries()[i].name.find("running_var") != std::string::npos)
-      for (auto& v : params.at(i)) v = T(0.5 + rng.uniform());
+  for (size_t i = 0; i < params.layout().entries().size(); ++i) {
+    const bool var = params.layout().entries()[i].name.find("running_var") != std::string::npos;
+    for (auto& v : params.at(i)) v = var ? T(0.5 + rng.uniform()) : v + T(0.05 * rng.normal());
+  }
   net = std::make_unique<nn::Cphoi<T>>(cfg, params, &grads);
   const int64_t n = cfg.n_points;
   points.resize(b * n * 3);

@@ -6,6 +6,7 @@ Tensor read_tensor(const nn::SafeTensorsFile& f, const std::string& name) {
   const auto& r = f.get(name);
   Tensor t;
   t.data = f.values<float>(name);
+  HOI_CHECK(r.shape.size() <= nn::Shape::kMaxRank, name, ": rank ", r.shape.size(), " is over ", nn::Shape::kMaxRank);
   for (int64_t d : r.shape) t.shape.dims[t.shape.rank++] = d;
   return t;
 }
