@@ -58,19 +58,26 @@ Args parse(int argc, char** argv) {
     if (i + 1 >= argc) usage("missing value for " + k);
     const std::string v = argv[++i];
     try {
-      if (k == "--config") a.config = v;
-      else if (k == "--out") a.out = v;
-      else if (k == "--reps") a.reps = std::stoi(v);
-      else if (k == "--threads") a.threads = std::stoi(v);
-      else if (k == "--text-len") a.text_len = std::stoll(v);
-      else usage("unknown option " + k);
+      if (k == "--config")
+        a.config = v;
+      else if (k == "--out")
+        a.out = v;
+      else if (k == "--reps")
+        a.reps = std::stoi(v);
+      else if (k == "--threads")
+        a.threads = std::stoi(v);
+      else if (k == "--text-len")
+        a.text_len = std::stoll(v);
+      else
+        usage("unknown option " + k);
     } catch (const std::logic_error&) {
       usage("bad value '" + v + "' for " + k);
     }
   }
   if (a.out.empty()) usage("--out is required");
   if (a.config != "paper" && a.config != "small") usage("--config must be paper or small");
-  if (a.reps < 1 || a.threads < 1 || a.text_len < 1) usage("--reps, --threads and --text-len must be positive");
+  if (a.reps < 1 || a.threads < 1 || a.text_len < 1)
+    usage("--reps, --threads and --text-len must be positive");
   return a;
 }
 
@@ -93,14 +100,16 @@ struct Flops {
   double fwd = 0, bwd = 0;
 };
 Flops count_flops(const nn::CphoiConfig& c, double R, double L) {
-  const double T = static_cast<double>(c.frames()), P = static_cast<double>(c.pred_len), d = static_cast<double>(c.latent_dim);
+  const double T = static_cast<double>(c.frames()), P = static_cast<double>(c.pred_len),
+               d = static_cast<double>(c.latent_dim);
   const double ff = static_cast<double>(c.ff), F = static_cast<double>(c.n_feats);
   const double nm = 2 + static_cast<double>(c.n_points) + L, M = R * T;
   const double attn_self = 2 * R * T * T * d, attn_cross = 2 * R * T * nm * d;
   Flops f;
-  const double layer_fwd = 2 * M * d * 3 * d + 2 * attn_self + 3 * 2 * M * d * d + 2 * attn_cross + 2 * R * d * 2 * d +
-                           2 * 2 * M * d * ff;
-  const double layer_bwd = 2 * M * d * 3 * d + 4 * attn_self + 3 * 2 * M * d * d + 2 * attn_cross + 2 * 2 * M * d * ff;
+  const double layer_fwd = 2 * M * d * 3 * d + 2 * attn_self + 3 * 2 * M * d * d + 2 * attn_cross +
+                           2 * R * d * 2 * d + 2 * 2 * M * d * ff;
+  const double layer_bwd =
+      2 * M * d * 3 * d + 4 * attn_self + 3 * 2 * M * d * d + 2 * attn_cross + 2 * 2 * M * d * ff;
   f.fwd = c.layers * layer_fwd + 2 * M * F * d + 2 * R * P * d * F;
   f.bwd = c.layers * layer_bwd + 2 * R * P * F * d + 2 * R * P * d * F;
   return f;
@@ -129,16 +138,20 @@ nlohmann::json gemm_rates(const nn::CphoiConfig& c, int reps) {
     int64_t m, k, n;
     nn::Op opb;
   };
-  const Case cases[] = {{"self-attn qkv x W^T", M, d, 3 * d, nn::Op::T},   {"out/q proj x W^T", M, d, d, nn::Op::T},
-                        {"ff1 x W^T", M, d, c.ff, nn::Op::T},              {"ff2 x W^T", M, c.ff, d, nn::Op::T},
-                        {"input x W^T", M, c.n_feats, d, nn::Op::T},       {"dX qkv dY W", M, 3 * d, d, nn::Op::N},
+  const Case cases[] = {{"self-attn qkv x W^T", M, d, 3 * d, nn::Op::T},
+                        {"out/q proj x W^T", M, d, d, nn::Op::T},
+                        {"ff1 x W^T", M, d, c.ff, nn::Op::T},
+                        {"ff2 x W^T", M, c.ff, d, nn::Op::T},
+                        {"input x W^T", M, c.n_feats, d, nn::Op::T},
+                        {"dX qkv dY W", M, 3 * d, d, nn::Op::N},
                         {"dX ff1 dY W", M, c.ff, d, nn::Op::N}};
   nlohmann::json out = nlohmann::json::array();
   for (const auto& cs : cases) {
     std::vector<float> a(cs.m * cs.k, 0.5f), b(cs.k * cs.n, 0.25f), y(cs.m * cs.n);
     const nn::MatRef<const float> am{a.data(), cs.m, cs.k, cs.k};
-    const nn::MatRef<const float> bm = cs.opb == nn::Op::T ? nn::MatRef<const float>{b.data(), cs.n, cs.k, cs.k}
-                                                           : nn::MatRef<const float>{b.data(), cs.k, cs.n, cs.n};
+    const nn::MatRef<const float> bm = cs.opb == nn::Op::T
+                                           ? nn::MatRef<const float>{b.data(), cs.n, cs.k, cs.k}
+                                           : nn::MatRef<const float>{b.data(), cs.k, cs.n, cs.n};
     const Stats s = time_ms(reps * 10, [&] {
       nn::gemm<float>(nn::Op::N, cs.opb, 1.f, am, bm, 0.f, {y.data(), cs.m, cs.n, cs.n});
     });
@@ -153,7 +166,8 @@ int run(const Args& a) {
   omp_set_num_threads(a.threads);
   Eigen::setNbThreads(a.threads);
   const nn::CphoiConfig cfg = make_config(a.config);
-  const int64_t B = 1, N = cfg.n_points, L = a.text_len, P = cfg.pred_len, C = cfg.context_len, F = cfg.n_feats;
+  const int64_t B = 1, N = cfg.n_points, L = a.text_len, P = cfg.pred_len, C = cfg.context_len,
+                F = cfg.n_feats;
 
   nn::ParamStore<float> params(nn::cphoi_layout(cfg));
   nn::init_default(params, 1);
@@ -171,8 +185,22 @@ int run(const Args& a) {
     }
   }
   const double yaw = 0.7;
-  const float R[16] = {float(std::cos(yaw)), float(-std::sin(yaw)), 0, 0.1f, float(std::sin(yaw)), float(std::cos(yaw)),
-                       0, -0.2f, 0, 0, 1, 0.9f, 0, 0, 0, 1};
+  const float R[16] = {float(std::cos(yaw)),
+                       float(-std::sin(yaw)),
+                       0,
+                       0.1f,
+                       float(std::sin(yaw)),
+                       float(std::cos(yaw)),
+                       0,
+                       -0.2f,
+                       0,
+                       0,
+                       1,
+                       0.9f,
+                       0,
+                       0,
+                       0,
+                       1};
   std::memcpy(tfm.data(), R, sizeof R);
   for (auto& v : text) v = static_cast<float>(rng.normal());
   std::vector<float> x_t(B * P * F), prefix(B * C * F), cot(B * P * F);
@@ -183,8 +211,8 @@ int run(const Args& a) {
 
   CView<float> pos(pts.data(), Shape{B, N, 3});
   const nn::PointNetGraph graph = nn::build_pointnet_graph<float>(pos, cfg.pointnet, 11);
-  nn::CphoiCondition<float> cond{CView<float>(tfm.data(), Shape{B, 4, 4}), pos,
-                                 CView<float>(nrm.data(), Shape{B, N, 3}), &graph, {}};
+  nn::CphoiCondition<float> cond{
+      CView<float>(tfm.data(), Shape{B, 4, 4}), pos, CView<float>(nrm.data(), Shape{B, N, 3}), &graph, {}};
   cond.text.tokens = View<float>(text.data(), Shape{B, L, cfg.text_dim});
   cond.text.pad.assign(B * L, 0);
   cond.text.batch = B;
@@ -199,7 +227,8 @@ int run(const Args& a) {
 
   std::vector<float> x0(B * P * F), d_xt(B * P * F);
   View<float> x0v(x0.data(), Shape{B, P, F}), dxv(d_xt.data(), Shape{B, P, F});
-  CView<float> xtv(x_t.data(), Shape{B, P, F}), pv(prefix.data(), Shape{B, C, F}), cv(cot.data(), Shape{B, P, F});
+  CView<float> xtv(x_t.data(), Shape{B, P, F}), pv(prefix.data(), Shape{B, C, F}),
+      cv(cot.data(), Shape{B, P, F});
   auto fwd_bwd = [&] {
     nn::ArenaScope scope(arena);
     nn::CphoiTape<float> tape;
@@ -226,7 +255,8 @@ int run(const Args& a) {
   w.add<float>("input.text", cond.text.tokens);
   std::vector<float> obj_emb(B * N * cfg.pointnet.out_dim);
   for (int64_t i = 0; i < B * N; ++i)
-    std::memcpy(obj_emb.data() + i * cfg.pointnet.out_dim, mem.point_features.data + i * mem.point_features.cols(),
+    std::memcpy(obj_emb.data() + i * cfg.pointnet.out_dim,
+                mem.point_features.data + i * mem.point_features.cols(),
                 sizeof(float) * cfg.pointnet.out_dim);
   w.add<float>("input.obj_emb", CView<float>(obj_emb.data(), Shape{B, N, cfg.pointnet.out_dim}));
   w.add<float>("cotangent.x0", cv);
@@ -235,25 +265,24 @@ int run(const Args& a) {
   w.write(a.out);
 
   const Flops fl = count_flops(cfg, 2.0 * B, static_cast<double>(L));
-  const nlohmann::json j = {
-      {"side", "ours"},
-      {"config", a.config},
-      {"threads", a.threads},
-      {"simd", Eigen::SimdInstructionSetsInUse()},
-      {"memory_tokens", 1 + mem.len},
-      {"fma_peak_gflops", measure_fma_peak_gflops(a.threads)},
-      {"encode_condition_ms", encode_ms},
-      {"forward_ms", fw.median},
-      {"forward_min_ms", fw.min},
-      {"forward_backward_ms", fb.median},
-      {"forward_backward_min_ms", fb.min},
-      {"gflop_forward", fl.fwd / 1e9},
-      {"gflop_backward", fl.bwd / 1e9},
-      {"gflops_forward_backward", (fl.fwd + fl.bwd) / (fb.median * 1e6)},
-      {"gemm", gemm_rates(cfg, a.reps)},
-      {"peak_rss_mb", static_cast<double>(ru.ru_maxrss) / 1024.0},
-      {"call_arena_high_water_mb", static_cast<double>(arena.high_water()) / (1 << 20)},
-      {"file", a.out}};
+  const nlohmann::json j = {{"side", "ours"},
+                            {"config", a.config},
+                            {"threads", a.threads},
+                            {"simd", Eigen::SimdInstructionSetsInUse()},
+                            {"memory_tokens", 1 + mem.len},
+                            {"fma_peak_gflops", measure_fma_peak_gflops(a.threads)},
+                            {"encode_condition_ms", encode_ms},
+                            {"forward_ms", fw.median},
+                            {"forward_min_ms", fw.min},
+                            {"forward_backward_ms", fb.median},
+                            {"forward_backward_min_ms", fb.min},
+                            {"gflop_forward", fl.fwd / 1e9},
+                            {"gflop_backward", fl.bwd / 1e9},
+                            {"gflops_forward_backward", (fl.fwd + fl.bwd) / (fb.median * 1e6)},
+                            {"gemm", gemm_rates(cfg, a.reps)},
+                            {"peak_rss_mb", static_cast<double>(ru.ru_maxrss) / 1024.0},
+                            {"call_arena_high_water_mb", static_cast<double>(arena.high_water()) / (1 << 20)},
+                            {"file", a.out}};
   std::printf("%s\n", j.dump().c_str());
   return 0;
 }

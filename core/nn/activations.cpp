@@ -72,7 +72,8 @@ void silu_backward(View<T> dx, CView<T> dy, CView<T> x) {
 template <class T>
 void relu_forward(View<T> y, CView<T> x) {
   check_same<T>(y.shape, x.shape, "relu");
-  for_chunks(x.numel(), [&](int64_t o, int64_t n) { Arr<T>(y.data + o, n) = CArr<T>(x.data + o, n).max(T(0)); });
+  for_chunks(x.numel(),
+             [&](int64_t o, int64_t n) { Arr<T>(y.data + o, n) = CArr<T>(x.data + o, n).max(T(0)); });
 }
 
 template <class T>
@@ -83,12 +84,12 @@ void relu_backward(View<T> dx, CView<T> dy, CView<T> x) {
   });
 }
 
-#define HOI_INSTANTIATE(T)                                        \
-  template void gelu_forward<T>(View<T>, CView<T>);               \
-  template void gelu_backward<T>(View<T>, CView<T>, CView<T>);    \
-  template void silu_forward<T>(View<T>, CView<T>);               \
-  template void silu_backward<T>(View<T>, CView<T>, CView<T>);    \
-  template void relu_forward<T>(View<T>, CView<T>);               \
+#define HOI_INSTANTIATE(T)                                     \
+  template void gelu_forward<T>(View<T>, CView<T>);            \
+  template void gelu_backward<T>(View<T>, CView<T>, CView<T>); \
+  template void silu_forward<T>(View<T>, CView<T>);            \
+  template void silu_backward<T>(View<T>, CView<T>, CView<T>); \
+  template void relu_forward<T>(View<T>, CView<T>);            \
   template void relu_backward<T>(View<T>, CView<T>, CView<T>);
 HOI_INSTANTIATE(float)
 HOI_INSTANTIATE(double)

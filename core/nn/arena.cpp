@@ -6,8 +6,12 @@ namespace hoidini::nn {
 
 namespace {
 constexpr size_t kAlign = 64;
-size_t round_up(size_t n) { return (n + kAlign - 1) / kAlign * kAlign; }
-void free_block(std::byte* p) { ::operator delete[](p, std::align_val_t(kAlign)); }
+size_t round_up(size_t n) {
+  return (n + kAlign - 1) / kAlign * kAlign;
+}
+void free_block(std::byte* p) {
+  ::operator delete[](p, std::align_val_t(kAlign));
+}
 }  // namespace
 
 void* Arena::alloc_bytes(size_t bytes) {

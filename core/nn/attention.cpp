@@ -24,8 +24,8 @@ MhaW<T> bind_mha(const Binder<T>& b, int64_t dim, int64_t heads) {
 }
 
 template <class T>
-AttentionTape<T> AttentionTape<T>::alloc(Arena& a, int64_t B, int64_t tq, int64_t nk, int64_t d, int64_t heads,
-                                         bool self, bool dropout) {
+AttentionTape<T> AttentionTape<T>::alloc(Arena& a, int64_t B, int64_t tq, int64_t nk, int64_t d,
+                                         int64_t heads, bool self, bool dropout) {
   AttentionTape t;
   t.q_or_qkv = a.alloc<T>({B * tq, self ? 3 * d : d});
   t.probs = a.alloc<T>({B, heads, tq, nk});
@@ -49,8 +49,8 @@ int64_t total_len(std::span<const KVSegment<T>> segs) {
 // Scaled dot-product attention for every (batch, head): probs = softmax(q k^T / sqrt(dh)) with
 // padded keys masked out, ctx = dropout(probs) v.
 template <class T>
-void core_forward(T* ctx, const T* q, int64_t ld_q, std::span<const KVSegment<T>> segs, const AttentionDims& dims,
-                  int64_t d, const RunMode& mode, AttentionTape<T>& tape) {
+void core_forward(T* ctx, const T* q, int64_t ld_q, std::span<const KVSegment<T>> segs,
+                  const AttentionDims& dims, int64_t d, const RunMode& mode, AttentionTape<T>& tape) {
   const int64_t B = dims.batch, tq = dims.tq, H = dims.heads, dh = d / H, nk = total_len(segs);
   HOI_CHECK(nk > 0, "attention: no keys to attend to");
   check_shape(tape.probs.shape, Shape{B, H, tq, nk}, "attention weights");
@@ -154,7 +154,8 @@ void core_backward(T* dq, int64_t ld_dq, std::span<const KVSegmentGrad<T>> dsegs
       const MatRef<const T> ds{dp + col, tq, s.len, nk};
       gemm<T>(Op::N, Op::N, scale, ds, km, col == 0 ? T(0) : T(1), dqm);
       if (!dsegs.empty() && dsegs[si].dk)
-        gemm<T>(Op::T, Op::N, scale, ds, qm, T(0), {dsegs[si].dk + b * s.batch_stride + h * dh, s.len, dh, s.ld});
+        gemm<T>(Op::T, Op::N, scale, ds, qm, T(0),
+                {dsegs[si].dk + b * s.batch_stride + h * dh, s.len, dh, s.ld});
       col += s.len;
     }
   }
@@ -163,8 +164,8 @@ void core_backward(T* dq, int64_t ld_dq, std::span<const KVSegmentGrad<T>> dsegs
 }  // namespace
 
 template <class T>
-void self_attention_forward(View<T> y, CView<T> x, const uint8_t* key_pad, const MhaW<T>& w, const AttentionDims& dims,
-                            const RunMode& mode, AttentionTape<T>& tape) {
+void self_attention_forward(View<T> y, CView<T> x, const uint8_t* key_pad, const MhaW<T>& w,
+                            const AttentionDims& dims, const RunMode& mode, AttentionTape<T>& tape) {
   const int64_t d = w.dim();
   HOI_CHECK(x.rows() == dims.batch * dims.tq && x.cols() == d, "self-attention: input ", x.shape.str(),
             " does not fit batch ", dims.batch, " x ", dims.tq, " x ", d);
@@ -187,8 +188,8 @@ void self_attention_backward(View<T> dx, const MhaW<T>* dw, CView<T> dy, CView<T
   const T* qkv = tape.q_or_qkv.data;
   const KVSegment<T> seg{qkv + d, qkv + 2 * d, dims.tq, 3 * d, dims.tq * 3 * d, key_pad};
   const KVSegmentGrad<T> dseg{dqkv.data + d, dqkv.data + 2 * d};
-  core_backward<T>(dqkv.data, 3 * d, std::span(&dseg, 1), dctx.data, qkv, 3 * d, std::span(&seg, 1), dims, d, tape,
-                   scratch);
+  core_backward<T>(dqkv.data, 3 * d, std::span(&dseg, 1), dctx.data, qkv, 3 * d, std::span(&seg, 1), dims, d,
+                   tape, scratch);
   const LinearW<T> gqkv = dw ? dw->qkv() : LinearW<T>{};
   linear_backward<T>(dx, dw ? &gqkv : nullptr, dqkv, x, w.qkv(), accumulate_dx);
 }
@@ -205,8 +206,8 @@ void cross_attention_forward(View<T> y, CView<T> x, std::span<const KVSegment<T>
 }
 
 template <class T>
-void cross_attention_backward(View<T> dx, const MhaW<T>* dw, std::span<const KVSegmentGrad<T>> dmem, CView<T> dy,
-                              CView<T> x, std::span<const KVSegment<T>> mem, const MhaW<T>& w,
+void cross_attention_backward(View<T> dx, const MhaW<T>* dw, std::span<const KVSegmentGrad<T>> dmem,
+                              CView<T> dy, CView<T> x, std::span<const KVSegment<T>> mem, const MhaW<T>& w,
                               const AttentionDims& dims, const AttentionTape<T>& tape, Arena& scratch,
                               bool accumulate_dx) {
   const int64_t d = w.dim(), m = x.rows();
@@ -232,20 +233,21 @@ void project_kv_backward(View<T> dm, const MhaW<T>* dw, CView<T> dkv, CView<T> m
   linear_backward<T>(dm, dw ? &gkv : nullptr, dkv, m, w.kv(), accumulate_dm);
 }
 
-#define HOI_INSTANTIATE(T)                                                                                         \
-  template MhaW<T> bind_mha<T>(const Binder<T>&, int64_t, int64_t);                                                \
-  template struct AttentionTape<T>;                                                                                \
-  template void self_attention_forward<T>(View<T>, CView<T>, const uint8_t*, const MhaW<T>&, const AttentionDims&, \
-                                          const RunMode&, AttentionTape<T>&);                                      \
-  template void self_attention_backward<T>(View<T>, const MhaW<T>*, CView<T>, CView<T>, const uint8_t*,            \
-                                           const MhaW<T>&, const AttentionDims&, const AttentionTape<T>&, Arena&, \
-                                           bool);                                                                  \
-  template void cross_attention_forward<T>(View<T>, CView<T>, std::span<const KVSegment<T>>, const MhaW<T>&,       \
-                                           const AttentionDims&, const RunMode&, AttentionTape<T>&);               \
-  template void cross_attention_backward<T>(View<T>, const MhaW<T>*, std::span<const KVSegmentGrad<T>>, CView<T>,  \
-                                            CView<T>, std::span<const KVSegment<T>>, const MhaW<T>&,               \
-                                            const AttentionDims&, const AttentionTape<T>&, Arena&, bool);          \
-  template void project_kv_forward<T>(View<T>, CView<T>, const MhaW<T>&);                                          \
+#define HOI_INSTANTIATE(T)                                                                                   \
+  template MhaW<T> bind_mha<T>(const Binder<T>&, int64_t, int64_t);                                          \
+  template struct AttentionTape<T>;                                                                          \
+  template void self_attention_forward<T>(View<T>, CView<T>, const uint8_t*, const MhaW<T>&,                 \
+                                          const AttentionDims&, const RunMode&, AttentionTape<T>&);          \
+  template void self_attention_backward<T>(View<T>, const MhaW<T>*, CView<T>, CView<T>, const uint8_t*,      \
+                                           const MhaW<T>&, const AttentionDims&, const AttentionTape<T>&,    \
+                                           Arena&, bool);                                                    \
+  template void cross_attention_forward<T>(View<T>, CView<T>, std::span<const KVSegment<T>>, const MhaW<T>&, \
+                                           const AttentionDims&, const RunMode&, AttentionTape<T>&);         \
+  template void cross_attention_backward<T>(View<T>, const MhaW<T>*, std::span<const KVSegmentGrad<T>>,      \
+                                            CView<T>, CView<T>, std::span<const KVSegment<T>>,               \
+                                            const MhaW<T>&, const AttentionDims&, const AttentionTape<T>&,   \
+                                            Arena&, bool);                                                   \
+  template void project_kv_forward<T>(View<T>, CView<T>, const MhaW<T>&);                                    \
   template void project_kv_backward<T>(View<T>, const MhaW<T>*, CView<T>, CView<T>, const MhaW<T>&, bool);
 HOI_INSTANTIATE(float)
 HOI_INSTANTIATE(double)

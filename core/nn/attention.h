@@ -63,7 +63,7 @@ struct AttentionTape {
   View<T> probs;
   View<uint8_t> keep;
   View<T> probs_drop;
-  View<T> ctx;  // [B*Tq, d], heads concatenated, before out_proj
+  View<T> ctx;                   // [B*Tq, d], heads concatenated, before out_proj
   bool dropout_applied = false;  // set by the forward pass
   static AttentionTape alloc(Arena& a, int64_t B, int64_t tq, int64_t nk, int64_t d, int64_t heads, bool self,
                              bool dropout);
@@ -76,13 +76,13 @@ struct AttentionDims {
 
 // Self-attention over x [B*T, d]; key_pad [B, T] may be null.
 template <class T>
-void self_attention_forward(View<T> y, CView<T> x, const uint8_t* key_pad, const MhaW<T>& w, const AttentionDims& dims,
-                            const RunMode& mode, AttentionTape<T>& tape);
+void self_attention_forward(View<T> y, CView<T> x, const uint8_t* key_pad, const MhaW<T>& w,
+                            const AttentionDims& dims, const RunMode& mode, AttentionTape<T>& tape);
 // dx is written, or added to when accumulate_dx (the residual path already holds its gradient).
 template <class T>
 void self_attention_backward(View<T> dx, const MhaW<T>* dw, CView<T> dy, CView<T> x, const uint8_t* key_pad,
-                             const MhaW<T>& w, const AttentionDims& dims, const AttentionTape<T>& tape, Arena& scratch,
-                             bool accumulate_dx = false);
+                             const MhaW<T>& w, const AttentionDims& dims, const AttentionTape<T>& tape,
+                             Arena& scratch, bool accumulate_dx = false);
 
 // Cross-attention of x [B*T, d] over memory segments whose K/V are already projected.
 template <class T>
@@ -90,8 +90,8 @@ void cross_attention_forward(View<T> y, CView<T> x, std::span<const KVSegment<T>
                              const AttentionDims& dims, const RunMode& mode, AttentionTape<T>& tape);
 // dmem may be empty (memory constant: only dx) or hold one entry per segment (null entries skip).
 template <class T>
-void cross_attention_backward(View<T> dx, const MhaW<T>* dw, std::span<const KVSegmentGrad<T>> dmem, CView<T> dy,
-                              CView<T> x, std::span<const KVSegment<T>> mem, const MhaW<T>& w,
+void cross_attention_backward(View<T> dx, const MhaW<T>* dw, std::span<const KVSegmentGrad<T>> dmem,
+                              CView<T> dy, CView<T> x, std::span<const KVSegment<T>> mem, const MhaW<T>& w,
                               const AttentionDims& dims, const AttentionTape<T>& tape, Arena& scratch,
                               bool accumulate_dx = false);
 

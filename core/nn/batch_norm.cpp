@@ -19,8 +19,9 @@ template <class T>
 void batch_norm_forward(View<T> y, View<T> saved_mean, View<T> saved_rstd, CView<T> x, const BatchNormW<T>& p,
                         bool training) {
   const int64_t m = x.rows(), c = x.cols();
-  HOI_CHECK(p.weight.numel() == c && saved_mean.numel() == c && saved_rstd.numel() == c && y.numel() == x.numel(),
-            "batch_norm: input ", x.shape.str(), " vs weight ", p.weight.shape.str());
+  HOI_CHECK(
+      p.weight.numel() == c && saved_mean.numel() == c && saved_rstd.numel() == c && y.numel() == x.numel(),
+      "batch_norm: input ", x.shape.str(), " vs weight ", p.weight.shape.str());
   T* mu = saved_mean.data;
   T* rs = saved_rstd.data;
   if (training) {
@@ -90,11 +91,11 @@ void batch_norm_backward(View<T> dx, const BatchNormW<T>* dp, CView<T> dy, CView
     }
 }
 
-#define HOI_INSTANTIATE(T)                                                                                  \
-  template BatchNormW<T> bind_batch_norm<T>(const Binder<T>&, int64_t);                                     \
-  template void batch_norm_forward<T>(View<T>, View<T>, View<T>, CView<T>, const BatchNormW<T>&, bool);     \
-  template void batch_norm_backward<T>(View<T>, const BatchNormW<T>*, CView<T>, CView<T>, CView<T>, CView<T>, \
-                                       const BatchNormW<T>&, bool);
+#define HOI_INSTANTIATE(T)                                                                              \
+  template BatchNormW<T> bind_batch_norm<T>(const Binder<T>&, int64_t);                                 \
+  template void batch_norm_forward<T>(View<T>, View<T>, View<T>, CView<T>, const BatchNormW<T>&, bool); \
+  template void batch_norm_backward<T>(View<T>, const BatchNormW<T>*, CView<T>, CView<T>, CView<T>,     \
+                                       CView<T>, const BatchNormW<T>&, bool);
 HOI_INSTANTIATE(float)
 HOI_INSTANTIATE(double)
 #undef HOI_INSTANTIATE

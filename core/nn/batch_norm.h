@@ -10,7 +10,7 @@ namespace hoidini::nn {
 
 template <class T>
 struct BatchNormW {
-  View<T> weight, bias;                // [C], trainable
+  View<T> weight, bias;               // [C], trainable
   View<T> running_mean, running_var;  // [C], buffers
   T eps = T(1e-5);
   T momentum = T(0.1);

@@ -26,11 +26,12 @@ std::string concat(const Args&... args) {
 }  // namespace hoidini
 
 // HOI_CHECK(cond, "message parts", value, ...): throws hoidini::Error("message parts value ...").
-#define HOI_CHECK(cond, ...)                                                                    \
-  do {                                                                                          \
-    if (!(cond)) [[unlikely]]                                                                   \
+#define HOI_CHECK(cond, ...)                                                                              \
+  do {                                                                                                    \
+    if (!(cond)) [[unlikely]]                                                                             \
       ::hoidini::detail::check_failed(#cond, __FILE__, __LINE__, ::hoidini::detail::concat(__VA_ARGS__)); \
   } while (0)
 
 // Throws unconditionally; for errors found by logic rather than a single condition.
-#define HOI_FAIL(...) ::hoidini::detail::check_failed(nullptr, __FILE__, __LINE__, ::hoidini::detail::concat(__VA_ARGS__))
+#define HOI_FAIL(...) \
+  ::hoidini::detail::check_failed(nullptr, __FILE__, __LINE__, ::hoidini::detail::concat(__VA_ARGS__))

@@ -24,7 +24,8 @@ void add_into(T* dst, const T* src, int64_t n) {
 
 // The key/value segments one layer attends to: [time token, constant memory].
 template <class T>
-std::array<KVSegment<T>, 2> layer_segments(const T* time_kv, const CphoiMemory<T>& mem, int64_t layer, int64_t d) {
+std::array<KVSegment<T>, 2> layer_segments(const T* time_kv, const CphoiMemory<T>& mem, int64_t layer,
+                                           int64_t d) {
   const T* kv = mem.kv[layer].data;
   return {KVSegment<T>{time_kv, time_kv + d, 1, 2 * d, 2 * d, nullptr},
           KVSegment<T>{kv, kv + d, mem.len, 2 * d, mem.len * 2 * d, mem.pad.data()}};
@@ -74,7 +75,8 @@ CphoiW<T> bind_cphoi(const Binder<T>& b, const CphoiConfig& cfg) {
   w.points_type = b.param("points_type_embedding", {d});
   w.text_type = b.param("text_type_embedding", {d});
   w.object_encoder = bind_pointnet(b.scope("object_encoder"), cfg.pointnet);
-  if (cfg.text_encoder == "compact") w.text_encoder = bind_compact_text(b.scope("text_encoder"), cfg.compact_text);
+  if (cfg.text_encoder == "compact")
+    w.text_encoder = bind_compact_text(b.scope("text_encoder"), cfg.compact_text);
   return w;
 }
 
@@ -91,7 +93,8 @@ Cphoi<T>::Cphoi(const CphoiConfig& cfg, ParamStore<T>& params, GradStore<T>* gra
       w_(bind_cphoi(Binder<T>(&params), cfg)),
       pe_(sinusoidal_table<T>(cfg.pe_max_len, cfg.latent_dim)) {
   if (grads) {
-    HOI_CHECK(grads->layout() == params.layout(), "CPHOI: gradient store layout differs from the parameters'");
+    HOI_CHECK(grads->layout() == params.layout(),
+              "CPHOI: gradient store layout differs from the parameters'");
     g_ = std::make_unique<CphoiW<T>>(bind_cphoi(Binder<T>(grads), cfg));
   }
   if (cfg.text_encoder == "compact")
@@ -109,15 +112,16 @@ void Cphoi<T>::encode_condition(CphoiMemory<T>& mem, const CphoiCondition<T>& co
   check_shape(cond.normals.shape, Shape{B, n, 3}, "CPHOI condition normals");
   check_shape(cond.root_tfm.shape, Shape{B, 4, 4}, "CPHOI condition root transform");
   check_shape(cond.text.tokens.shape, Shape{B, L, dt}, "CPHOI condition text features");
-  HOI_CHECK(cond.graph && cond.graph->batch == B && cond.graph->n0 == n, "CPHOI condition: point graph missing or for other clouds");
+  HOI_CHECK(cond.graph && cond.graph->batch == B && cond.graph->n0 == n,
+            "CPHOI condition: point graph missing or for other clouds");
   HOI_CHECK(static_cast<int64_t>(rows.text_null.size()) == R && R > 0, "CPHOI memory rows: inconsistent");
   for (int64_t s : rows.source) HOI_CHECK(s >= 0 && s < B, "CPHOI memory rows: sample ", s, " out of ", B);
 
   // Object point tokens: PointNet++ features ++ NeRF(xyz) -> embed_obj -> + type.
   View<T> pn_out = arena.alloc<T>({B, n, pn_dim});
   std::shared_ptr<PointNetTape<T>> pn_tape = record ? std::make_shared<PointNetTape<T>>() : nullptr;
-  pointnet_forward<T>(pn_out, cond.points, cond.normals, *cond.graph, w_.object_encoder, cfg_.pointnet, mode, arena,
-                      pn_tape.get());
+  pointnet_forward<T>(pn_out, cond.points, cond.normals, *cond.graph, w_.object_encoder, cfg_.pointnet, mode,
+                      arena, pn_tape.get());
   View<T> feat = arena.alloc<T>({B * n, feat_dim});
   View<T> nerf = arena.alloc<T>({B * n, nerf_dim(cfg_.nerf_freqs)});
   nerf_forward<T>(nerf, cond.points.reshape({B * n, 3}), cfg_.nerf_freqs);
@@ -243,8 +247,17 @@ void Cphoi<T>::forward(View<T> x0, CView<T> x_t, CView<T> prefix, const int64_t*
   linear_forward<T>(x0.reshape({R * P, F}), final_pred, w_.pose_final);
 
   if (tape) {
-    *tape = CphoiTape<T>{R, x_in, tok, keep0, drop0, std::vector<int64_t>(t, t + R), tt, time_tok,
-                         std::move(time_kv), std::move(layer_tapes), final_pred};
+    *tape = CphoiTape<T>{R,
+                         x_in,
+                         tok,
+                         keep0,
+                         drop0,
+                         std::vector<int64_t>(t, t + R),
+                         tt,
+                         time_tok,
+                         std::move(time_kv),
+                         std::move(layer_tapes),
+                         final_pred};
   } else {
     arena.reset(mark);
   }
@@ -279,9 +292,10 @@ void Cphoi<T>::backward(View<T> d_xt, CView<T> d_x0, const CphoiMemory<T>& mem, 
       dsegs[0] = {d_time_kv.data, d_time_kv.data + d};
       dsegs[1] = {d_mem_kv.data, d_mem_kv.data + d};
     }
-    decoder_layer_backward<T>(d_in, g ? &g->layers[l] : nullptr,
-                              param_grads ? std::span<const KVSegmentGrad<T>>(dsegs) : std::span<const KVSegmentGrad<T>>{},
-                              d_out, x_l, segs, w_.layers[l], dims_, R, tape.layers[l], scratch);
+    decoder_layer_backward<T>(
+        d_in, g ? &g->layers[l] : nullptr,
+        param_grads ? std::span<const KVSegmentGrad<T>>(dsegs) : std::span<const KVSegmentGrad<T>>{}, d_out,
+        x_l, segs, w_.layers[l], dims_, R, tape.layers[l], scratch);
     if (param_grads) {
       project_kv_backward<T>(d_time_tok, &g->layers[l].multihead_attn, d_time_kv, tape.time_tok,
                              w_.layers[l].multihead_attn, /*accumulate_dm=*/true);
@@ -294,7 +308,8 @@ void Cphoi<T>::backward(View<T> d_xt, CView<T> d_x0, const CphoiMemory<T>& mem, 
   if (!d_xt.empty()) {
     check_shape(d_xt.shape, Shape{R, P, F}, "CPHOI d_xt");
     View<T> d_tok_pred = scratch.alloc<T>({R * P, d});
-    for (int64_t r = 0; r < R; ++r) copy_rows(d_tok_pred.data + r * P * d, d_out.data + (r * fr + C) * d, P * d);
+    for (int64_t r = 0; r < R; ++r)
+      copy_rows(d_tok_pred.data + r * P * d, d_out.data + (r * fr + C) * d, P * d);
     linear_backward<T>(d_xt.reshape({R * P, F}), nullptr, d_tok_pred, CView<T>(), w_.pose_embedding);
   }
   if (param_grads) {
@@ -315,8 +330,9 @@ void Cphoi<T>::backward_condition(const CphoiMemory<T>& mem, Arena& scratch) con
 
   View<T> d_tokens = scratch.zeros<T>({R * len, d});
   for (size_t l = 0; l < w_.layers.size(); ++l)
-    project_kv_backward<T>(d_tokens, &g.layers[l].multihead_attn, mem.d_kv[l], mem.tokens.reshape({R * len, d}),
-                           w_.layers[l].multihead_attn, /*accumulate_dm=*/true);
+    project_kv_backward<T>(d_tokens, &g.layers[l].multihead_attn, mem.d_kv[l],
+                           mem.tokens.reshape({R * len, d}), w_.layers[l].multihead_attn,
+                           /*accumulate_dm=*/true);
 
   // Gather the token gradients per condition sample.
   View<T> d_tfm = scratch.zeros<T>({B, d});
@@ -339,8 +355,8 @@ void Cphoi<T>::backward_condition(const CphoiMemory<T>& mem, Arena& scratch) con
   linear_backward<T>(d_feat, &g.embed_obj, d_pts, mem.point_features, w_.embed_obj);
   View<T> d_pn = scratch.alloc<T>({B, n, pn_dim});
   for (int64_t i = 0; i < B * n; ++i) copy_rows(d_pn.data + i * pn_dim, d_feat.data + i * feat_dim, pn_dim);
-  pointnet_backward<T>(View<T>{}, &g.object_encoder, d_pn, *mem.graph, w_.object_encoder,
-                       cfg_.pointnet, *mem.pointnet_tape, scratch);
+  pointnet_backward<T>(View<T>{}, &g.object_encoder, d_pn, *mem.graph, w_.object_encoder, cfg_.pointnet,
+                       *mem.pointnet_tape, scratch);
 
   add_row_vector_backward<T>(g.text_type, d_null);
   add_into(g.embed_text.bias.data, d_null.data, d);

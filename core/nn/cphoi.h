@@ -57,24 +57,24 @@ struct MemoryRows {
   std::vector<int64_t> source;
   std::vector<uint8_t> text_null;
   int64_t size() const { return static_cast<int64_t>(source.size()); }
-  static MemoryRows plain(int64_t batch);                 // row b = sample b
-  static MemoryRows guided(int64_t batch);                // rows [cond 0..B-1, uncond 0..B-1]
+  static MemoryRows plain(int64_t batch);                               // row b = sample b
+  static MemoryRows guided(int64_t batch);                              // rows [cond 0..B-1, uncond 0..B-1]
   static MemoryRows text_dropout(const std::vector<uint8_t>& dropped);  // training
 };
 
 template <class T>
 struct CphoiMemory {
   MemoryRows rows;
-  int64_t len = 0;                 // constant tokens per row: 1 + N + L
-  View<T> tokens;                  // [rows, len, d]
-  std::vector<uint8_t> pad;        // [rows, len]
-  std::vector<View<T>> kv;         // per layer [rows * len, 2d]
+  int64_t len = 0;           // constant tokens per row: 1 + N + L
+  View<T> tokens;            // [rows, len, d]
+  std::vector<uint8_t> pad;  // [rows, len]
+  std::vector<View<T>> kv;   // per layer [rows * len, 2d]
   // Recorded for training (encode_condition with record = true).
   bool recorded = false;
-  std::vector<View<T>> d_kv;       // per layer, accumulated by backward
-  View<T> point_features;          // [B, N, pointnet out + nerf], input of embed_obj
-  View<T> tfm_features;            // [B, 72], input of init_tfm
-  TextEncoding<T> text;            // the condition's text features
+  std::vector<View<T>> d_kv;  // per layer, accumulated by backward
+  View<T> point_features;     // [B, N, pointnet out + nerf], input of embed_obj
+  View<T> tfm_features;       // [B, 72], input of init_tfm
+  TextEncoding<T> text;       // the condition's text features
   const PointNetGraph* graph = nullptr;
   std::shared_ptr<PointNetTape<T>> pointnet_tape;
 };
@@ -83,16 +83,16 @@ struct CphoiMemory {
 template <class T>
 struct CphoiTape {
   int64_t rows = 0;
-  View<T> x_in;               // [rows * frames, F]
-  View<T> tok0;               // [rows * frames, d], input of layer 0
-  View<uint8_t> keep0;        // dropout after the positional encoding
+  View<T> x_in;         // [rows * frames, F]
+  View<T> tok0;         // [rows * frames, d], input of layer 0
+  View<uint8_t> keep0;  // dropout after the positional encoding
   bool dropout0 = false;
-  std::vector<int64_t> t;     // [rows]
+  std::vector<int64_t> t;  // [rows]
   TimestepTape<T> time;
-  View<T> time_tok;           // [rows, d]
+  View<T> time_tok;              // [rows, d]
   std::vector<View<T>> time_kv;  // per layer [rows, 2d]
   std::vector<DecoderLayerTape<T>> layers;
-  View<T> final_pred;         // [rows * pred_len, d], input of the output projection
+  View<T> final_pred;  // [rows * pred_len, d], input of the output projection
 };
 
 template <class T>
@@ -117,8 +117,8 @@ class Cphoi {
 
   // d_x0 -> d_xt (written when not empty). With param_grads the weight gradients are accumulated
   // into the grads store and the memory's d_kv (encode_condition must have recorded).
-  void backward(View<T> d_xt, CView<T> d_x0, const CphoiMemory<T>& mem, const CphoiTape<T>& tape, bool param_grads,
-                Arena& scratch) const;
+  void backward(View<T> d_xt, CView<T> d_x0, const CphoiMemory<T>& mem, const CphoiTape<T>& tape,
+                bool param_grads, Arena& scratch) const;
 
   // After backward(param_grads = true): memory gradients -> type embeddings, projections,
   // PointNet++ and the compact text encoder.

@@ -1,6 +1,9 @@
 #include "nn/cphoi_config.h"
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
+#include <variant>
+#include <vector>
 
 namespace hoidini::nn {
 
@@ -30,38 +33,95 @@ CphoiConfig CphoiConfig::paper() {
 }
 
 namespace {
+
 using nlohmann::json;
+
+// One table of (key, member) per struct serves both directions of the JSON mapping.
+template <class S>
+using Member = std::variant<int64_t S::*, double S::*, std::string S::*, std::vector<int64_t> S::*>;
+template <class S>
+struct Field {
+  const char* key;
+  Member<S> member;
+};
+
+const std::vector<Field<PointNetConfig>> kPointNetFields = {{"out_dim", &PointNetConfig::out_dim},
+                                                            {"sa1", &PointNetConfig::sa1},
+                                                            {"sa2", &PointNetConfig::sa2},
+                                                            {"sa3", &PointNetConfig::sa3},
+                                                            {"fp3", &PointNetConfig::fp3},
+                                                            {"fp2", &PointNetConfig::fp2},
+                                                            {"fp1", &PointNetConfig::fp1},
+                                                            {"sa1_ratio", &PointNetConfig::sa1_ratio},
+                                                            {"sa1_radius", &PointNetConfig::sa1_radius},
+                                                            {"sa2_ratio", &PointNetConfig::sa2_ratio},
+                                                            {"sa2_radius", &PointNetConfig::sa2_radius},
+                                                            {"max_neighbors", &PointNetConfig::max_neighbors},
+                                                            {"fp_k", &PointNetConfig::fp_k}};
+// The vocabulary is not part of the config JSON (model files keep it under its own key).
+const std::vector<Field<CompactTextConfig>> kTextFields = {
+    {"dim", &CompactTextConfig::dim},         {"layers", &CompactTextConfig::layers},
+    {"heads", &CompactTextConfig::heads},     {"ff", &CompactTextConfig::ff},
+    {"max_len", &CompactTextConfig::max_len}, {"dropout", &CompactTextConfig::dropout},
+    {"ln_eps", &CompactTextConfig::ln_eps}};
+const std::vector<Field<CphoiConfig>> kFields = {{"latent_dim", &CphoiConfig::latent_dim},
+                                                 {"layers", &CphoiConfig::layers},
+                                                 {"heads", &CphoiConfig::heads},
+                                                 {"ff", &CphoiConfig::ff},
+                                                 {"n_feats", &CphoiConfig::n_feats},
+                                                 {"context_len", &CphoiConfig::context_len},
+                                                 {"pred_len", &CphoiConfig::pred_len},
+                                                 {"n_points", &CphoiConfig::n_points},
+                                                 {"diffusion_steps", &CphoiConfig::diffusion_steps},
+                                                 {"nerf_freqs", &CphoiConfig::nerf_freqs},
+                                                 {"pe_max_len", &CphoiConfig::pe_max_len},
+                                                 {"dropout", &CphoiConfig::dropout},
+                                                 {"cond_mask_prob", &CphoiConfig::cond_mask_prob},
+                                                 {"text_encoder", &CphoiConfig::text_encoder},
+                                                 {"text_dim", &CphoiConfig::text_dim}};
+
+template <class S>
+json fields_to_json(const S& s, const std::vector<Field<S>>& fields) {
+  json j = json::object();
+  for (const auto& f : fields) std::visit([&](auto m) { j[f.key] = s.*m; }, f.member);
+  return j;
 }
 
+bool has_type(const json& v, const int64_t*) {
+  return v.is_number_integer();
+}
+bool has_type(const json& v, const double*) {
+  return v.is_number();
+}
+bool has_type(const json& v, const std::string*) {
+  return v.is_string();
+}
+bool has_type(const json& v, const std::vector<int64_t>*) {
+  return v.is_array() && std::all_of(v.begin(), v.end(), [](const json& e) { return e.is_number_integer(); });
+}
+
+// Every key is required: a config that silently fell back to defaults would build another network.
+template <class S>
+void fields_from_json(const json& j, S& s, const std::vector<Field<S>>& fields, const std::string& where) {
+  HOI_CHECK(j.is_object(), "model config: '", where, "' is not an object");
+  for (const auto& f : fields) {
+    const auto it = j.find(f.key);
+    HOI_CHECK(it != j.end(), "model config: missing '", where, f.key, "'");
+    std::visit(
+        [&](auto m) {
+          HOI_CHECK(has_type(*it, &(s.*m)), "model config: '", where, f.key, "' has the wrong type");
+          it->get_to(s.*m);
+        },
+        f.member);
+  }
+}
+
+}  // namespace
+
 std::string CphoiConfig::to_json() const {
-  const json pn = {{"out_dim", pointnet.out_dim},     {"sa1", pointnet.sa1},
-                   {"sa2", pointnet.sa2},             {"sa3", pointnet.sa3},
-                   {"fp3", pointnet.fp3},             {"fp2", pointnet.fp2},
-                   {"fp1", pointnet.fp1},             {"sa1_ratio", pointnet.sa1_ratio},
-                   {"sa1_radius", pointnet.sa1_radius}, {"sa2_ratio", pointnet.sa2_ratio},
-                   {"sa2_radius", pointnet.sa2_radius}, {"max_neighbors", pointnet.max_neighbors},
-                   {"fp_k", pointnet.fp_k}};
-  const json text = {{"dim", compact_text.dim},         {"layers", compact_text.layers},
-                     {"heads", compact_text.heads},     {"ff", compact_text.ff},
-                     {"max_len", compact_text.max_len}, {"dropout", compact_text.dropout},
-                     {"ln_eps", compact_text.ln_eps}};
-  const json j = {{"latent_dim", latent_dim},
-                  {"layers", layers},
-                  {"heads", heads},
-                  {"ff", ff},
-                  {"n_feats", n_feats},
-                  {"context_len", context_len},
-                  {"pred_len", pred_len},
-                  {"n_points", n_points},
-                  {"diffusion_steps", diffusion_steps},
-                  {"nerf_freqs", nerf_freqs},
-                  {"pe_max_len", pe_max_len},
-                  {"dropout", dropout},
-                  {"cond_mask_prob", cond_mask_prob},
-                  {"pointnet", pn},
-                  {"text_encoder", text_encoder},
-                  {"compact_text", text},
-                  {"text_dim", text_dim}};
+  json j = fields_to_json(*this, kFields);
+  j["pointnet"] = fields_to_json(pointnet, kPointNetFields);
+  j["compact_text"] = fields_to_json(compact_text, kTextFields);
   return j.dump();
 }
 
@@ -74,59 +134,11 @@ CphoiConfig CphoiConfig::from_json(const std::string& s) {
   }
   HOI_CHECK(j.is_object(), "model config is not a JSON object");
   CphoiConfig c;
-  // Every key is required: a config that silently fell back to defaults would build another network.
-  auto get = [](const json& o, const char* key, auto& out, const char* where) {
-    const auto it = o.find(key);
-    HOI_CHECK(it != o.end(), "model config: missing '", where, key, "'");
-    try {
-      it->get_to(out);
-    } catch (const json::exception&) {
-      HOI_FAIL("model config: '", where, key, "' has the wrong type");
-    }
-  };
-  get(j, "latent_dim", c.latent_dim, "");
-  get(j, "layers", c.layers, "");
-  get(j, "heads", c.heads, "");
-  get(j, "ff", c.ff, "");
-  get(j, "n_feats", c.n_feats, "");
-  get(j, "context_len", c.context_len, "");
-  get(j, "pred_len", c.pred_len, "");
-  get(j, "n_points", c.n_points, "");
-  get(j, "diffusion_steps", c.diffusion_steps, "");
-  get(j, "nerf_freqs", c.nerf_freqs, "");
-  get(j, "pe_max_len", c.pe_max_len, "");
-  get(j, "dropout", c.dropout, "");
-  get(j, "cond_mask_prob", c.cond_mask_prob, "");
-  get(j, "text_encoder", c.text_encoder, "");
-  get(j, "text_dim", c.text_dim, "");
-  const auto pit = j.find("pointnet");
-  HOI_CHECK(pit != j.end() && pit->is_object(), "model config: missing 'pointnet'");
-  const json& pn = *pit;
-  auto& p = c.pointnet;
-  get(pn, "out_dim", p.out_dim, "pointnet.");
-  get(pn, "sa1", p.sa1, "pointnet.");
-  get(pn, "sa2", p.sa2, "pointnet.");
-  get(pn, "sa3", p.sa3, "pointnet.");
-  get(pn, "fp3", p.fp3, "pointnet.");
-  get(pn, "fp2", p.fp2, "pointnet.");
-  get(pn, "fp1", p.fp1, "pointnet.");
-  get(pn, "sa1_ratio", p.sa1_ratio, "pointnet.");
-  get(pn, "sa1_radius", p.sa1_radius, "pointnet.");
-  get(pn, "sa2_ratio", p.sa2_ratio, "pointnet.");
-  get(pn, "sa2_radius", p.sa2_radius, "pointnet.");
-  get(pn, "max_neighbors", p.max_neighbors, "pointnet.");
-  get(pn, "fp_k", p.fp_k, "pointnet.");
-  const auto tit = j.find("compact_text");
-  HOI_CHECK(tit != j.end() && tit->is_object(), "model config: missing 'compact_text'");
-  const json& t = *tit;
-  auto& ct = c.compact_text;
-  get(t, "dim", ct.dim, "compact_text.");
-  get(t, "layers", ct.layers, "compact_text.");
-  get(t, "heads", ct.heads, "compact_text.");
-  get(t, "ff", ct.ff, "compact_text.");
-  get(t, "max_len", ct.max_len, "compact_text.");
-  get(t, "dropout", ct.dropout, "compact_text.");
-  get(t, "ln_eps", ct.ln_eps, "compact_text.");
+  fields_from_json(j, c, kFields, "");
+  for (const char* key : {"pointnet", "compact_text"})
+    HOI_CHECK(j.contains(key), "model config: missing '", key, "'");
+  fields_from_json(j["pointnet"], c.pointnet, kPointNetFields, "pointnet.");
+  fields_from_json(j["compact_text"], c.compact_text, kTextFields, "compact_text.");
   return c;
 }
 

@@ -11,14 +11,14 @@ namespace hoidini::nn {
 
 struct CphoiConfig {
   int64_t latent_dim = 512, layers = 8, heads = 4, ff = 1024;
-  int64_t n_feats = 721;                   // per-frame features (spec 3.1)
+  int64_t n_feats = 721;  // per-frame features (spec 3.1)
   int64_t context_len = 15, pred_len = 100;
-  int64_t n_points = 512;                  // object surface points fed to PointNet++
-  int64_t diffusion_steps = 8;             // T: the timestep token indexes the sinusoidal table at 0..T-1
-  int64_t nerf_freqs = 10;                 // frequencies of the xyz encoding concatenated to point features
-  int64_t pe_max_len = 5000;               // rows of the sinusoidal table (MDM's max_len)
+  int64_t n_points = 512;       // object surface points fed to PointNet++
+  int64_t diffusion_steps = 8;  // T: the timestep token indexes the sinusoidal table at 0..T-1
+  int64_t nerf_freqs = 10;      // frequencies of the xyz encoding concatenated to point features
+  int64_t pe_max_len = 5000;    // rows of the sinusoidal table (MDM's max_len)
   double dropout = 0.1;
-  double cond_mask_prob = 0.1;             // training: probability that a sample's text is zeroed
+  double cond_mask_prob = 0.1;  // training: probability that a sample's text is zeroed
   PointNetConfig pointnet;
   // "compact": CompactTextEncoder trained with the model (parameters under text_encoder.*);
   // "external": text features of dimension text_dim are supplied by the caller (e.g. DistilBERT, 768).
@@ -28,7 +28,9 @@ struct CphoiConfig {
 
   int64_t frames() const { return context_len + pred_len; }
   int64_t text_feature_dim() const { return text_encoder == "compact" ? compact_text.dim : text_dim; }
-  int64_t memory_tokens(int64_t text_len) const { return 2 + n_points + text_len; }  // time, tfm, points, text
+  int64_t memory_tokens(int64_t text_len) const {
+    return 2 + n_points + text_len;
+  }  // time, tfm, points, text
   void validate() const;
 
   // The reference implementation's network (8 x 512, DistilBERT text features).

@@ -149,19 +149,19 @@ void add_row_vector_backward(View<T> de, CView<T> dy) {
   add_column_sums<T>(de.data, cmat(dy));
 }
 
-#define HOI_INSTANTIATE(T)                                                                                      \
-  template void embedding_forward<T>(View<T>, const int64_t*, CView<T>);                                        \
-  template void embedding_backward<T>(View<T>, CView<T>, const int64_t*);                                       \
-  template std::vector<T> sinusoidal_table<T>(int64_t, int64_t);                                                \
-  template void nerf_forward<T>(View<T>, CView<T>, int64_t);                                                    \
-  template void nerf_backward<T>(View<T>, CView<T>, CView<T>, int64_t);                                         \
-  template void root_transform_features<T>(View<T>, CView<T>);                                                  \
-  template TimestepEmbedderW<T> bind_timestep_embedder<T>(const Binder<T>&, int64_t);                           \
-  template void timestep_embedder_forward<T>(View<T>, const int64_t*, const std::vector<T>&,                    \
-                                             const TimestepEmbedderW<T>&, TimestepTape<T>&);                    \
-  template void timestep_embedder_backward<T>(const TimestepEmbedderW<T>&, CView<T>, const TimestepEmbedderW<T>&, \
-                                              const TimestepTape<T>&, Arena&);                                  \
-  template void add_row_vector<T>(View<T>, CView<T>);                                                           \
+#define HOI_INSTANTIATE(T)                                                                                  \
+  template void embedding_forward<T>(View<T>, const int64_t*, CView<T>);                                    \
+  template void embedding_backward<T>(View<T>, CView<T>, const int64_t*);                                   \
+  template std::vector<T> sinusoidal_table<T>(int64_t, int64_t);                                            \
+  template void nerf_forward<T>(View<T>, CView<T>, int64_t);                                                \
+  template void nerf_backward<T>(View<T>, CView<T>, CView<T>, int64_t);                                     \
+  template void root_transform_features<T>(View<T>, CView<T>);                                              \
+  template TimestepEmbedderW<T> bind_timestep_embedder<T>(const Binder<T>&, int64_t);                       \
+  template void timestep_embedder_forward<T>(View<T>, const int64_t*, const std::vector<T>&,                \
+                                             const TimestepEmbedderW<T>&, TimestepTape<T>&);                \
+  template void timestep_embedder_backward<T>(const TimestepEmbedderW<T>&, CView<T>,                        \
+                                              const TimestepEmbedderW<T>&, const TimestepTape<T>&, Arena&); \
+  template void add_row_vector<T>(View<T>, CView<T>);                                                       \
   template void add_row_vector_backward<T>(View<T>, CView<T>);
 HOI_INSTANTIATE(float)
 HOI_INSTANTIATE(double)

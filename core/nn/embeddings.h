@@ -28,7 +28,9 @@ std::vector<T> sinusoidal_table(int64_t max_len, int64_t dim);
 
 // ---- NeRF encoding: [p, sin(2^0 pi p), cos(2^0 pi p), ..., sin(2^(L-1) pi p), cos(...)] -----------
 // x [N, 3] -> y [N, 3 * (2L + 1)]
-inline int64_t nerf_dim(int64_t freqs) { return 3 * (2 * freqs + 1); }
+inline int64_t nerf_dim(int64_t freqs) {
+  return 3 * (2 * freqs + 1);
+}
 template <class T>
 void nerf_forward(View<T> y, CView<T> x, int64_t freqs);
 template <class T>

@@ -40,12 +40,15 @@ void gemm(Op op_a, Op op_b, T alpha, MatRef<const T> a, MatRef<const T> b, T bet
   const int64_t k = op_a == Op::N ? a.cols : a.rows;
   const int64_t kb = op_b == Op::N ? b.rows : b.cols;
   const int64_t n = op_b == Op::N ? b.cols : b.rows;
-  HOI_CHECK(k == kb && c.rows == m && c.cols == n, "gemm: shapes do not match (", m, "x", k, " * ", kb, "x", n,
-            " -> ", c.rows, "x", c.cols, ")");
+  HOI_CHECK(k == kb && c.rows == m && c.cols == n, "gemm: shapes do not match (", m, "x", k, " * ", kb, "x",
+            n, " -> ", c.rows, "x", c.cols, ")");
   if (m == 0 || n == 0) return;
   Map<T> cm(c.data, c.rows, c.cols, Eigen::OuterStride<>(c.ld));
   if (k == 0) {
-    if (beta == T(0)) cm.setZero(); else cm *= beta;
+    if (beta == T(0))
+      cm.setZero();
+    else
+      cm *= beta;
     return;
   }
   const auto am = map(a);
@@ -63,7 +66,8 @@ void add_column_sums(T* out, MatRef<const T> a) {
 }
 
 template void gemm<float>(Op, Op, float, MatRef<const float>, MatRef<const float>, float, MatRef<float>);
-template void gemm<double>(Op, Op, double, MatRef<const double>, MatRef<const double>, double, MatRef<double>);
+template void gemm<double>(Op, Op, double, MatRef<const double>, MatRef<const double>, double,
+                           MatRef<double>);
 template void add_column_sums<float>(float*, MatRef<const float>);
 template void add_column_sums<double>(double*, MatRef<const double>);
 

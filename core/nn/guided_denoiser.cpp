@@ -13,8 +13,8 @@ GuidedDenoiser<T>::GuidedDenoiser(const Cphoi<T>& net, const CphoiMemory<T>& mem
   for (int64_t r = 0; r < rows; ++r) {
     const bool uncond_row = guided_ && r >= batch_;
     HOI_CHECK(mem.rows.text_null[r] == uncond_row && mem.rows.source[r] == (uncond_row ? r - batch_ : r),
-              "guided denoiser: the memory rows are not ", guided_ ? "MemoryRows::guided" : "MemoryRows::plain",
-              " (guidance scale ", scale, ")");
+              "guided denoiser: the memory rows are not ",
+              guided_ ? "MemoryRows::guided" : "MemoryRows::plain", " (guidance scale ", scale, ")");
   }
 }
 
@@ -50,7 +50,8 @@ void GuidedDenoiser<T>::forward(View<T> x0, CView<T> x_t, CView<T> prefix, int64
 }
 
 template <class T>
-void GuidedDenoiser<T>::backward(View<T> d_xt, CView<T> d_x0, const CphoiTape<T>& tape, Arena& scratch) const {
+void GuidedDenoiser<T>::backward(View<T> d_xt, CView<T> d_x0, const CphoiTape<T>& tape,
+                                 Arena& scratch) const {
   const auto& cfg = net_.config();
   const int64_t B = batch_, P = cfg.pred_len, F = cfg.n_feats;
   if (!guided_) {

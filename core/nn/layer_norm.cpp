@@ -15,8 +15,8 @@ LayerNormW<T> bind_layer_norm(const Binder<T>& b, int64_t c, double eps) {
 template <class T>
 void layer_norm_forward(View<T> y, View<T> mean, View<T> rstd, CView<T> x, const LayerNormW<T>& p) {
   const int64_t m = x.rows(), c = x.cols();
-  HOI_CHECK(p.weight.numel() == c && y.numel() == x.numel(), "layer_norm: input ", x.shape.str(), " vs weight ",
-            p.weight.shape.str());
+  HOI_CHECK(p.weight.numel() == c && y.numel() == x.numel(), "layer_norm: input ", x.shape.str(),
+            " vs weight ", p.weight.shape.str());
   const T* w = p.weight.data;
   const T* b = p.bias.data;
 #pragma omp parallel for schedule(static) if (m * c > 16384)
@@ -38,8 +38,8 @@ void layer_norm_forward(View<T> y, View<T> mean, View<T> rstd, CView<T> x, const
 }
 
 template <class T>
-void layer_norm_backward(View<T> dx, const LayerNormW<T>* dp, CView<T> dy, CView<T> x, CView<T> mean, CView<T> rstd,
-                         const LayerNormW<T>& p) {
+void layer_norm_backward(View<T> dx, const LayerNormW<T>* dp, CView<T> dy, CView<T> x, CView<T> mean,
+                         CView<T> rstd, const LayerNormW<T>& p) {
   const int64_t m = x.rows(), c = x.cols();
   HOI_CHECK(dy.numel() == x.numel() && mean.numel() == m && rstd.numel() == m, "layer_norm backward: shapes");
   const T* w = p.weight.data;
@@ -92,11 +92,11 @@ void layer_norm_backward(View<T> dx, const LayerNormW<T>* dp, CView<T> dy, CView
   }
 }
 
-#define HOI_INSTANTIATE(T)                                                                        \
-  template LayerNormW<T> bind_layer_norm<T>(const Binder<T>&, int64_t, double);                   \
-  template void layer_norm_forward<T>(View<T>, View<T>, View<T>, CView<T>, const LayerNormW<T>&); \
-  template void layer_norm_backward<T>(View<T>, const LayerNormW<T>*, CView<T>, CView<T>, CView<T>, CView<T>, \
-                                       const LayerNormW<T>&);
+#define HOI_INSTANTIATE(T)                                                                          \
+  template LayerNormW<T> bind_layer_norm<T>(const Binder<T>&, int64_t, double);                     \
+  template void layer_norm_forward<T>(View<T>, View<T>, View<T>, CView<T>, const LayerNormW<T>&);   \
+  template void layer_norm_backward<T>(View<T>, const LayerNormW<T>*, CView<T>, CView<T>, CView<T>, \
+                                       CView<T>, const LayerNormW<T>&);
 HOI_INSTANTIATE(float)
 HOI_INSTANTIATE(double)
 #undef HOI_INSTANTIATE

@@ -21,7 +21,7 @@ void layer_norm_forward(View<T> y, View<T> mean, View<T> rstd, CView<T> x, const
 
 // dx written; dp->weight/bias accumulated. Needs the forward input x and its saved mean/rstd.
 template <class T>
-void layer_norm_backward(View<T> dx, const LayerNormW<T>* dp, CView<T> dy, CView<T> x, CView<T> mean, CView<T> rstd,
-                         const LayerNormW<T>& p);
+void layer_norm_backward(View<T> dx, const LayerNormW<T>* dp, CView<T> dy, CView<T> x, CView<T> mean,
+                         CView<T> rstd, const LayerNormW<T>& p);
 
 }  // namespace hoidini::nn

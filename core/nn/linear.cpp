@@ -34,18 +34,19 @@ void linear_forward(View<T> y, CView<T> x, const LinearW<T>& p, T beta) {
 template <class T>
 void linear_backward(View<T> dx, const LinearW<T>* dp, CView<T> dy, CView<T> x, const LinearW<T>& p,
                      bool accumulate_dx) {
-  HOI_CHECK(dy.cols() == p.out() && (!dp || dy.rows() == x.rows()), "linear backward: gradient ", dy.shape.str(),
-            " does not fit input ", x.shape.str(), " and weight ", p.weight.shape.str());
-  if (!dx.empty()) gemm<T>(Op::N, Op::N, T(1), cmat(dy), cmat(p.weight), accumulate_dx ? T(1) : T(0), mat(dx));
+  HOI_CHECK(dy.cols() == p.out() && (!dp || dy.rows() == x.rows()), "linear backward: gradient ",
+            dy.shape.str(), " does not fit input ", x.shape.str(), " and weight ", p.weight.shape.str());
+  if (!dx.empty())
+    gemm<T>(Op::N, Op::N, T(1), cmat(dy), cmat(p.weight), accumulate_dx ? T(1) : T(0), mat(dx));
   if (dp) {
     gemm<T>(Op::T, Op::N, T(1), cmat(dy), cmat(x), T(1), mat(dp->weight));
     if (!dp->bias.empty()) add_column_sums(dp->bias.data, cmat(dy));
   }
 }
 
-#define HOI_INSTANTIATE(T)                                                                       \
-  template LinearW<T> bind_linear<T>(const Binder<T>&, int64_t, int64_t, bool);                  \
-  template void linear_forward<T>(View<T>, CView<T>, const LinearW<T>&, T);                      \
+#define HOI_INSTANTIATE(T)                                                      \
+  template LinearW<T> bind_linear<T>(const Binder<T>&, int64_t, int64_t, bool); \
+  template void linear_forward<T>(View<T>, CView<T>, const LinearW<T>&, T);     \
   template void linear_backward<T>(View<T>, const LinearW<T>*, CView<T>, CView<T>, const LinearW<T>&, bool);
 HOI_INSTANTIATE(float)
 HOI_INSTANTIATE(double)

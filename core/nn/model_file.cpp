@@ -14,7 +14,8 @@ ModelFile read_model(const std::string& path) {
     HOI_CHECK(it != meta.end(), path, ": not a CPHOI model file (metadata '", key, "' is missing)");
     return it->second;
   };
-  HOI_CHECK(get("format") == kModelFormat, path, ": format is '", get("format"), "', expected '", kModelFormat, "'");
+  HOI_CHECK(get("format") == kModelFormat, path, ": format is '", get("format"), "', expected '",
+            kModelFormat, "'");
   HOI_CHECK(get("format_version") == std::to_string(kModelFormatVersion), path, ": format version ",
             get("format_version"), " is not supported (this build reads ", kModelFormatVersion, ")");
   CphoiConfig cfg;
@@ -45,12 +46,14 @@ ModelFile read_model(const std::string& path) {
 void write_model(const std::string& path, const CphoiConfig& cfg, const ParamStore<float>& params,
                  const std::map<std::string, std::string>& provenance, SafeTensorsWriter writer) {
   cfg.validate();
-  HOI_CHECK(params.layout() == cphoi_layout(cfg), "write_model: the parameters do not have the config's layout");
+  HOI_CHECK(params.layout() == cphoi_layout(cfg),
+            "write_model: the parameters do not have the config's layout");
   for (const auto& [k, v] : provenance) writer.set_metadata(k, v);
   writer.set_metadata("format", kModelFormat);
   writer.set_metadata("format_version", std::to_string(kModelFormatVersion));
   writer.set_metadata("config", cfg.to_json());
-  if (cfg.text_encoder == "compact") writer.set_metadata("vocab", nlohmann::json(cfg.compact_text.vocab).dump());
+  if (cfg.text_encoder == "compact")
+    writer.set_metadata("vocab", nlohmann::json(cfg.compact_text.vocab).dump());
   add_params(writer, params);
   writer.write(path);
 }

@@ -44,8 +44,8 @@ void ParamStore<T>::Free::operator()(T* p) const {
 template <class T>
 ParamStore<T>::ParamStore(ParamLayout layout)
     : layout_(std::make_shared<const ParamLayout>(std::move(layout))),
-      data_(static_cast<T*>(::operator new[](sizeof(T) * std::max<int64_t>(layout_->size(), 1),
-                                             std::align_val_t(64)))) {
+      data_(static_cast<T*>(
+          ::operator new[](sizeof(T) * std::max<int64_t>(layout_->size(), 1), std::align_val_t(64)))) {
   zero();
 }
 

@@ -56,7 +56,9 @@ class ParamStore {
   View<T> get(const std::string& name);
   CView<T> get(const std::string& name) const;
   View<T> at(size_t i) { return {data_.get() + layout_->entries()[i].offset, layout_->entries()[i].shape}; }
-  CView<T> at(size_t i) const { return {data_.get() + layout_->entries()[i].offset, layout_->entries()[i].shape}; }
+  CView<T> at(size_t i) const {
+    return {data_.get() + layout_->entries()[i].offset, layout_->entries()[i].shape};
+  }
   void zero();
 
  private:

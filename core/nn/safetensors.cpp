@@ -20,9 +20,9 @@ struct DTypeInfo {
   const char* name;
   size_t size;
 };
-constexpr DTypeInfo kDTypes[] = {{DType::F16, "F16", 2}, {DType::BF16, "BF16", 2}, {DType::F32, "F32", 4},
-                                 {DType::F64, "F64", 8}, {DType::I8, "I8", 1},     {DType::U8, "U8", 1},
-                                 {DType::BOOL, "BOOL", 1}, {DType::I16, "I16", 2}, {DType::I32, "I32", 4},
+constexpr DTypeInfo kDTypes[] = {{DType::F16, "F16", 2},   {DType::BF16, "BF16", 2}, {DType::F32, "F32", 4},
+                                 {DType::F64, "F64", 8},   {DType::I8, "I8", 1},     {DType::U8, "U8", 1},
+                                 {DType::BOOL, "BOOL", 1}, {DType::I16, "I16", 2},   {DType::I32, "I32", 4},
                                  {DType::I64, "I64", 8}};
 
 bool parse_dtype(const std::string& s, DType* out) {
@@ -65,21 +65,33 @@ T load_element(const uint8_t* p, DType d) {
     return v;
   };
   switch (d) {
-    case DType::F16: return static_cast<T>(half_to_float(rd(uint16_t{})));
-    case DType::BF16: return static_cast<T>(std::bit_cast<float>(static_cast<uint32_t>(rd(uint16_t{})) << 16));
-    case DType::F32: return static_cast<T>(rd(float{}));
-    case DType::F64: return static_cast<T>(rd(double{}));
-    case DType::I8: return static_cast<T>(rd(int8_t{}));
-    case DType::U8: return static_cast<T>(rd(uint8_t{}));
-    case DType::BOOL: return static_cast<T>(rd(uint8_t{}) != 0);
-    case DType::I16: return static_cast<T>(rd(int16_t{}));
-    case DType::I32: return static_cast<T>(rd(int32_t{}));
-    case DType::I64: return static_cast<T>(rd(int64_t{}));
+    case DType::F16:
+      return static_cast<T>(half_to_float(rd(uint16_t{})));
+    case DType::BF16:
+      return static_cast<T>(std::bit_cast<float>(static_cast<uint32_t>(rd(uint16_t{})) << 16));
+    case DType::F32:
+      return static_cast<T>(rd(float{}));
+    case DType::F64:
+      return static_cast<T>(rd(double{}));
+    case DType::I8:
+      return static_cast<T>(rd(int8_t{}));
+    case DType::U8:
+      return static_cast<T>(rd(uint8_t{}));
+    case DType::BOOL:
+      return static_cast<T>(rd(uint8_t{}) != 0);
+    case DType::I16:
+      return static_cast<T>(rd(int16_t{}));
+    case DType::I32:
+      return static_cast<T>(rd(int32_t{}));
+    case DType::I64:
+      return static_cast<T>(rd(int64_t{}));
   }
   return T{};
 }
 
-bool is_floating(DType d) { return d == DType::F16 || d == DType::BF16 || d == DType::F32 || d == DType::F64; }
+bool is_floating(DType d) {
+  return d == DType::F16 || d == DType::BF16 || d == DType::F32 || d == DType::F64;
+}
 
 std::string shape_str(const std::vector<int64_t>& s) {
   std::string r = "[";
@@ -129,16 +141,17 @@ SafeTensorsFile SafeTensorsFile::parse(std::vector<uint8_t> bytes, const std::st
             " bytes; the header length alone takes 8)");
   uint64_t header_len;
   std::memcpy(&header_len, bytes.data(), 8);
-  HOI_CHECK(header_len <= limits.max_header_bytes, o, ": header length ", header_len, " is over the limit of ",
-            limits.max_header_bytes, " bytes");
-  HOI_CHECK(header_len <= bytes.size() - 8, o, ": header length ", header_len, " runs past the end of the file (",
-            bytes.size(), " bytes)");
+  HOI_CHECK(header_len <= limits.max_header_bytes, o, ": header length ", header_len,
+            " is over the limit of ", limits.max_header_bytes, " bytes");
+  HOI_CHECK(header_len <= bytes.size() - 8, o, ": header length ", header_len,
+            " runs past the end of the file (", bytes.size(), " bytes)");
   f.data_start_ = 8 + header_len;
   const uint64_t data_bytes = bytes.size() - f.data_start_;
 
   nlohmann::json header;
   try {
-    header = nlohmann::json::parse(bytes.begin() + 8, bytes.begin() + static_cast<std::ptrdiff_t>(f.data_start_));
+    header =
+        nlohmann::json::parse(bytes.begin() + 8, bytes.begin() + static_cast<std::ptrdiff_t>(f.data_start_));
   } catch (const nlohmann::json::exception& e) {
     HOI_FAIL(o, ": header is not valid JSON (", e.what(), ")");
   }
@@ -167,8 +180,8 @@ SafeTensorsFile SafeTensorsFile::parse(std::vector<uint8_t> bytes, const std::st
     HOI_CHECK(sh->size() <= 8, o, ": tensor '", name, "': rank ", sh->size(), " is too large");
     uint64_t numel = 1;
     for (const auto& d : *sh) {
-      HOI_CHECK(d.is_number_unsigned() || (d.is_number_integer() && d.get<int64_t>() >= 0), o, ": tensor '", name,
-                "': shape entries must be non-negative integers");
+      HOI_CHECK(d.is_number_unsigned() || (d.is_number_integer() && d.get<int64_t>() >= 0), o, ": tensor '",
+                name, "': shape entries must be non-negative integers");
       const uint64_t dim = d.get<uint64_t>();
       HOI_CHECK(dim == 0 || numel <= std::numeric_limits<uint64_t>::max() / 16 / dim, o, ": tensor '", name,
                 "': shape overflows");
@@ -181,7 +194,8 @@ SafeTensorsFile SafeTensorsFile::parse(std::vector<uint8_t> bytes, const std::st
               o, ": tensor '", name, "': data_offsets must be two non-negative integers");
     r.begin = (*off)[0].get<uint64_t>();
     r.end = (*off)[1].get<uint64_t>();
-    HOI_CHECK(r.begin <= r.end, o, ": tensor '", name, "': data_offsets [", r.begin, ", ", r.end, "] are reversed");
+    HOI_CHECK(r.begin <= r.end, o, ": tensor '", name, "': data_offsets [", r.begin, ", ", r.end,
+              "] are reversed");
     HOI_CHECK(r.end <= data_bytes, o, ": tensor '", name, "': data_offsets [", r.begin, ", ", r.end,
               "] run past the data section (", data_bytes, " bytes)");
     HOI_CHECK(r.end - r.begin == numel * dtype_size(r.dtype), o, ": tensor '", name, "': shape ",
@@ -234,13 +248,13 @@ template <class T>
 void SafeTensorsFile::copy_to(const std::string& name, View<T> out) const {
   const TensorRecord& r = get(name);
   HOI_CHECK(std::is_floating_point_v<T> == is_floating(r.dtype), origin_, ": tensor '", name, "' is ",
-            dtype_name(r.dtype), ", expected ", std::is_floating_point_v<T> ? "a floating-point" : "an integer",
-            " dtype");
-  HOI_CHECK(r.numel() == out.numel() && static_cast<int>(r.shape.size()) == out.shape.rank, origin_, ": tensor '",
-            name, "' has shape ", shape_str(r.shape), ", expected ", out.shape.str());
+            dtype_name(r.dtype), ", expected ",
+            std::is_floating_point_v<T> ? "a floating-point" : "an integer", " dtype");
+  HOI_CHECK(r.numel() == out.numel() && static_cast<int>(r.shape.size()) == out.shape.rank, origin_,
+            ": tensor '", name, "' has shape ", shape_str(r.shape), ", expected ", out.shape.str());
   for (int i = 0; i < out.shape.rank; ++i)
-    HOI_CHECK(r.shape[i] == out.shape.dims[i], origin_, ": tensor '", name, "' has shape ", shape_str(r.shape),
-              ", expected ", out.shape.str());
+    HOI_CHECK(r.shape[i] == out.shape.dims[i], origin_, ": tensor '", name, "' has shape ",
+              shape_str(r.shape), ", expected ", out.shape.str());
   const size_t es = dtype_size(r.dtype);
   const uint8_t* p = bytes_.data() + data_start_ + r.begin;
   if (r.dtype == SafeTensorsWriter::default_dtype<T>()) {
@@ -257,28 +271,45 @@ void SafeTensorsWriter::add(const std::string& name, CView<T> v, DType stored) {
     add_raw(name, stored, shape, v.data, sizeof(T) * v.numel());
     return;
   }
-  HOI_CHECK(stored == DType::F32 || stored == DType::F64 || stored == DType::I64 || stored == DType::I32, "tensor '",
-            name, "': cannot store as ", dtype_name(stored));
+  HOI_CHECK(stored == DType::F32 || stored == DType::F64 || stored == DType::I64 || stored == DType::I32,
+            "tensor '", name, "': cannot store as ", dtype_name(stored));
   std::vector<uint8_t> buf(dtype_size(stored) * v.numel());
   for (int64_t i = 0; i < v.numel(); ++i) {
     uint8_t* p = buf.data() + i * dtype_size(stored);
     switch (stored) {
-      case DType::F32: { float x = static_cast<float>(v.data[i]); std::memcpy(p, &x, 4); break; }
-      case DType::F64: { double x = static_cast<double>(v.data[i]); std::memcpy(p, &x, 8); break; }
-      case DType::I64: { int64_t x = static_cast<int64_t>(v.data[i]); std::memcpy(p, &x, 8); break; }
-      default: { int32_t x = static_cast<int32_t>(v.data[i]); std::memcpy(p, &x, 4); break; }
+      case DType::F32: {
+        float x = static_cast<float>(v.data[i]);
+        std::memcpy(p, &x, 4);
+        break;
+      }
+      case DType::F64: {
+        double x = static_cast<double>(v.data[i]);
+        std::memcpy(p, &x, 8);
+        break;
+      }
+      case DType::I64: {
+        int64_t x = static_cast<int64_t>(v.data[i]);
+        std::memcpy(p, &x, 8);
+        break;
+      }
+      default: {
+        int32_t x = static_cast<int32_t>(v.data[i]);
+        std::memcpy(p, &x, 4);
+        break;
+      }
     }
   }
   add_raw(name, stored, shape, buf.data(), buf.size());
 }
 
-void SafeTensorsWriter::add_raw(const std::string& name, DType dtype, std::vector<int64_t> shape, const void* data,
-                                size_t bytes) {
+void SafeTensorsWriter::add_raw(const std::string& name, DType dtype, std::vector<int64_t> shape,
+                                const void* data, size_t bytes) {
   HOI_CHECK(name != "__metadata__", "'__metadata__' is reserved");
   for (const auto& it : items_) HOI_CHECK(it.name != name, "tensor '", name, "' added twice");
   int64_t numel = 1;
   for (int64_t d : shape) numel *= d;
-  HOI_CHECK(static_cast<size_t>(numel) * dtype_size(dtype) == bytes, "tensor '", name, "': byte count mismatch");
+  HOI_CHECK(static_cast<size_t>(numel) * dtype_size(dtype) == bytes, "tensor '", name,
+            "': byte count mismatch");
   const auto* p = static_cast<const uint8_t*>(data);
   items_.push_back({name, dtype, std::move(shape), std::vector<uint8_t>(p, p + bytes)});
 }
@@ -294,7 +325,8 @@ std::string SafeTensorsWriter::header() const {
     offset += it.data.size();
   }
   std::string text = h.dump();
-  text.append((8 - text.size() % 8) % 8, ' ');  // keeps the data section 8-byte aligned, as the format recommends
+  text.append((8 - text.size() % 8) % 8,
+              ' ');  // keeps the data section 8-byte aligned, as the format recommends
   const uint64_t n = text.size();
   return std::string(reinterpret_cast<const char*>(&n), 8) + text;
 }
@@ -337,8 +369,8 @@ void add_params(SafeTensorsWriter& w, const ParamStore<T>& store, const std::str
 }
 
 template <class T>
-void load_params(const SafeTensorsFile& f, ParamStore<T>& store, const std::vector<std::string>& ignore_prefixes,
-                 const std::string& prefix) {
+void load_params(const SafeTensorsFile& f, ParamStore<T>& store,
+                 const std::vector<std::string>& ignore_prefixes, const std::string& prefix) {
   std::vector<std::string> missing, unexpected, problems;
   for (size_t i = 0; i < store.layout().entries().size(); ++i) {
     const ParamInfo& e = store.layout().entries()[i];
@@ -357,7 +389,8 @@ void load_params(const SafeTensorsFile& f, ParamStore<T>& store, const std::vect
     if (r.name.rfind(prefix, 0) != 0) continue;
     bool ignored = false;
     for (const auto& p : ignore_prefixes) ignored |= r.name.rfind(p, 0) == 0;
-    if (!ignored && !store.layout().find(r.name.substr(prefix.size()))) unexpected.push_back("'" + r.name + "'");
+    if (!ignored && !store.layout().find(r.name.substr(prefix.size())))
+      unexpected.push_back("'" + r.name + "'");
   }
   if (missing.empty() && unexpected.empty() && problems.empty()) return;
   auto join = [](const std::vector<std::string>& v, size_t most = 8) {
@@ -374,9 +407,9 @@ void load_params(const SafeTensorsFile& f, ParamStore<T>& store, const std::vect
   throw Error(msg);
 }
 
-#define HOI_INSTANTIATE(T)                                                                              \
-  template std::vector<T> SafeTensorsFile::values<T>(const std::string&) const;                         \
-  template void SafeTensorsFile::copy_to<T>(const std::string&, View<T>) const;                         \
+#define HOI_INSTANTIATE(T)                                                      \
+  template std::vector<T> SafeTensorsFile::values<T>(const std::string&) const; \
+  template void SafeTensorsFile::copy_to<T>(const std::string&, View<T>) const; \
   template void SafeTensorsWriter::add<T>(const std::string&, CView<T>, DType);
 HOI_INSTANTIATE(float)
 HOI_INSTANTIATE(double)
@@ -388,7 +421,7 @@ template void add_params<float>(SafeTensorsWriter&, const ParamStore<float>&, co
 template void add_params<double>(SafeTensorsWriter&, const ParamStore<double>&, const std::string&);
 template void load_params<float>(const SafeTensorsFile&, ParamStore<float>&, const std::vector<std::string>&,
                                  const std::string&);
-template void load_params<double>(const SafeTensorsFile&, ParamStore<double>&, const std::vector<std::string>&,
-                                  const std::string&);
+template void load_params<double>(const SafeTensorsFile&, ParamStore<double>&,
+                                  const std::vector<std::string>&, const std::string&);
 
 }  // namespace hoidini::nn

@@ -69,7 +69,8 @@ class SafeTensorsWriter {
   void set_metadata(const std::string& key, const std::string& value) { metadata_[key] = value; }
   template <class T>
   void add(const std::string& name, CView<T> v, DType stored = default_dtype<T>());
-  void add_raw(const std::string& name, DType dtype, std::vector<int64_t> shape, const void* data, size_t bytes);
+  void add_raw(const std::string& name, DType dtype, std::vector<int64_t> shape, const void* data,
+               size_t bytes);
   std::vector<uint8_t> serialize() const;
   void write(const std::string& path) const;
   // The 8-byte length followed by the JSON header of what has been added so far.
@@ -105,7 +106,7 @@ constexpr DType SafeTensorsWriter::default_dtype() {
 template <class T>
 void add_params(SafeTensorsWriter& w, const ParamStore<T>& store, const std::string& prefix = "");
 template <class T>
-void load_params(const SafeTensorsFile& f, ParamStore<T>& store, const std::vector<std::string>& ignore_prefixes = {},
-                 const std::string& prefix = "");
+void load_params(const SafeTensorsFile& f, ParamStore<T>& store,
+                 const std::vector<std::string>& ignore_prefixes = {}, const std::string& prefix = "");
 
 }  // namespace hoidini::nn

@@ -50,8 +50,8 @@ struct AddNormTape {
 // FF(x) = W2 Drop(GELU(W1 x)).
 template <class T>
 struct FeedForwardTape {
-  View<T> pre;   // W1 x + b1            [M, ff]
-  View<T> act;   // Drop(GELU(pre))      [M, ff]
+  View<T> pre;  // W1 x + b1            [M, ff]
+  View<T> act;  // Drop(GELU(pre))      [M, ff]
   View<uint8_t> keep;
   bool dropout_applied = false;
 };
@@ -79,20 +79,23 @@ struct EncoderLayerTape {
 // x [B*T, d] -> tape.out(). mem: the cross-attention key/value segments (already projected).
 template <class T>
 void decoder_layer_forward(CView<T> x, std::span<const KVSegment<T>> mem, const DecoderLayerW<T>& w,
-                           const TransformerDims& d, int64_t batch, const RunMode& mode, DecoderLayerTape<T>& tape);
+                           const TransformerDims& d, int64_t batch, const RunMode& mode,
+                           DecoderLayerTape<T>& tape);
 // dx written; dw (nullable) accumulated; dmem empty = memory constant, else one entry per segment.
 template <class T>
 void decoder_layer_backward(View<T> dx, const DecoderLayerW<T>* dw, std::span<const KVSegmentGrad<T>> dmem,
-                            CView<T> dout, CView<T> x, std::span<const KVSegment<T>> mem, const DecoderLayerW<T>& w,
-                            const TransformerDims& d, int64_t batch, const DecoderLayerTape<T>& tape, Arena& scratch);
+                            CView<T> dout, CView<T> x, std::span<const KVSegment<T>> mem,
+                            const DecoderLayerW<T>& w, const TransformerDims& d, int64_t batch,
+                            const DecoderLayerTape<T>& tape, Arena& scratch);
 
 // key_pad [B, T] (nullable) masks padded tokens as keys.
 template <class T>
-void encoder_layer_forward(CView<T> x, const uint8_t* key_pad, const EncoderLayerW<T>& w, const TransformerDims& d,
-                           int64_t batch, const RunMode& mode, EncoderLayerTape<T>& tape);
+void encoder_layer_forward(CView<T> x, const uint8_t* key_pad, const EncoderLayerW<T>& w,
+                           const TransformerDims& d, int64_t batch, const RunMode& mode,
+                           EncoderLayerTape<T>& tape);
 template <class T>
-void encoder_layer_backward(View<T> dx, const EncoderLayerW<T>* dw, CView<T> dout, CView<T> x, const uint8_t* key_pad,
-                            const EncoderLayerW<T>& w, const TransformerDims& d, int64_t batch,
-                            const EncoderLayerTape<T>& tape, Arena& scratch);
+void encoder_layer_backward(View<T> dx, const EncoderLayerW<T>* dw, CView<T> dout, CView<T> x,
+                            const uint8_t* key_pad, const EncoderLayerW<T>& w, const TransformerDims& d,
+                            int64_t batch, const EncoderLayerTape<T>& tape, Arena& scratch);
 
 }  // namespace hoidini::nn

@@ -25,7 +25,8 @@ TEST(GradCphoi, GuidedCallToNoise) {
   for (auto& v : cot) v = rng.normal();
   Arena job, arena;
   nn::CphoiMemory<double> mem;
-  fx.net->encode_condition(mem, fx.condition(job, {}, false), nn::MemoryRows::guided(fx.batch), {}, job, false);
+  fx.net->encode_condition(mem, fx.condition(job, {}, false), nn::MemoryRows::guided(fx.batch), {}, job,
+                           false);
   const nn::GuidedDenoiser<double> den(*fx.net, mem, 2.5);
   View<double> x0v(x0.data(), {fx.batch, c.pred_len, c.n_feats});
   View<double> xt(fx.x_t.data(), {fx.batch, c.pred_len, c.n_feats});
@@ -58,8 +59,8 @@ double training_loss(CphoiFixture<double>& fx, const std::vector<double>& cot, s
   fx.net->forward(x0v, fx.x_t_view(), fx.prefix_view(), t.data(), mem, mode.sub(3), arena, &tape);
   const double l = dot(nn::CView<double>(cot.data(), x0v.shape), x0v);
   if (dx) {
-    fx.net->backward(View<double>(dx->data(), x0v.shape), nn::CView<double>(cot.data(), x0v.shape), mem, tape, true,
-                     arena);
+    fx.net->backward(View<double>(dx->data(), x0v.shape), nn::CView<double>(cot.data(), x0v.shape), mem, tape,
+                     true, arena);
     fx.net->backward_condition(mem, arena);
   }
   return l;
@@ -97,7 +98,8 @@ TEST(GradCphoi, InputOnlyBackwardEqualsFullBackward) {
   for (auto& v : cot) v = rng.normal();
   Arena arena;
   nn::CphoiMemory<double> mem;
-  fx.net->encode_condition(mem, fx.condition(arena, {}, true), nn::MemoryRows::plain(fx.batch), {}, arena, true);
+  fx.net->encode_condition(mem, fx.condition(arena, {}, true), nn::MemoryRows::plain(fx.batch), {}, arena,
+                           true);
   const std::vector<int64_t> t = {1, 4};
   View<double> x0v(x0.data(), {fx.batch, c.pred_len, c.n_feats});
   nn::CphoiTape<double> tape;

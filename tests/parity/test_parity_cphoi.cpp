@@ -37,12 +37,12 @@ void check_cphoi(const std::string& config, double tol) {
   nn::Cphoi<float> net(cfg, params, &grads);
 
   Tensor x_t = read_tensor(f, "input.x_t"), prefix = read_tensor(f, "input.prefix");
-  Tensor tfm = read_tensor(f, "input.tfm"), pos = read_tensor(f, "input.points"), nrm = read_tensor(f, "input.normals");
+  Tensor tfm = read_tensor(f, "input.tfm"), pos = read_tensor(f, "input.points"),
+         nrm = read_tensor(f, "input.normals");
   const auto t = read_ints(f, "input.t");
   const int64_t B = x_t.shape[0], P = cfg.pred_len, C = cfg.context_len, F = cfg.n_feats;
-  const nn::PointNetGraph graph =
-      nn::build_pointnet_graph<float>(pos.cview(), cfg.pointnet, read_ints(f, "graph.starts1"),
-                                      read_ints(f, "graph.starts2"));
+  const nn::PointNetGraph graph = nn::build_pointnet_graph<float>(
+      pos.cview(), cfg.pointnet, read_ints(f, "graph.starts1"), read_ints(f, "graph.starts2"));
 
   Arena arena;
   nn::CphoiCondition<float> cond{tfm.cview(), pos.cview(), nrm.cview(), &graph, {}};
@@ -79,16 +79,20 @@ void check_cphoi(const std::string& config, double tol) {
     d_out2[i] = float(scale) * cot.data[i];
     d_out2[n + i] = (1.f - float(scale)) * cot.data[i];
   }
-  net.backward(View<float>(d_x2.data(), {2 * B, P, F}), CView<float>(d_out2.data(), {2 * B, P, F}), mem, tape, true,
-               arena);
+  net.backward(View<float>(d_x2.data(), {2 * B, P, F}), CView<float>(d_out2.data(), {2 * B, P, F}), mem, tape,
+               true, arena);
   net.backward_condition(mem, arena);
   for (int64_t i = 0; i < n; ++i) d_xt[i] = d_x2[i] + d_x2[n + i];
   expect_match(f, "grad.input.x_t", d_xt.data(), n, tol);
   expect_param_grads_match(f, grads, tol);
 }
 
-TEST(ParityCphoi, SmallConfigCompactText) { check_cphoi("small", 1e-4); }
-TEST(ParityCphoi, PaperConfig) { check_cphoi("paper", 5e-4); }
+TEST(ParityCphoi, SmallConfigCompactText) {
+  check_cphoi("small", 1e-4);
+}
+TEST(ParityCphoi, PaperConfig) {
+  check_cphoi("paper", 5e-4);
+}
 
 }  // namespace
 }  // namespace hoidini::test

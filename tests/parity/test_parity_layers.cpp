@@ -22,7 +22,9 @@ using nn::View;
 
 constexpr double kTol = 1e-4;
 
-nn::SafeTensorsFile twin(const std::string& c) { return run_twin("twin_layers.py", {"--case", c}, "layer_" + c); }
+nn::SafeTensorsFile twin(const std::string& c) {
+  return run_twin("twin_layers.py", {"--case", c}, "layer_" + c);
+}
 
 TEST(ParityLayers, Linear) {
   auto f = twin("linear");
@@ -89,8 +91,12 @@ void batch_norm_case(const std::string& c, bool training) {
   expect_match(f, "grad.input.x", dx.cview(), kTol);
   expect_param_grads_match(f, m.grads, kTol);
 }
-TEST(ParityLayers, BatchNormTrain) { batch_norm_case("batch_norm_train", true); }
-TEST(ParityLayers, BatchNormEval) { batch_norm_case("batch_norm_eval", false); }
+TEST(ParityLayers, BatchNormTrain) {
+  batch_norm_case("batch_norm_train", true);
+}
+TEST(ParityLayers, BatchNormEval) {
+  batch_norm_case("batch_norm_eval", false);
+}
 
 TEST(ParityLayers, Embedding) {
   auto f = twin("embedding");
@@ -115,7 +121,8 @@ TEST(ParityLayers, SelfAttention) {
   nn::self_attention_forward<float>(y.view(), x.cview(), pad.data(), m.w, dims, {}, tape);
   expect_match(f, "output.y", y.cview(), kTol);
   Tensor dy = read_tensor(f, "cotangent.y"), dx = zeros_like(x);
-  nn::self_attention_backward<float>(dx.view(), &m.dw, dy.cview(), x.cview(), pad.data(), m.w, dims, tape, arena);
+  nn::self_attention_backward<float>(dx.view(), &m.dw, dy.cview(), x.cview(), pad.data(), m.w, dims, tape,
+                                     arena);
   expect_match(f, "grad.input.x", dx.cview(), kTol);
   expect_param_grads_match(f, m.grads, kTol);
 }
@@ -137,7 +144,8 @@ struct SplitMemory {
       for (int64_t j = 0; j < n; ++j) (j < split ? pad_a : pad_b).push_back(pad[b * n + j]);
     const int64_t stride = n * 2 * d;
     segs.push_back({kv.data(), kv.data() + d, split, 2 * d, stride, pad_a.data()});
-    segs.push_back({kv.data() + split * 2 * d, kv.data() + split * 2 * d + d, n - split, 2 * d, stride, pad_b.data()});
+    segs.push_back(
+        {kv.data() + split * 2 * d, kv.data() + split * 2 * d + d, n - split, 2 * d, stride, pad_b.data()});
     dsegs.push_back({dkv.data(), dkv.data() + d});
     dsegs.push_back({dkv.data() + split * 2 * d, dkv.data() + split * 2 * d + d});
   }
@@ -155,8 +163,8 @@ TEST(ParityLayers, CrossAttentionOverSegments) {
   nn::cross_attention_forward<float>(y.view(), x.cview(), sm.segs, m.w, dims, {}, tape);
   expect_match(f, "output.y", y.cview(), kTol);
   Tensor dy = read_tensor(f, "cotangent.y"), dx = zeros_like(x), dmem = zeros_like(mem);
-  nn::cross_attention_backward<float>(dx.view(), &m.dw, sm.dsegs, dy.cview(), x.cview(), sm.segs, m.w, dims, tape,
-                                      arena);
+  nn::cross_attention_backward<float>(dx.view(), &m.dw, sm.dsegs, dy.cview(), x.cview(), sm.segs, m.w, dims,
+                                      tape, arena);
   nn::project_kv_backward<float>(dmem.view(), &m.dw, CView<float>(sm.dkv.data(), {27, 64}), mem.cview(), m.w);
   expect_match(f, "grad.input.x", dx.cview(), kTol);
   expect_match(f, "grad.input.mem", dmem.cview(), kTol);
@@ -175,8 +183,8 @@ TEST(ParityLayers, DecoderLayer) {
   nn::decoder_layer_forward<float>(x.cview(), sm.segs, m.w, td, 2, {}, tape);
   expect_match(f, "output.y", tape.out(), kTol);
   Tensor dy = read_tensor(f, "cotangent.y"), dx = zeros_like(x), dmem = zeros_like(mem);
-  nn::decoder_layer_backward<float>(dx.view(), &m.dw, sm.dsegs, dy.cview(), x.cview(), sm.segs, m.w, td, 2, tape,
-                                    arena);
+  nn::decoder_layer_backward<float>(dx.view(), &m.dw, sm.dsegs, dy.cview(), x.cview(), sm.segs, m.w, td, 2,
+                                    tape, arena);
   nn::project_kv_backward<float>(dmem.view(), &m.dw.multihead_attn, CView<float>(sm.dkv.data(), {20, 64}),
                                  mem.cview(), m.w.multihead_attn);
   expect_match(f, "grad.input.x", dx.cview(), kTol);
@@ -197,7 +205,8 @@ TEST(ParityLayers, EncoderLayer) {
   // PyTorch's autograd path computes them the same way, so all positions are compared.
   expect_match(f, "output.y", tape.out(), kTol);
   Tensor dy = read_tensor(f, "cotangent.y"), dx = zeros_like(x);
-  nn::encoder_layer_backward<float>(dx.view(), &m.dw, dy.cview(), x.cview(), pad.data(), m.w, td, 3, tape, arena);
+  nn::encoder_layer_backward<float>(dx.view(), &m.dw, dy.cview(), x.cview(), pad.data(), m.w, td, 3, tape,
+                                    arena);
   expect_match(f, "grad.input.x", dx.cview(), kTol);
   expect_param_grads_match(f, m.grads, kTol);
 }
@@ -209,7 +218,8 @@ TEST(ParityLayers, TimestepEmbedder) {
   expect_match(f, "pe_table", pe.data(), 200 * 32, kTol);
   const auto t = read_ints(f, "input.t");
   Arena arena;
-  nn::TimestepTape<float> tape{arena.alloc<float>({4, 32}), arena.alloc<float>({4, 32}), arena.alloc<float>({4, 32})};
+  nn::TimestepTape<float> tape{arena.alloc<float>({4, 32}), arena.alloc<float>({4, 32}),
+                               arena.alloc<float>({4, 32})};
   View<float> y = arena.alloc<float>({4, 32});
   nn::timestep_embedder_forward<float>(y, t.data(), pe, m.w, tape);
   expect_match(f, "output.y", y, kTol);

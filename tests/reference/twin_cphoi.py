@@ -93,22 +93,18 @@ def config_from_metadata(meta):
 
 # ---- parity fixture: a random model and condition, forward + backward through guidance ----------
 
-def small_config():
+def fixture_config(name):
+    """The configs of the parity fixture, in CphoiConfig's JSON layout."""
     from twin_pointnet import CONFIGS
-    pn = {k: v for k, v in CONFIGS["small"].items() if k not in ("batch", "points")}
-    return dict(latent_dim=32, layers=2, heads=4, ff=64, n_feats=721, context_len=15, pred_len=100, n_points=64,
-                diffusion_steps=8, nerf_freqs=10, pe_max_len=5000, dropout=0.0, cond_mask_prob=0.1, pointnet=pn,
-                text_encoder="compact", text_dim=768,
-                compact_text=dict(dim=16, layers=1, heads=2, ff=24, max_len=12, dropout=0.0, ln_eps=1e-5))
-
-
-def paper_config():
-    from twin_pointnet import CONFIGS
-    pn = {k: v for k, v in CONFIGS["paper"].items() if k not in ("batch", "points")}
-    return dict(latent_dim=512, layers=8, heads=4, ff=1024, n_feats=721, context_len=15, pred_len=100, n_points=512,
-                diffusion_steps=8, nerf_freqs=10, pe_max_len=5000, dropout=0.0, cond_mask_prob=0.1, pointnet=pn,
-                text_encoder="external", text_dim=768,
-                compact_text=dict(dim=256, layers=2, heads=4, ff=512, max_len=32, dropout=0.1, ln_eps=1e-5))
+    pn = {k: v for k, v in CONFIGS[name].items() if k not in ("batch", "points")}
+    cfg = dict(latent_dim=512, layers=8, heads=4, ff=1024, n_feats=721, context_len=15, pred_len=100, n_points=512,
+               diffusion_steps=8, nerf_freqs=10, pe_max_len=5000, dropout=0.0, cond_mask_prob=0.1, pointnet=pn,
+               text_encoder="external", text_dim=768,
+               compact_text=dict(dim=256, layers=2, heads=4, ff=512, max_len=32, dropout=0.1, ln_eps=1e-5))
+    if name == "small":
+        cfg.update(latent_dim=32, layers=2, heads=4, ff=64, n_points=64, text_encoder="compact",
+                   compact_text=dict(dim=16, layers=1, heads=2, ff=24, max_len=12, dropout=0.0, ln_eps=1e-5))
+    return cfg
 
 
 def main():
@@ -121,7 +117,7 @@ def main():
     ap.add_argument("--config", default="small", choices=["small", "paper"])
     args = ap.parse_args()
     tc.setup(args.seed)
-    cfg = small_config() if args.config == "small" else paper_config()
+    cfg = fixture_config(args.config)
     B, N, scale = 2, cfg["n_points"], 2.5
     meta = {"guidance": str(scale), "torch": torch.__version__}
 

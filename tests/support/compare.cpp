@@ -8,7 +8,8 @@ namespace hoidini::test {
 
 std::string Diff::str() const {
   char buf[160];
-  std::snprintf(buf, sizeof buf, "rel %.3g (max|diff| %.3g / max|ref| %.3g), nmse %.3g", rel, max_abs, max_ref, nmse);
+  std::snprintf(buf, sizeof buf, "rel %.3g (max|diff| %.3g / max|ref| %.3g), nmse %.3g", rel, max_abs,
+                max_ref, nmse);
   return buf;
 }
 

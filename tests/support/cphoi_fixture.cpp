@@ -33,7 +33,8 @@ nn::CphoiConfig tiny_cphoi_config() {
   c.compact_text.ff = 12;
   c.compact_text.max_len = 8;
   c.compact_text.dropout = 0.1;
-  c.compact_text.vocab = nn::WordTokenizer::build_vocab({"a person lifts the mug", "the person drinks from a cup"}, 64);
+  c.compact_text.vocab =
+      nn::WordTokenizer::build_vocab({"a person lifts the mug", "the person drinks from a cup"}, 64);
   return c;
 }
 
@@ -74,7 +75,8 @@ CphoiFixture<T>::CphoiFixture(int64_t b, uint64_t seed, nn::CphoiConfig config)
   for (auto& v : prefix) v = T(rng.normal());
   const char* texts[] = {"a person lifts the mug", "the person drinks from a cup slowly", "a person"};
   for (int64_t s = 0; s < b; ++s) prompts.push_back(texts[s % 3]);
-  graph = nn::build_pointnet_graph<T>(nn::CView<T>(points.data(), nn::Shape{b, n, 3}), cfg.pointnet, seed + 2);
+  graph =
+      nn::build_pointnet_graph<T>(nn::CView<T>(points.data(), nn::Shape{b, n, 3}), cfg.pointnet, seed + 2);
 }
 
 template <class T>

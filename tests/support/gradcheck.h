@@ -16,13 +16,13 @@ namespace hoidini::test {
 
 struct GradInput {
   std::string name;
-  nn::View<double> value;      // perturbed in place (restored afterwards)
+  nn::View<double> value;       // perturbed in place (restored afterwards)
   nn::View<const double> grad;  // the analytic gradient of the loss with respect to value
 };
 
 struct GradCheckOptions {
-  double step = 1e-6;            // relative: h = step * max(1, |x|)
-  double atol = 1e-6;            // pass if |analytic - numeric| <= atol + rtol * |numeric|
+  double step = 1e-6;  // relative: h = step * max(1, |x|)
+  double atol = 1e-6;  // pass if |analytic - numeric| <= atol + rtol * |numeric|
   double rtol = 1e-5;
   int64_t full_check_limit = 2000;  // inputs up to this size are checked at every element
   int sampled_indices = 64;

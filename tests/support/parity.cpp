@@ -6,7 +6,8 @@ Tensor read_tensor(const nn::SafeTensorsFile& f, const std::string& name) {
   const auto& r = f.get(name);
   Tensor t;
   t.data = f.values<float>(name);
-  HOI_CHECK(r.shape.size() <= nn::Shape::kMaxRank, name, ": rank ", r.shape.size(), " is over ", nn::Shape::kMaxRank);
+  HOI_CHECK(r.shape.size() <= nn::Shape::kMaxRank, name, ": rank ", r.shape.size(), " is over ",
+            nn::Shape::kMaxRank);
   for (int64_t d : r.shape) t.shape.dims[t.shape.rank++] = d;
   return t;
 }
@@ -19,7 +20,9 @@ std::vector<uint8_t> read_mask(const nn::SafeTensorsFile& f, const std::string& 
   return f.values<uint8_t>(name);
 }
 
-Tensor zeros_like(const Tensor& t) { return {std::vector<float>(t.data.size(), 0.0f), t.shape}; }
+Tensor zeros_like(const Tensor& t) {
+  return {std::vector<float>(t.data.size(), 0.0f), t.shape};
+}
 
 nn::ParamStore<float> load_twin_params(const nn::SafeTensorsFile& f, const nn::ParamLayout& layout) {
   nn::ParamStore<float> p(layout);
@@ -27,7 +30,8 @@ nn::ParamStore<float> load_twin_params(const nn::SafeTensorsFile& f, const nn::P
   return p;
 }
 
-void expect_match(const nn::SafeTensorsFile& f, const std::string& name, const float* ours, int64_t n, double tol) {
+void expect_match(const nn::SafeTensorsFile& f, const std::string& name, const float* ours, int64_t n,
+                  double tol) {
   const auto ref = f.values<float>(name);
   ASSERT_EQ(static_cast<int64_t>(ref.size()), n) << name << ": size differs from the twin's";
   const Diff d = diff(ours, ref.data(), n);

@@ -29,8 +29,10 @@ Tensor zeros_like(const Tensor& t);
 nn::ParamStore<float> load_twin_params(const nn::SafeTensorsFile& f, const nn::ParamLayout& layout);
 
 // EXPECT that ours matches the twin's tensor `name`; prints the metrics either way.
-void expect_match(const nn::SafeTensorsFile& f, const std::string& name, const float* ours, int64_t n, double tol);
-inline void expect_match(const nn::SafeTensorsFile& f, const std::string& name, nn::CView<float> ours, double tol) {
+void expect_match(const nn::SafeTensorsFile& f, const std::string& name, const float* ours, int64_t n,
+                  double tol);
+inline void expect_match(const nn::SafeTensorsFile& f, const std::string& name, nn::CView<float> ours,
+                         double tol) {
   expect_match(f, name, ours.data, ours.numel(), tol);
 }
 // Every trainable parameter's gradient against "grad.<name>".

@@ -11,7 +11,8 @@ std::string work_dir(const std::string& name) {
   return dir.string();
 }
 
-nn::SafeTensorsFile run_twin(const std::string& script, const std::vector<std::string>& args, const std::string& tag) {
+nn::SafeTensorsFile run_twin(const std::string& script, const std::vector<std::string>& args,
+                             const std::string& tag) {
   const std::string out = work_dir("twins") + "/" + tag + ".safetensors";
   const std::string log = out + ".log";
   std::string cmd = std::string(HOIDINI_PYTHON) + " " + HOIDINI_REFERENCE_DIR + "/" + script;

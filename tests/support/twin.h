@@ -10,7 +10,8 @@
 namespace hoidini::test {
 
 // Runs `script args... --out <work_dir>/<tag>.safetensors`; throws with the script's output on failure.
-nn::SafeTensorsFile run_twin(const std::string& script, const std::vector<std::string>& args, const std::string& tag);
+nn::SafeTensorsFile run_twin(const std::string& script, const std::vector<std::string>& args,
+                             const std::string& tag);
 
 // A fresh directory under the test's working directory (the build tree under ctest).
 std::string work_dir(const std::string& name);

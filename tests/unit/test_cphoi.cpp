@@ -2,6 +2,8 @@
 // its forward pass (shape/timestep errors, determinism, guidance = cond/uncond combination).
 #include <gtest/gtest.h>
 
+#include "support/errors.h"
+
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -19,16 +21,6 @@ namespace {
 using nn::Arena;
 using nn::CView;
 using nn::View;
-
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 TEST(CphoiConfig, JsonRoundTrip) {
   nn::CphoiConfig c = tiny_cphoi_config();
@@ -50,7 +42,8 @@ TEST(CphoiConfig, RejectsMissingKeysWrongTypesAndBadSizes) {
   j["pointnet"].erase("fp_k");
   EXPECT_NE(error_of([&] { nn::CphoiConfig::from_json(j.dump()); }).find("missing 'pointnet.fp_k'"),
             std::string::npos);
-  EXPECT_NE(error_of([] { nn::CphoiConfig::from_json("not json"); }).find("not valid JSON"), std::string::npos);
+  EXPECT_NE(error_of([] { nn::CphoiConfig::from_json("not json"); }).find("not valid JSON"),
+            std::string::npos);
   nn::CphoiConfig c = nn::CphoiConfig::paper();
   c.heads = 3;
   EXPECT_NE(error_of([&] { c.validate(); }).find("not divisible"), std::string::npos);
@@ -62,16 +55,19 @@ TEST(CphoiConfig, RejectsMissingKeysWrongTypesAndBadSizes) {
 TEST(CphoiLayout, PaperConfigHasTheReferenceKeysAndParameterCount) {
   const nn::ParamLayout layout = nn::cphoi_layout(nn::CphoiConfig::paper());
   for (const char* key :
-       {"input_process.poseEmbedding.weight", "output_process.poseFinal.bias", "embed_timestep.time_embed.0.weight",
-        "embed_timestep.time_embed.2.bias", "seqTransDecoder.layers.7.self_attn.in_proj_weight",
+       {"input_process.poseEmbedding.weight", "output_process.poseFinal.bias",
+        "embed_timestep.time_embed.0.weight", "embed_timestep.time_embed.2.bias",
+        "seqTransDecoder.layers.7.self_attn.in_proj_weight",
         "seqTransDecoder.layers.0.multihead_attn.out_proj.weight", "seqTransDecoder.layers.3.norm3.bias",
         "seqTransDecoder.layers.5.linear1.weight", "embed_text.weight", "embed_obj.weight",
-        "init_tfm_encoder.linear.weight", "time_type_embedding", "init_tfm_type_embedding", "points_type_embedding",
-        "text_type_embedding", "object_encoder.sa1_module.conv.local_nn.lins.0.weight",
-        "object_encoder.sa2_module.conv.local_nn.norms.1.module.running_var", "object_encoder.sa3_module.nn.lins.2.bias",
-        "object_encoder.fp1_module.nn.lins.2.weight"})
+        "init_tfm_encoder.linear.weight", "time_type_embedding", "init_tfm_type_embedding",
+        "points_type_embedding", "text_type_embedding",
+        "object_encoder.sa1_module.conv.local_nn.lins.0.weight",
+        "object_encoder.sa2_module.conv.local_nn.norms.1.module.running_var",
+        "object_encoder.sa3_module.nn.lins.2.bias", "object_encoder.fp1_module.nn.lins.2.weight"})
     EXPECT_NE(layout.find(key), nullptr) << key;
-  EXPECT_EQ(layout.find("sequence_pos_encoder.pe"), nullptr) << "the sinusoidal table is regenerated, not stored";
+  EXPECT_EQ(layout.find("sequence_pos_encoder.pe"), nullptr)
+      << "the sinusoidal table is regenerated, not stored";
   EXPECT_EQ(layout.find("seqTransDecoder.layers.8.norm1.weight"), nullptr);
   // Spec 5.10: 28,659,665 trainable parameters without DistilBERT.
   EXPECT_EQ(layout.trainable_size(), 28659665);
@@ -120,7 +116,8 @@ TEST(ModelFile, RoundTripAndErrors) {
   EXPECT_EQ(m.metadata.at("trained_steps"), "12");
   ASSERT_TRUE(m.params.layout() == fx.params.layout());
   for (size_t i = 0; i < fx.params.layout().entries().size(); ++i)
-    EXPECT_EQ(std::memcmp(m.params.at(i).data, fx.params.at(i).data, sizeof(float) * fx.params.at(i).numel()), 0)
+    EXPECT_EQ(std::memcmp(m.params.at(i).data, fx.params.at(i).data, sizeof(float) * fx.params.at(i).numel()),
+              0)
         << fx.params.layout().entries()[i].name;
   EXPECT_EQ(m.file.values<float>("normalizer.mean"), std::vector<float>(mean, mean + 3));
 
@@ -128,8 +125,9 @@ TEST(ModelFile, RoundTripAndErrors) {
   nn::SafeTensorsWriter plain;
   plain.add<float>("x", CView<float>(mean, {3}));
   plain.write(dir + "/plain.safetensors");
-  EXPECT_NE(error_of([&] { nn::read_model(dir + "/plain.safetensors"); }).find("metadata 'format' is missing"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of([&] { nn::read_model(dir + "/plain.safetensors"); }).find("metadata 'format' is missing"),
+      std::string::npos);
   nn::SafeTensorsFile f = nn::SafeTensorsFile::read(path);
   nn::SafeTensorsWriter partial, newer;
   for (const auto& [k, v] : f.metadata()) {
@@ -146,7 +144,9 @@ TEST(ModelFile, RoundTripAndErrors) {
   }
   partial.write(dir + "/partial.safetensors");
   newer.write(dir + "/newer.safetensors");
-  EXPECT_NE(error_of([&] { nn::read_model(dir + "/partial.safetensors"); }).find("missing tensors 'embed_obj.bias'"),
+  EXPECT_NE(error_of([&] {
+              nn::read_model(dir + "/partial.safetensors");
+            }).find("missing tensors 'embed_obj.bias'"),
             std::string::npos);
   EXPECT_NE(error_of([&] { nn::read_model(dir + "/newer.safetensors"); }).find("format version 99"),
             std::string::npos);
@@ -162,12 +162,13 @@ TEST(Cphoi, RejectsBadShapesAndTimesteps) {
   std::vector<float> x0(2 * c.pred_len * c.n_feats);
   View<float> x0v(x0.data(), {2, c.pred_len, c.n_feats});
   const int64_t t_ok[2] = {0, 7}, t_bad[2] = {0, 8};
-  EXPECT_NE(error_of([&] { fx.net->forward(x0v, fx.x_t_view(), fx.prefix_view(), t_bad, mem, {}, arena, nullptr); })
-                .find("timestep 8 outside [0, 8)"),
+  EXPECT_NE(error_of([&] {
+              fx.net->forward(x0v, fx.x_t_view(), fx.prefix_view(), t_bad, mem, {}, arena, nullptr);
+            }).find("timestep 8 outside [0, 8)"),
             std::string::npos);
   EXPECT_NE(error_of([&] {
-              fx.net->forward(x0v, fx.x_t_view().reshape({2, c.pred_len * c.n_feats, 1}), fx.prefix_view(), t_ok,
-                              mem, {}, arena, nullptr);
+              fx.net->forward(x0v, fx.x_t_view().reshape({2, c.pred_len * c.n_feats, 1}), fx.prefix_view(),
+                              t_ok, mem, {}, arena, nullptr);
             }).find("CPHOI x_t"),
             std::string::npos);
   EXPECT_NE(error_of([&] { nn::GuidedDenoiser<float>(*fx.net, mem, 3.0); }).find("not MemoryRows::guided"),
@@ -183,8 +184,8 @@ TEST(Cphoi, DeterministicAndDropoutKeyed) {
   const int64_t n = 2 * c.pred_len * c.n_feats, t[2] = {3, 5};
   auto run = [&](const nn::RunMode& mode) {
     std::vector<float> x0(n);
-    fx.net->forward(View<float>(x0.data(), {2, c.pred_len, c.n_feats}), fx.x_t_view(), fx.prefix_view(), t, mem,
-                    mode, arena, nullptr);
+    fx.net->forward(View<float>(x0.data(), {2, c.pred_len, c.n_feats}), fx.x_t_view(), fx.prefix_view(), t,
+                    mem, mode, arena, nullptr);
     return x0;
   };
   EXPECT_EQ(run({}), run({}));
@@ -207,10 +208,12 @@ TEST(Cphoi, GuidanceEqualsCombinationOfSeparateCalls) {
   const nn::Shape s{2, c.pred_len, c.n_feats};
   std::vector<float> guided(n), xc(n), xu(n), plain(n);
   const double scale = 2.5;
-  nn::GuidedDenoiser<float>(*fx.net, guided_mem, scale).forward(View<float>(guided.data(), s), fx.x_t_view(),
-                                                                  fx.prefix_view(), 6, arena, nullptr);
-  fx.net->forward(View<float>(xc.data(), s), fx.x_t_view(), fx.prefix_view(), t, cond_mem, {}, arena, nullptr);
-  fx.net->forward(View<float>(xu.data(), s), fx.x_t_view(), fx.prefix_view(), t, uncond_mem, {}, arena, nullptr);
+  nn::GuidedDenoiser<float>(*fx.net, guided_mem, scale)
+      .forward(View<float>(guided.data(), s), fx.x_t_view(), fx.prefix_view(), 6, arena, nullptr);
+  fx.net->forward(View<float>(xc.data(), s), fx.x_t_view(), fx.prefix_view(), t, cond_mem, {}, arena,
+                  nullptr);
+  fx.net->forward(View<float>(xu.data(), s), fx.x_t_view(), fx.prefix_view(), t, uncond_mem, {}, arena,
+                  nullptr);
   double worst = 0, scale_ref = 0;
   for (int64_t i = 0; i < n; ++i) {
     const double ref = xu[i] + scale * (xc[i] - xu[i]);
@@ -220,8 +223,8 @@ TEST(Cphoi, GuidanceEqualsCombinationOfSeparateCalls) {
   EXPECT_LE(worst, 1e-5 * scale_ref);
   EXPECT_GT(std::abs(xc[0] - xu[0]), 1e-4) << "the text must matter, or this test proves nothing";
   // Scale 1 is the plain conditional call itself.
-  nn::GuidedDenoiser<float>(*fx.net, cond_mem, 1.0).forward(View<float>(plain.data(), s), fx.x_t_view(),
-                                                              fx.prefix_view(), 6, arena, nullptr);
+  nn::GuidedDenoiser<float>(*fx.net, cond_mem, 1.0)
+      .forward(View<float>(plain.data(), s), fx.x_t_view(), fx.prefix_view(), 6, arena, nullptr);
   EXPECT_EQ(plain, xc);
 }
 

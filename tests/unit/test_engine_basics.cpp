@@ -2,6 +2,8 @@
 // dropout masks.
 #include <gtest/gtest.h>
 
+#include "support/errors.h"
+
 #include <omp.h>
 
 #include <cmath>
@@ -27,19 +29,6 @@ using nn::View;
 
 bool aligned64(const void* p) {
   return reinterpret_cast<uintptr_t>(p) % 64 == 0;
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
-bool contains(const std::string& s, const std::string& part) {
-  return s.find(part) != std::string::npos;
 }
 
 // ---- Arena -------------------------------------------------------------------------------------

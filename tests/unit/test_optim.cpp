@@ -2,6 +2,8 @@
 // optimiser state that resumes bit-identically, and the EMA's treatment of BatchNorm statistics.
 #include <gtest/gtest.h>
 
+#include "support/errors.h"
+
 #include <omp.h>
 
 #include <cmath>
@@ -43,19 +45,6 @@ void fill(ParamStore<T>& s, nn::Rng& rng, double scale = 1.0) {
 template <class T>
 bool same_bits(const ParamStore<T>& a, const ParamStore<T>& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), sizeof(T) * a.size()) == 0;
-}
-
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
-bool contains(const std::string& s, const std::string& part) {
-  return s.find(part) != std::string::npos;
 }
 
 // ---- AdamW ------------------------------------------------------------------------------------

@@ -3,6 +3,8 @@
 // or another exception type; the fuzz tests below check that over thousands of seeded corruptions.
 #include <gtest/gtest.h>
 
+#include "support/errors.h"
+
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -246,10 +248,6 @@ std::string load_error(Fill fill, const std::vector<std::string>& ignore = {}) {
 void add_all_but(SafeTensorsWriter& w, const nn::ParamStore<float>& s, const std::string& skip) {
   for (size_t i = 0; i < s.layout().entries().size(); ++i)
     if (s.layout().entries()[i].name != skip) w.add<float>(s.layout().entries()[i].name, s.at(i));
-}
-
-bool contains(const std::string& s, const std::string& part) {
-  return s.find(part) != std::string::npos;
 }
 
 TEST(SafeTensors, LoadParamsErrorsNameTheTensor) {

@@ -78,7 +78,7 @@ std::string write_file(const std::string& name, const std::string& text) {
   return path;
 }
 
-std::string error_of(const std::string& path) {
+std::string load_error(const std::string& path) {
   try {
     WordTokenizer::from_file(path);
   } catch (const Error& e) {
@@ -95,19 +95,19 @@ TEST(Tokenizer, FromFile) {
 
 TEST(Tokenizer, FromFileErrorsNameTheFileAndLine) {
   const auto repeat = write_file("repeat.txt", "[PAD]\n[UNK]\nwalks\n[CLS]\n[SEP]\nwalks\n");
-  const std::string e1 = error_of(repeat);
+  const std::string e1 = load_error(repeat);
   EXPECT_NE(e1.find(repeat + ":6"), std::string::npos) << e1;
   EXPECT_NE(e1.find("'walks' repeats " + repeat + ":3"), std::string::npos) << e1;
 
   const auto missing = write_file("missing.txt", "[PAD]\n[UNK]\n[SEP]\nwalks\n");
-  const std::string e2 = error_of(missing);
+  const std::string e2 = load_error(missing);
   EXPECT_NE(e2.find(missing), std::string::npos) << e2;
   EXPECT_NE(e2.find("[CLS]"), std::string::npos) << e2;
 
   const auto empty = write_file("empty.txt", "[PAD]\n[UNK]\n\n[CLS]\n[SEP]\n");
-  EXPECT_NE(error_of(empty).find(empty + ":3"), std::string::npos) << error_of(empty);
+  EXPECT_NE(load_error(empty).find(empty + ":3"), std::string::npos) << load_error(empty);
 
-  EXPECT_NE(error_of(work_dir("tokenizer") + "/absent.txt").find("absent.txt"), std::string::npos);
+  EXPECT_NE(load_error(work_dir("tokenizer") + "/absent.txt").find("absent.txt"), std::string::npos);
 }
 
 TEST(Tokenizer, BuildVocabOrdersByCountThenBytes) {
