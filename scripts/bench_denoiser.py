@@ -45,6 +45,10 @@ def main():
         print(f"   peak RSS: ours {ours['peak_rss_mb']:.0f} MB (call arena {ours['call_arena_high_water_mb']:.0f} MB),"
               f" torch {torch['peak_rss_mb']:.0f} MB")
         print(f"   agreement with torch: x0 rel {torch['x0_rel_diff_vs_ours']:.2e}, d x_t rel {torch['dxt_rel_diff_vs_ours']:.2e}")
+        # A speedup is only meaningful if both sides computed the same thing.
+        worst = max(torch["x0_rel_diff_vs_ours"], torch["dxt_rel_diff_vs_ours"])
+        if worst > 1e-3:
+            sys.exit(f"bench-denoiser: ours and torch disagree (rel {worst:.2e} > 1e-3) at the {config} config")
         if config == "paper":
             ratio = torch["forward_backward_ms"] / ours["forward_backward_ms"]
     print(f"denoiser speedup vs torch: {ratio:.2f}")

@@ -28,6 +28,8 @@ class Arena {
   // Uninitialised storage for a tensor of this shape.
   template <class T>
   View<T> alloc(Shape s) {
+    for (int i = 0; i < s.rank; ++i)
+      HOI_CHECK(s.dims[i] >= 0, "arena: negative dimension in shape ", s.str());
     return {static_cast<T*>(alloc_bytes(sizeof(T) * static_cast<size_t>(s.numel()))), s};
   }
   template <class T>

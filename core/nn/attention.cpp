@@ -111,6 +111,12 @@ void core_backward(T* dq, int64_t ld_dq, std::span<const KVSegmentGrad<T>> dsegs
                    int64_t ld_q, std::span<const KVSegment<T>> segs, const AttentionDims& dims, int64_t d,
                    const AttentionTape<T>& tape, Arena& scratch) {
   const int64_t B = dims.batch, tq = dims.tq, H = dims.heads, dh = d / H, nk = total_len(segs);
+  check_shape(tape.probs.shape, Shape{B, H, tq, nk}, "attention backward weights");
+  // Each (batch, head) writes its own block of dk/dv; segments shared across the batch would race.
+  for (size_t si = 0; si < dsegs.size(); ++si)
+    HOI_CHECK(
+        B == 1 || segs[si].batch_stride >= segs[si].len * segs[si].ld || !(dsegs[si].dk || dsegs[si].dv),
+        "attention backward: key/value gradients of a segment shared across the batch are not supported");
   const T scale = T(1) / std::sqrt(T(dh));
   const bool drop = tape.dropout_applied;
   const T keep_scale = T(1.0 / (1.0 - dims.dropout));
@@ -167,6 +173,7 @@ template <class T>
 void self_attention_forward(View<T> y, CView<T> x, const uint8_t* key_pad, const MhaW<T>& w,
                             const AttentionDims& dims, const RunMode& mode, AttentionTape<T>& tape) {
   const int64_t d = w.dim();
+  HOI_CHECK(dims.heads == w.heads, "attention: ", dims.heads, " heads requested, the weights have ", w.heads);
   HOI_CHECK(x.rows() == dims.batch * dims.tq && x.cols() == d, "self-attention: input ", x.shape.str(),
             " does not fit batch ", dims.batch, " x ", dims.tq, " x ", d);
   linear_forward<T>(tape.q_or_qkv, x, w.qkv());
@@ -198,6 +205,7 @@ template <class T>
 void cross_attention_forward(View<T> y, CView<T> x, std::span<const KVSegment<T>> mem, const MhaW<T>& w,
                              const AttentionDims& dims, const RunMode& mode, AttentionTape<T>& tape) {
   const int64_t d = w.dim();
+  HOI_CHECK(dims.heads == w.heads, "attention: ", dims.heads, " heads requested, the weights have ", w.heads);
   HOI_CHECK(x.rows() == dims.batch * dims.tq && x.cols() == d, "cross-attention: input ", x.shape.str(),
             " does not fit batch ", dims.batch, " x ", dims.tq, " x ", d);
   linear_forward<T>(tape.q_or_qkv, x, w.q());

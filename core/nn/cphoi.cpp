@@ -1,5 +1,6 @@
 #include "nn/cphoi.h"
 
+#include <algorithm>
 #include <cstring>
 
 #include "nn/dropout.h"
@@ -60,7 +61,7 @@ template <class T>
 CphoiW<T> bind_cphoi(const Binder<T>& b, const CphoiConfig& cfg) {
   cfg.validate();
   const int64_t d = cfg.latent_dim;
-  const TransformerDims dims{d, cfg.heads, cfg.ff, cfg.dropout, 1e-5};
+  const TransformerDims dims = cfg.decoder_dims();
   CphoiW<T> w;
   w.pose_embedding = bind_linear(b.scope("input_process.poseEmbedding"), cfg.n_feats, d);
   w.pose_final = bind_linear(b.scope("output_process.poseFinal"), d, cfg.n_feats);
@@ -89,9 +90,9 @@ ParamLayout cphoi_layout(const CphoiConfig& cfg) {
 template <class T>
 Cphoi<T>::Cphoi(const CphoiConfig& cfg, ParamStore<T>& params, GradStore<T>* grads)
     : cfg_(cfg),
-      dims_{cfg.latent_dim, cfg.heads, cfg.ff, cfg.dropout, 1e-5},
+      dims_(cfg.decoder_dims()),
       w_(bind_cphoi(Binder<T>(&params), cfg)),
-      pe_(sinusoidal_table<T>(cfg.pe_max_len, cfg.latent_dim)) {
+      pe_(sinusoidal_table<T>(cfg.pe_rows(), cfg.latent_dim)) {
   if (grads) {
     HOI_CHECK(grads->layout() == params.layout(),
               "CPHOI: gradient store layout differs from the parameters'");
@@ -100,6 +101,14 @@ Cphoi<T>::Cphoi(const CphoiConfig& cfg, ParamStore<T>& params, GradStore<T>* gra
   if (cfg.text_encoder == "compact")
     text_ = std::make_unique<CompactTextEncoder<T>>(cfg.compact_text, w_.text_encoder,
                                                     g_ ? &g_->text_encoder : nullptr);
+}
+
+template <class T>
+void Cphoi<T>::check_memory(const CphoiMemory<T>& mem) const {
+  HOI_CHECK(mem.kv.size() == w_.layers.size() && mem.tokens.shape.rank == 3 &&
+                mem.tokens.shape[2] == cfg_.latent_dim && mem.tokens.shape[0] == mem.rows.size() &&
+                mem.tokens.shape[1] == mem.len,
+            "CPHOI: the memory was not built by a model of this config");
 }
 
 template <class T>
@@ -112,6 +121,8 @@ void Cphoi<T>::encode_condition(CphoiMemory<T>& mem, const CphoiCondition<T>& co
   check_shape(cond.normals.shape, Shape{B, n, 3}, "CPHOI condition normals");
   check_shape(cond.root_tfm.shape, Shape{B, 4, 4}, "CPHOI condition root transform");
   check_shape(cond.text.tokens.shape, Shape{B, L, dt}, "CPHOI condition text features");
+  HOI_CHECK(static_cast<int64_t>(cond.text.pad.size()) == B * L, "CPHOI condition: text padding mask has ",
+            cond.text.pad.size(), " entries for ", B, " x ", L, " tokens");
   HOI_CHECK(cond.graph && cond.graph->batch == B && cond.graph->n0 == n,
             "CPHOI condition: point graph missing or for other clouds");
   HOI_CHECK(static_cast<int64_t>(rows.text_null.size()) == R && R > 0, "CPHOI memory rows: inconsistent");
@@ -184,10 +195,13 @@ template <class T>
 void Cphoi<T>::forward(View<T> x0, CView<T> x_t, CView<T> prefix, const int64_t* t, const CphoiMemory<T>& mem,
                        const RunMode& mode, Arena& arena, CphoiTape<T>* tape) const {
   const int64_t R = mem.rows.size(), F = cfg_.n_feats, C = cfg_.context_len, P = cfg_.pred_len;
-  const int64_t fr = cfg_.frames(), d = cfg_.latent_dim;
-  check_shape(x_t.shape, Shape{R, P, F}, "CPHOI x_t");
-  check_shape(prefix.shape, Shape{R, C, F}, "CPHOI prefix");
+  const int64_t fr = cfg_.frames(), d = cfg_.latent_dim, S = x_t.shape[0];
+  check_memory(mem);
+  check_shape(x_t.shape, Shape{S, P, F}, "CPHOI x_t");
+  check_shape(prefix.shape, Shape{S, C, F}, "CPHOI prefix");
   check_shape(x0.shape, Shape{R, P, F}, "CPHOI x0 output");
+  for (int64_t s : mem.rows.source)
+    HOI_CHECK(s < S, "CPHOI: memory row of sample ", s, " but x_t has ", S, " samples");
   for (int64_t r = 0; r < R; ++r)
     HOI_CHECK(t[r] >= 0 && t[r] < cfg_.diffusion_steps, "CPHOI: timestep ", t[r], " outside [0, ",
               cfg_.diffusion_steps, ")");
@@ -196,8 +210,9 @@ void Cphoi<T>::forward(View<T> x0, CView<T> x_t, CView<T> prefix, const int64_t*
   // Frame tokens.
   View<T> x_in = arena.alloc<T>({R * fr, F});
   for (int64_t r = 0; r < R; ++r) {
-    copy_rows(x_in.data + r * fr * F, prefix.data + r * C * F, C * F);
-    copy_rows(x_in.data + (r * fr + C) * F, x_t.data + r * P * F, P * F);
+    const int64_t s = mem.rows.source[r];
+    copy_rows(x_in.data + r * fr * F, prefix.data + s * C * F, C * F);
+    copy_rows(x_in.data + (r * fr + C) * F, x_t.data + s * P * F, P * F);
   }
   View<T> tok = arena.alloc<T>({R * fr, d});
   linear_forward<T>(tok, x_in, w_.pose_embedding);
@@ -247,17 +262,8 @@ void Cphoi<T>::forward(View<T> x0, CView<T> x_t, CView<T> prefix, const int64_t*
   linear_forward<T>(x0.reshape({R * P, F}), final_pred, w_.pose_final);
 
   if (tape) {
-    *tape = CphoiTape<T>{R,
-                         x_in,
-                         tok,
-                         keep0,
-                         drop0,
-                         std::vector<int64_t>(t, t + R),
-                         tt,
-                         time_tok,
-                         std::move(time_kv),
-                         std::move(layer_tapes),
-                         final_pred};
+    *tape = CphoiTape<T>{
+        R, x_in, tok, keep0, drop0, tt, time_tok, std::move(time_kv), std::move(layer_tapes), final_pred};
   } else {
     arena.reset(mark);
   }
@@ -270,6 +276,10 @@ void Cphoi<T>::backward(View<T> d_xt, CView<T> d_x0, const CphoiMemory<T>& mem, 
   const int64_t fr = cfg_.frames(), d = cfg_.latent_dim;
   HOI_CHECK(!param_grads || (g_ && mem.recorded),
             "CPHOI backward: parameter gradients need a gradient store and a recorded memory");
+  check_memory(mem);
+  HOI_CHECK(R == mem.rows.size() && tape.layers.size() == w_.layers.size() &&
+                tape.layers[0].cross_attn.probs.shape[3] == 1 + mem.len,
+            "CPHOI backward: the tape was not recorded by this model on this memory");
   check_shape(d_x0.shape, Shape{R, P, F}, "CPHOI d_x0");
   const CphoiW<T>* g = param_grads ? g_.get() : nullptr;
   ArenaScope scope(scratch);
@@ -306,11 +316,20 @@ void Cphoi<T>::backward(View<T> d_xt, CView<T> d_x0, const CphoiMemory<T>& mem, 
   // d_out now holds the gradient of the frame tokens (after the positional encoding).
   if (tape.dropout0) dropout_backward<T>(d_out, d_out, tape.keep0, cfg_.dropout);
   if (!d_xt.empty()) {
-    check_shape(d_xt.shape, Shape{R, P, F}, "CPHOI d_xt");
+    // Rows that read the same sample (guidance) add their gradients into it.
+    const int64_t S = d_xt.shape[0];
+    check_shape(d_xt.shape, Shape{S, P, F}, "CPHOI d_xt");
     View<T> d_tok_pred = scratch.alloc<T>({R * P, d});
+    View<T> d_rows = scratch.alloc<T>({R * P, F});
     for (int64_t r = 0; r < R; ++r)
       copy_rows(d_tok_pred.data + r * P * d, d_out.data + (r * fr + C) * d, P * d);
-    linear_backward<T>(d_xt.reshape({R * P, F}), nullptr, d_tok_pred, CView<T>(), w_.pose_embedding);
+    linear_backward<T>(d_rows, nullptr, d_tok_pred, CView<T>(), w_.pose_embedding);
+    std::fill(d_xt.begin(), d_xt.end(), T(0));
+    for (int64_t r = 0; r < R; ++r) {
+      const int64_t s = mem.rows.source[r];
+      HOI_CHECK(s < S, "CPHOI backward: memory row of sample ", s, " but d_xt has ", S, " samples");
+      add_into(d_xt.data + s * P * F, d_rows.data + r * P * F, P * F);
+    }
   }
   if (param_grads) {
     linear_backward<T>(View<T>{}, &g->pose_embedding, d_out, tape.x_in, w_.pose_embedding);
@@ -365,7 +384,7 @@ void Cphoi<T>::backward_condition(const CphoiMemory<T>& mem, Arena& scratch) con
     View<T> d_text_feat = scratch.alloc<T>({B, L, dt});
     linear_backward<T>(d_text_feat.reshape({B * L, dt}), &g.embed_text, d_txt.row_block(0, B * L),
                        mem.text.tokens.reshape({B * L, dt}), w_.embed_text);
-    if (text_) text_->backward(d_text_feat, scratch);
+    if (text_ && mem.text.recording) text_->backward(d_text_feat, mem.text, scratch);
   }
 }
 

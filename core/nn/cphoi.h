@@ -87,7 +87,6 @@ struct CphoiTape {
   View<T> tok0;         // [rows * frames, d], input of layer 0
   View<uint8_t> keep0;  // dropout after the positional encoding
   bool dropout0 = false;
-  std::vector<int64_t> t;  // [rows]
   TimestepTape<T> time;
   View<T> time_tok;              // [rows, d]
   std::vector<View<T>> time_kv;  // per layer [rows, 2d]
@@ -106,17 +105,20 @@ class Cphoi {
   // The model's own text encoder (null for "external" text features).
   TextEncoder<T>* text_encoder() { return text_.get(); }
 
-  // Builds the per-job memory in `arena` (keep it alive as long as the memory is used).
+  // Builds the per-job memory in `arena` (keep it alive as long as the memory is used). In training
+  // mode it updates PointNet++'s BatchNorm running statistics (one caller at a time).
   void encode_condition(CphoiMemory<T>& mem, const CphoiCondition<T>& cond, const MemoryRows& rows,
                         const RunMode& mode, Arena& arena, bool record) const;
 
-  // One denoiser call on rows = mem.rows.size(): x_t [rows, pred_len, F], prefix [rows, context_len, F],
-  // t [rows] -> x0 [rows, pred_len, F]. With a tape (allocated in arena) backward can follow.
+  // One denoiser call on rows = mem.rows.size(): x_t [S, pred_len, F] and prefix [S, context_len, F]
+  // for the S samples the rows refer to (row r reads sample mem.rows.source[r]), t [rows] ->
+  // x0 [rows, pred_len, F]. With a tape (allocated in arena) backward can follow.
   void forward(View<T> x0, CView<T> x_t, CView<T> prefix, const int64_t* t, const CphoiMemory<T>& mem,
                const RunMode& mode, Arena& arena, CphoiTape<T>* tape) const;
 
-  // d_x0 -> d_xt (written when not empty). With param_grads the weight gradients are accumulated
-  // into the grads store and the memory's d_kv (encode_condition must have recorded).
+  // d_x0 [rows, ...] -> d_xt [S, ...] (written when not empty; rows of one sample add up). With
+  // param_grads the weight gradients are accumulated into the grads store and the memory's d_kv
+  // (encode_condition must have recorded).
   void backward(View<T> d_xt, CView<T> d_x0, const CphoiMemory<T>& mem, const CphoiTape<T>& tape,
                 bool param_grads, Arena& scratch) const;
 
@@ -125,6 +127,8 @@ class Cphoi {
   void backward_condition(const CphoiMemory<T>& mem, Arena& scratch) const;
 
  private:
+  void check_memory(const CphoiMemory<T>& mem) const;
+
   CphoiConfig cfg_;
   TransformerDims dims_;
   CphoiW<T> w_;

@@ -8,21 +8,47 @@
 namespace hoidini::nn {
 
 void CphoiConfig::validate() const {
+  // A model file's config decides every buffer size: reject anything that would not build a network.
   HOI_CHECK(latent_dim > 0 && layers > 0 && ff > 0 && heads > 0, "config: sizes must be positive");
   HOI_CHECK(latent_dim % heads == 0, "config: latent_dim ", latent_dim, " is not divisible by heads ", heads);
   HOI_CHECK(latent_dim % 2 == 0, "config: latent_dim must be even (sinusoidal table)");
   HOI_CHECK(n_feats > 0 && context_len >= 0 && pred_len > 0, "config: frame sizes must be positive");
   HOI_CHECK(n_points > 0, "config: n_points must be positive");
-  HOI_CHECK(diffusion_steps > 0 && diffusion_steps <= pe_max_len && frames() <= pe_max_len,
-            "config: diffusion_steps and frames must fit the sinusoidal table of ", pe_max_len);
+  HOI_CHECK(diffusion_steps > 0, "config: diffusion_steps must be positive");
+  HOI_CHECK(nerf_freqs >= 0 && nerf_freqs <= 30, "config: nerf_freqs must be in [0, 30]");
   HOI_CHECK(dropout >= 0 && dropout < 1 && cond_mask_prob >= 0 && cond_mask_prob <= 1,
             "config: probabilities out of range");
+  const auto& p = pointnet;
+  HOI_CHECK(p.out_dim > 0 && !p.sa1.empty() && !p.sa2.empty() && !p.sa3.empty() && !p.fp3.empty() &&
+                !p.fp2.empty() && !p.fp1.empty(),
+            "config: pointnet widths must be non-empty and positive");
+  for (const auto* widths : {&p.sa1, &p.sa2, &p.sa3, &p.fp3, &p.fp2, &p.fp1})
+    for (int64_t w : *widths) HOI_CHECK(w > 0, "config: pointnet widths must be positive");
+  HOI_CHECK(p.sa1_ratio > 0 && p.sa1_ratio <= 1 && p.sa2_ratio > 0 && p.sa2_ratio <= 1,
+            "config: pointnet sampling ratios must be in (0, 1]");
+  HOI_CHECK(p.sa1_radius > 0 && p.sa2_radius > 0, "config: pointnet radii must be positive");
+  HOI_CHECK(p.max_neighbors >= 1 && p.fp_k >= 1,
+            "config: pointnet max_neighbors and fp_k must be at least 1");
   HOI_CHECK(text_encoder == "compact" || text_encoder == "external", "config: unknown text_encoder '",
             text_encoder, "' (expected compact or external)");
   if (text_encoder == "compact") {
-    HOI_CHECK(compact_text.dim % compact_text.heads == 0, "config: text dim not divisible by text heads");
-    HOI_CHECK(compact_text.max_len >= 2, "config: text max_len must hold [CLS] and [SEP]");
+    const auto& t = compact_text;
+    HOI_CHECK(t.dim > 0 && t.heads > 0 && t.layers >= 0 && t.ff > 0,
+              "config: text encoder sizes must be positive");
+    HOI_CHECK(t.dim % t.heads == 0, "config: text dim not divisible by text heads");
+    HOI_CHECK(t.max_len >= 2, "config: text max_len must hold [CLS] and [SEP]");
+    HOI_CHECK(t.dropout >= 0 && t.dropout < 1 && t.ln_eps > 0, "config: text dropout or ln_eps out of range");
+  } else {
+    HOI_CHECK(text_dim > 0, "config: text_dim must be positive");
   }
+}
+
+TransformerDims CphoiConfig::decoder_dims() const {
+  return {latent_dim, heads, ff, dropout, 1e-5};
+}
+
+int64_t CphoiConfig::pe_rows() const {
+  return std::max(frames(), diffusion_steps);
 }
 
 CphoiConfig CphoiConfig::paper() {
@@ -74,7 +100,7 @@ const std::vector<Field<CphoiConfig>> kFields = {{"latent_dim", &CphoiConfig::la
                                                  {"n_points", &CphoiConfig::n_points},
                                                  {"diffusion_steps", &CphoiConfig::diffusion_steps},
                                                  {"nerf_freqs", &CphoiConfig::nerf_freqs},
-                                                 {"pe_max_len", &CphoiConfig::pe_max_len},
+
                                                  {"dropout", &CphoiConfig::dropout},
                                                  {"cond_mask_prob", &CphoiConfig::cond_mask_prob},
                                                  {"text_encoder", &CphoiConfig::text_encoder},

@@ -6,6 +6,7 @@
 
 #include "nn/pointnet2.h"
 #include "nn/text_encoder.h"
+#include "nn/transformer.h"
 
 namespace hoidini::nn {
 
@@ -16,7 +17,6 @@ struct CphoiConfig {
   int64_t n_points = 512;       // object surface points fed to PointNet++
   int64_t diffusion_steps = 8;  // T: the timestep token indexes the sinusoidal table at 0..T-1
   int64_t nerf_freqs = 10;      // frequencies of the xyz encoding concatenated to point features
-  int64_t pe_max_len = 5000;    // rows of the sinusoidal table (MDM's max_len)
   double dropout = 0.1;
   double cond_mask_prob = 0.1;  // training: probability that a sample's text is zeroed
   PointNetConfig pointnet;
@@ -28,9 +28,10 @@ struct CphoiConfig {
 
   int64_t frames() const { return context_len + pred_len; }
   int64_t text_feature_dim() const { return text_encoder == "compact" ? compact_text.dim : text_dim; }
-  int64_t memory_tokens(int64_t text_len) const {
-    return 2 + n_points + text_len;
-  }  // time, tfm, points, text
+  // Rows of the sinusoidal table in use: frame positions and timesteps (MDM allocates 5000; the
+  // values of the rows in use do not depend on that).
+  int64_t pe_rows() const;
+  TransformerDims decoder_dims() const;
   void validate() const;
 
   // The reference implementation's network (8 x 512, DistilBERT text features).

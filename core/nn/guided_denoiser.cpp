@@ -1,13 +1,13 @@
 #include "nn/guided_denoiser.h"
 
-#include <cstring>
-
 namespace hoidini::nn {
 
 template <class T>
 GuidedDenoiser<T>::GuidedDenoiser(const Cphoi<T>& net, const CphoiMemory<T>& mem, double scale)
     : net_(net), mem_(mem), scale_(scale), guided_(scale != 1.0) {
   const int64_t rows = mem.rows.size();
+  HOI_CHECK(!guided_ || rows % 2 == 0, "guided denoiser: a guided memory has an even number of rows, got ",
+            rows);
   batch_ = guided_ ? rows / 2 : rows;
   // A guided memory holds [cond 0..B-1, uncond 0..B-1] on the same samples.
   for (int64_t r = 0; r < rows; ++r) {
@@ -25,21 +25,17 @@ void GuidedDenoiser<T>::forward(View<T> x0, CView<T> x_t, CView<T> prefix, int64
   const int64_t B = batch_, P = cfg.pred_len, C = cfg.context_len, F = cfg.n_feats;
   check_shape(x_t.shape, Shape{B, P, F}, "guided denoiser x_t");
   check_shape(prefix.shape, Shape{B, C, F}, "guided denoiser prefix");
+  check_shape(x0.shape, Shape{B, P, F}, "guided denoiser x0");
   std::vector<int64_t> ts(mem_.rows.size(), t);
   if (!guided_) {
     net_.forward(x0, x_t, prefix, ts.data(), mem_, RunMode{}, arena, tape);
     return;
   }
-  // Inputs for the 2B rows; with a tape they must stay alive, so they live in the arena either way.
+  // The memory's rows read each sample twice (cond, uncond); only the 2B outputs are extra.
+  // Without a tape they are released at once; with one they sit below it until it is released.
   const Arena::Mark mark = arena.mark();
-  View<T> x2 = arena.alloc<T>({2 * B, P, F});
-  View<T> p2 = arena.alloc<T>({2 * B, C, F});
   View<T> out2 = arena.alloc<T>({2 * B, P, F});
-  for (int k = 0; k < 2; ++k) {
-    std::memcpy(x2.data + k * B * P * F, x_t.data, sizeof(T) * B * P * F);
-    std::memcpy(p2.data + k * B * C * F, prefix.data, sizeof(T) * B * C * F);
-  }
-  net_.forward(out2, x2, p2, ts.data(), mem_, RunMode{}, arena, tape);
+  net_.forward(out2, x_t, prefix, ts.data(), mem_, RunMode{}, arena, tape);
   const T s = T(scale_);
   const int64_t n = B * P * F;
   for (int64_t i = 0; i < n; ++i) {
@@ -54,6 +50,9 @@ void GuidedDenoiser<T>::backward(View<T> d_xt, CView<T> d_x0, const CphoiTape<T>
                                  Arena& scratch) const {
   const auto& cfg = net_.config();
   const int64_t B = batch_, P = cfg.pred_len, F = cfg.n_feats;
+  check_shape(d_x0.shape, Shape{B, P, F}, "guided denoiser d_x0");
+  HOI_CHECK(!d_xt.empty(), "guided denoiser backward: d_xt is required");
+  check_shape(d_xt.shape, Shape{B, P, F}, "guided denoiser d_xt");
   if (!guided_) {
     net_.backward(d_xt, d_x0, mem_, tape, /*param_grads=*/false, scratch);
     return;
@@ -66,9 +65,8 @@ void GuidedDenoiser<T>::backward(View<T> d_xt, CView<T> d_x0, const CphoiTape<T>
     d_out2.data[i] = s * d_x0.data[i];
     d_out2.data[n + i] = (T(1) - s) * d_x0.data[i];
   }
-  View<T> d_x2 = scratch.alloc<T>({2 * B, P, F});
-  net_.backward(d_x2, d_out2, mem_, tape, /*param_grads=*/false, scratch);
-  for (int64_t i = 0; i < n; ++i) d_xt.data[i] = d_x2.data[i] + d_x2.data[n + i];
+  // Both rows of a sample add into its d_xt.
+  net_.backward(d_xt, d_out2, mem_, tape, /*param_grads=*/false, scratch);
 }
 
 template class GuidedDenoiser<float>;

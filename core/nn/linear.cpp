@@ -36,12 +36,13 @@ void linear_backward(View<T> dx, const LinearW<T>* dp, CView<T> dy, CView<T> x, 
                      bool accumulate_dx) {
   HOI_CHECK(dy.cols() == p.out() && (!dp || dy.rows() == x.rows()), "linear backward: gradient ",
             dy.shape.str(), " does not fit input ", x.shape.str(), " and weight ", p.weight.shape.str());
-  if (!dx.empty())
-    gemm<T>(Op::N, Op::N, T(1), cmat(dy), cmat(p.weight), accumulate_dx ? T(1) : T(0), mat(dx));
+  // Weight gradients first: they read dy and x, which dx may alias.
   if (dp) {
     gemm<T>(Op::T, Op::N, T(1), cmat(dy), cmat(x), T(1), mat(dp->weight));
     if (!dp->bias.empty()) add_column_sums(dp->bias.data, cmat(dy));
   }
+  if (!dx.empty())
+    gemm<T>(Op::N, Op::N, T(1), cmat(dy), cmat(p.weight), accumulate_dx ? T(1) : T(0), mat(dx));
 }
 
 #define HOI_INSTANTIATE(T)                                                      \

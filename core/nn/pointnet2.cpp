@@ -107,6 +107,7 @@ void gather_messages(View<T> msg, CView<T> x, CView<T> pos, const std::vector<in
 }
 
 // out[s] = max over rows [offsets[s], offsets[s + 1]) of v, per channel; arg = the first row attaining it.
+// An empty segment gives 0 with arg = -1 (PyG's scatter-max of nothing), and no gradient.
 template <class T>
 void segment_max(View<T> out, View<int32_t> arg, CView<T> v, const int64_t* offsets) {
   const int64_t segs = out.rows(), c = v.cols();
@@ -114,6 +115,11 @@ void segment_max(View<T> out, View<int32_t> arg, CView<T> v, const int64_t* offs
   for (int64_t s = 0; s < segs; ++s) {
     T* o = out.data + s * c;
     int32_t* a = arg.data + s * c;
+    if (offsets[s] == offsets[s + 1]) {
+      std::fill_n(o, c, T(0));
+      std::fill_n(a, c, -1);
+      continue;
+    }
     std::copy_n(v.data + offsets[s] * c, c, o);
     std::fill_n(a, c, static_cast<int32_t>(offsets[s]));
     for (int64_t r = offsets[s] + 1; r < offsets[s + 1]; ++r) {
@@ -132,7 +138,8 @@ template <class T>
 void segment_max_backward(View<T> dv, CView<T> dout, CView<int32_t> arg) {
   const int64_t c = dout.cols();
   for (int64_t s = 0; s < dout.rows(); ++s)
-    for (int64_t i = 0; i < c; ++i) dv.data[arg.data[s * c + i] * c + i] = dout.data[s * c + i];
+    for (int64_t i = 0; i < c; ++i)
+      if (const int32_t r = arg.data[s * c + i]; r >= 0) dv.data[r * c + i] = dout.data[s * c + i];
 }
 
 // ---- kNN interpolation --------------------------------------------------------------------------

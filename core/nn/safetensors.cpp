@@ -339,8 +339,8 @@ std::vector<uint8_t> SafeTensorsWriter::serialize() const {
 }
 
 void SafeTensorsWriter::write(const std::string& path) const {
-  // Streamed (no second copy of the data in memory) into a temporary file renamed into place, so a
-  // reader never sees a partial file under the final name.
+  // Streamed from the added tensors (no serialised copy is built) into a temporary file renamed
+  // into place, so a reader never sees a partial file under the final name.
   const std::string tmp = path + ".partial";
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);

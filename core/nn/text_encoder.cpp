@@ -186,10 +186,11 @@ CompactTextW<T> bind_compact_text(const Binder<T>& b, const CompactTextConfig& c
   return w;
 }
 
-// The tapes of the last recorded encode; views into the arena that encode was given.
+// The tapes of a recorded encode; views into the arena that encode was given. `owner` ties the
+// recording to the encoder that made it.
 template <class T>
 struct CompactTextEncoder<T>::Recorded {
-  bool valid = false;
+  const CompactTextEncoder* owner = nullptr;
   TokenBatch tokens;
   View<T> emb_sum, mean, rstd;  // word + position embeddings and the LayerNorm statistics
   View<uint8_t> keep;           // embedding dropout mask (training with dropout only)
@@ -200,11 +201,7 @@ struct CompactTextEncoder<T>::Recorded {
 template <class T>
 CompactTextEncoder<T>::CompactTextEncoder(const CompactTextConfig& cfg, CompactTextW<T> w,
                                           const CompactTextW<T>* grads)
-    : cfg_(cfg),
-      tokenizer_(cfg.vocab),
-      w_(std::move(w)),
-      grads_(grads),
-      recorded_(std::make_shared<Recorded>()) {
+    : cfg_(cfg), tokenizer_(cfg.vocab), w_(std::move(w)), grads_(grads) {
   HOI_CHECK(cfg_.max_len >= 2 && cfg_.dim > 0 && cfg_.heads > 0 && cfg_.dim % cfg_.heads == 0,
             "compact text encoder: bad config (dim ", cfg_.dim, ", heads ", cfg_.heads, ", max_len ",
             cfg_.max_len, ")");
@@ -259,8 +256,8 @@ TextEncoding<T> CompactTextEncoder<T>::encode(const std::vector<std::string>& pr
   std::memcpy(out.tokens.data, x.data, sizeof(T) * static_cast<size_t>(M * d));
 
   if (record) {
-    Recorded& r = *recorded_;
-    r = Recorded{true, std::move(tb), emb_sum, mean, rstd, keep, x0, std::move(tapes)};
+    out.recording = std::make_shared<const Recorded>(
+        Recorded{this, std::move(tb), emb_sum, mean, rstd, keep, x0, std::move(tapes)});
   } else {
     arena.reset(start);
   }
@@ -268,9 +265,11 @@ TextEncoding<T> CompactTextEncoder<T>::encode(const std::vector<std::string>& pr
 }
 
 template <class T>
-void CompactTextEncoder<T>::backward(CView<T> dtokens, Arena& scratch) {
-  const Recorded& r = *recorded_;
-  HOI_CHECK(r.valid, "text encoder backward without a recorded encode");
+void CompactTextEncoder<T>::backward(CView<T> dtokens, const TextEncoding<T>& encoding,
+                                     Arena& scratch) const {
+  HOI_CHECK(encoding.recording, "text encoder backward: the encoding was not recorded");
+  const Recorded& r = *static_cast<const Recorded*>(encoding.recording.get());
+  HOI_CHECK(r.owner == this, "text encoder backward: the encoding was recorded by another encoder");
   if (!grads_) return;
   const int64_t B = r.tokens.batch, L = r.tokens.len, M = B * L, d = cfg_.dim;
   HOI_CHECK(dtokens.numel() == M * d, "text encoder backward: gradient ", dtokens.shape.str(),

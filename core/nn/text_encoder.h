@@ -71,6 +71,9 @@ struct TextEncoding {
   View<T> tokens;            // [batch, len, dim]
   std::vector<uint8_t> pad;  // [batch, len], 1 = padding
   int64_t batch = 0, len = 0;
+  // What the encoder that made this encoding needs for its backward (null when not recorded or
+  // when the features came from elsewhere). Its views live in the arena given to encode.
+  std::shared_ptr<const void> recording;
 };
 
 template <class T>
@@ -80,13 +83,13 @@ class TextEncoder {
   virtual int64_t dim() const = 0;
   // Encodes the prompts (at least one) into `arena`; the output stays valid until the arena is reset
   // below this call. With record = true, what backward needs is kept in the arena too, under the
-  // same lifetime; with record = false only the output is left there and the last recording is kept.
+  // same lifetime, and referenced by the encoding's `recording`.
   virtual TextEncoding<T> encode(const std::vector<std::string>& prompts, const RunMode& mode, Arena& arena,
                                  bool record) = 0;
-  // Parameter gradients of the last recorded encode for dtokens [batch, len, dim] (every position,
+  // Parameter gradients of a recorded encoding for dtokens [batch, len, dim] (every position,
   // padded ones included), accumulated into the gradient weights given at construction; frozen
-  // encoders do nothing. The recording's arena must not have been reset below that encode.
-  virtual void backward(CView<T> dtokens, Arena& scratch) = 0;
+  // encoders do nothing. The encoding's arena must not have been reset below its encode.
+  virtual void backward(CView<T> dtokens, const TextEncoding<T>& encoding, Arena& scratch) const = 0;
 };
 
 struct CompactTextConfig {
@@ -115,7 +118,7 @@ class CompactTextEncoder final : public TextEncoder<T> {
   int64_t dim() const override { return cfg_.dim; }
   TextEncoding<T> encode(const std::vector<std::string>& prompts, const RunMode& mode, Arena& arena,
                          bool record) override;
-  void backward(CView<T> dtokens, Arena& scratch) override;
+  void backward(CView<T> dtokens, const TextEncoding<T>& encoding, Arena& scratch) const override;
   const WordTokenizer& tokenizer() const { return tokenizer_; }
 
  private:
@@ -124,7 +127,6 @@ class CompactTextEncoder final : public TextEncoder<T> {
   WordTokenizer tokenizer_;
   CompactTextW<T> w_;
   const CompactTextW<T>* grads_;
-  std::shared_ptr<Recorded> recorded_;
 };
 
 }  // namespace hoidini::nn

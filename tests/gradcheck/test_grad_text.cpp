@@ -75,7 +75,7 @@ void check_mode(double dropout, const nn::RunMode& mode) {
   // Every position, padded ones included: the loss sees them, so the gradient must account for them.
   View<double> rv(r.data(), e.tokens.shape);
   fill_normal(rv, rng);
-  fx.enc.backward(rv, scratch);
+  fx.enc.backward(rv, e, scratch);
 
   auto loss = [&] {
     nn::ArenaScope scope(arena);
@@ -117,7 +117,12 @@ TEST(GradText, BackwardNeedsARecordedEncode) {
   Arena arena, scratch;
   const auto e = fx.enc.encode(kPrompts, nn::RunMode{}, arena, false);
   std::vector<double> g(e.tokens.numel(), 1.0);
-  EXPECT_THROW(fx.enc.backward(nn::CView<double>(g.data(), e.tokens.shape), scratch), Error);
+  EXPECT_THROW(fx.enc.backward(nn::CView<double>(g.data(), e.tokens.shape), e, scratch), Error);
+  // A recording belongs to the encoder that made it.
+  Fixture other(0.0);
+  const auto r = other.enc.encode(kPrompts, nn::RunMode{}, arena, true);
+  EXPECT_THROW(fx.enc.backward(nn::CView<double>(g.data(), r.tokens.shape), r, scratch), Error);
+  EXPECT_NO_THROW(other.enc.backward(nn::CView<double>(g.data(), r.tokens.shape), r, scratch));
 }
 
 TEST(GradText, FrozenEncoderBackwardDoesNothing) {
@@ -125,7 +130,7 @@ TEST(GradText, FrozenEncoderBackwardDoesNothing) {
   Arena arena, scratch;
   const auto e = fx.enc.encode(kPrompts, nn::RunMode{}, arena, true);
   std::vector<double> g(e.tokens.numel(), 1.0);
-  fx.enc.backward(nn::CView<double>(g.data(), e.tokens.shape), scratch);
+  fx.enc.backward(nn::CView<double>(g.data(), e.tokens.shape), e, scratch);
   for (double x : std::vector<double>(fx.grads.data(), fx.grads.data() + fx.grads.size())) ASSERT_EQ(x, 0.0);
 }
 

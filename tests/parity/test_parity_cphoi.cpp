@@ -26,7 +26,7 @@ std::vector<std::string> split_lines(const std::string& s) {
   return out;
 }
 
-void check_cphoi(const std::string& config, double tol) {
+void check_cphoi(const std::string& config, double tol, bool single_timestep) {
   auto f = run_twin("twin_cphoi.py", {"--config", config}, "cphoi_" + config);
   nn::CphoiConfig cfg = nn::CphoiConfig::from_json(f.metadata().at("config"));
   if (cfg.text_encoder == "compact")
@@ -40,7 +40,7 @@ void check_cphoi(const std::string& config, double tol) {
   Tensor tfm = read_tensor(f, "input.tfm"), pos = read_tensor(f, "input.points"),
          nrm = read_tensor(f, "input.normals");
   const auto t = read_ints(f, "input.t");
-  const int64_t B = x_t.shape[0], P = cfg.pred_len, C = cfg.context_len, F = cfg.n_feats;
+  const int64_t B = x_t.shape[0], P = cfg.pred_len, F = cfg.n_feats;
   const nn::PointNetGraph graph = nn::build_pointnet_graph<float>(
       pos.cview(), cfg.pointnet, read_ints(f, "graph.starts1"), read_ints(f, "graph.starts2"));
 
@@ -59,18 +59,14 @@ void check_cphoi(const std::string& config, double tol) {
   nn::CphoiMemory<float> mem;
   net.encode_condition(mem, cond, nn::MemoryRows::guided(B), {}, arena, true);
 
-  // Both guidance passes as one batch of 2B rows, with a tape for the backward.
+  // Both guidance passes as one batch of 2B rows (each sample read twice), with a tape for the backward.
   const int64_t n = B * P * F;
-  std::vector<float> x2(2 * n), p2(2 * B * C * F), out2(2 * n), x0(n), d_out2(2 * n), d_x2(2 * n), d_xt(n);
-  for (int k = 0; k < 2; ++k) {
-    std::copy(x_t.data.begin(), x_t.data.end(), x2.begin() + k * n);
-    std::copy(prefix.data.begin(), prefix.data.end(), p2.begin() + k * B * C * F);
-  }
+  std::vector<float> out2(2 * n), x0(n), d_out2(2 * n), d_xt(n);
   std::vector<int64_t> t2(t);
   t2.insert(t2.end(), t.begin(), t.end());
   nn::CphoiTape<float> tape;
-  net.forward(View<float>(out2.data(), {2 * B, P, F}), CView<float>(x2.data(), {2 * B, P, F}),
-              CView<float>(p2.data(), {2 * B, C, F}), t2.data(), mem, {}, arena, &tape);
+  net.forward(View<float>(out2.data(), {2 * B, P, F}), x_t.cview(), prefix.cview(), t2.data(), mem, {}, arena,
+              &tape);
   for (int64_t i = 0; i < n; ++i) x0[i] = out2[n + i] + float(scale) * (out2[i] - out2[n + i]);
   expect_match(f, "output.x0", x0.data(), n, tol);
 
@@ -79,19 +75,29 @@ void check_cphoi(const std::string& config, double tol) {
     d_out2[i] = float(scale) * cot.data[i];
     d_out2[n + i] = (1.f - float(scale)) * cot.data[i];
   }
-  net.backward(View<float>(d_x2.data(), {2 * B, P, F}), CView<float>(d_out2.data(), {2 * B, P, F}), mem, tape,
+  net.backward(View<float>(d_xt.data(), {B, P, F}), CView<float>(d_out2.data(), {2 * B, P, F}), mem, tape,
                true, arena);
   net.backward_condition(mem, arena);
-  for (int64_t i = 0; i < n; ++i) d_xt[i] = d_x2[i] + d_x2[n + i];
   expect_match(f, "grad.input.x_t", d_xt.data(), n, tol);
   expect_param_grads_match(f, grads, tol);
+
+  // DNO's entry point, on fixtures that use one timestep for the batch as sampling does.
+  if (!single_timestep) return;
+  ASSERT_EQ(t[0], t[1]);
+  const nn::GuidedDenoiser<float> den(net, mem, scale);
+  std::vector<float> g_x0(n), g_dxt(n);
+  nn::CphoiTape<float> g_tape;
+  den.forward(View<float>(g_x0.data(), {B, P, F}), x_t.cview(), prefix.cview(), t[0], arena, &g_tape);
+  den.backward(View<float>(g_dxt.data(), {B, P, F}), cot.cview(), g_tape, arena);
+  expect_match(f, "output.x0", g_x0.data(), n, tol);
+  expect_match(f, "grad.input.x_t", g_dxt.data(), n, tol);
 }
 
 TEST(ParityCphoi, SmallConfigCompactText) {
-  check_cphoi("small", 1e-4);
+  check_cphoi("small", 1e-4, false);
 }
-TEST(ParityCphoi, PaperConfig) {
-  check_cphoi("paper", 5e-4);
+TEST(ParityCphoi, PaperConfigThroughGuidedDenoiser) {
+  check_cphoi("paper", 5e-4, true);
 }
 
 }  // namespace

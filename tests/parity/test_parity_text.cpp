@@ -51,7 +51,7 @@ TEST(ParityText, CompactTextEncoder) {
   // too, so the gradients also cover the paths through padded positions.
   expect_match(f, "output.tokens", e.tokens, kTol);
   Tensor dy = read_tensor(f, "cotangent.tokens");
-  enc.backward(dy.cview(), scratch);
+  enc.backward(dy.cview(), e, scratch);
   expect_param_grads_match(f, m.grads, kTol);
 }
 

@@ -52,7 +52,7 @@ class CphoiTwin(nn.Module):
             self.object_encoder = object_encoder
         if text_encoder is not None:
             self.text_encoder = text_encoder
-        self.register_buffer("pe", mdm_positional_table(cfg["pe_max_len"], d), persistent=False)
+        self.register_buffer("pe", mdm_positional_table(5000, d), persistent=False)
 
     def memory(self, tfm, obj_emb, pos, text, text_pad, text_null):
         """Memory tokens (S, B, d) and key padding mask (B, S) for B rows; text_null (B,) zeroes a row's text."""
@@ -98,7 +98,7 @@ def fixture_config(name):
     from twin_pointnet import CONFIGS
     pn = {k: v for k, v in CONFIGS[name].items() if k not in ("batch", "points")}
     cfg = dict(latent_dim=512, layers=8, heads=4, ff=1024, n_feats=721, context_len=15, pred_len=100, n_points=512,
-               diffusion_steps=8, nerf_freqs=10, pe_max_len=5000, dropout=0.0, cond_mask_prob=0.1, pointnet=pn,
+               diffusion_steps=8, nerf_freqs=10, dropout=0.0, cond_mask_prob=0.1, pointnet=pn,
                text_encoder="external", text_dim=768,
                compact_text=dict(dim=256, layers=2, heads=4, ff=512, max_len=32, dropout=0.1, ln_eps=1e-5))
     if name == "small":
@@ -161,7 +161,8 @@ def main():
     tfm[:, :3, 3] = torch.randn(B, 3)
     x_t = torch.randn(B, cfg["pred_len"], cfg["n_feats"])
     prefix = torch.randn(B, cfg["context_len"], cfg["n_feats"])
-    t = torch.tensor([3, 6])
+    # Training uses a timestep per sample (small config); sampling and DNO one for the batch (paper).
+    t = torch.tensor([3, 6]) if args.config == "small" else torch.tensor([5, 5])
     if args.dtype == "float64":  # same values, computed in double: tells which float32 side is closer
         model.double()
         pos, normals, tfm, x_t, prefix = (v.double() for v in (pos, normals, tfm, x_t, prefix))

@@ -19,7 +19,8 @@ Diff diff(const A* ours, const B* ref, int64_t n) {
   double se = 0, sr = 0;
   for (int64_t i = 0; i < n; ++i) {
     const double a = static_cast<double>(ours[i]), b = static_cast<double>(ref[i]);
-    const double e = std::isfinite(a) ? std::abs(a - b) : INFINITY;
+    // A non-finite value on either side is a failure, not something max() may skip.
+    const double e = std::isfinite(a) && std::isfinite(b) ? std::abs(a - b) : INFINITY;
     d.max_abs = std::max(d.max_abs, e);
     d.max_ref = std::max(d.max_ref, std::abs(b));
     se += (a - b) * (a - b);

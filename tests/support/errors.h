@@ -18,6 +18,8 @@ inline std::string error_of(const std::function<void()>& f) {
   return "";
 }
 
-inline bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
+inline bool contains(const std::string& s, const std::string& part) {
+  return s.find(part) != std::string::npos;
+}
 
 }  // namespace hoidini::test

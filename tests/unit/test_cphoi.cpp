@@ -230,3 +230,96 @@ TEST(Cphoi, GuidanceEqualsCombinationOfSeparateCalls) {
 
 }  // namespace
 }  // namespace hoidini::test
+
+namespace hoidini::test {
+namespace {
+
+TEST(CphoiConfig, ValidateRejectsFieldsThatWouldNotBuildANetwork) {
+  auto rejects = [](auto mutate, const std::string& part) {
+    nn::CphoiConfig c = tiny_cphoi_config();
+    mutate(c);
+    EXPECT_TRUE(contains(error_of([&] { c.validate(); }), part)) << part;
+  };
+  rejects([](auto& c) { c.compact_text.heads = 0; }, "text encoder sizes must be positive");
+  rejects([](auto& c) { c.pointnet.fp_k = 0; }, "fp_k must be at least 1");
+  rejects([](auto& c) { c.pointnet.max_neighbors = 0; }, "max_neighbors");
+  rejects([](auto& c) { c.pointnet.sa1_radius = 0; }, "radii must be positive");
+  rejects([](auto& c) { c.pointnet.sa2_ratio = 1.5; }, "ratios must be in (0, 1]");
+  rejects([](auto& c) { c.pointnet.sa3 = {}; }, "pointnet widths");
+  rejects([](auto& c) { c.nerf_freqs = -1; }, "nerf_freqs");
+  rejects([](auto& c) { c.diffusion_steps = 0; }, "diffusion_steps");
+}
+
+TEST(Cphoi, RejectsAMemoryOrTapeOfAnotherModelAndAMissingTextMask) {
+  CphoiFixture<float> a(1, 3);
+  nn::CphoiConfig deeper = tiny_cphoi_config();
+  deeper.layers = 3;
+  CphoiFixture<float> b(1, 3, deeper);
+  Arena arena;
+  nn::CphoiMemory<float> mem_a;
+  a.net->encode_condition(mem_a, a.condition(arena, {}, false), nn::MemoryRows::plain(1), {}, arena, false);
+  const auto& c = a.cfg;
+  std::vector<float> x0(c.pred_len * c.n_feats);
+  const int64_t t[1] = {2};
+  View<float> x0v(x0.data(), {1, c.pred_len, c.n_feats});
+  EXPECT_TRUE(contains(
+      error_of([&] { b.net->forward(x0v, b.x_t_view(), b.prefix_view(), t, mem_a, {}, arena, nullptr); }),
+      "memory was not built by a model of this config"));
+  // A guided denoiser's gradient views must match its batch.
+  nn::CphoiMemory<float> guided;
+  a.net->encode_condition(guided, a.condition(arena, {}, false), nn::MemoryRows::guided(1), {}, arena, false);
+  const nn::GuidedDenoiser<float> den(*a.net, guided, 2.0);
+  nn::CphoiTape<float> tape;
+  den.forward(x0v, a.x_t_view(), a.prefix_view(), 1, arena, &tape);
+  EXPECT_TRUE(contains(error_of([&] { den.backward(View<float>{}, x0v, tape, arena); }), "d_xt is required"));
+  // External text features without their padding mask.
+  auto cond = a.condition(arena, {}, false);
+  cond.text.pad.pop_back();
+  nn::CphoiMemory<float> m;
+  EXPECT_TRUE(contains(
+      error_of([&] { a.net->encode_condition(m, cond, nn::MemoryRows::plain(1), {}, arena, false); }),
+      "text padding mask"));
+}
+
+// Same threads, same inputs -> the same bits, at sizes where OpenMP and Eigen's threading engage
+// (230 rows of 128 channels: row-parallel LayerNorm, threaded GEMMs, per-thread partial sums).
+TEST(Cphoi, BitIdenticalRepeatsAtThreadedSizes) {
+  nn::CphoiConfig cfg = tiny_cphoi_config();
+  cfg.latent_dim = 128;
+  cfg.heads = 4;
+  cfg.ff = 256;
+  cfg.n_feats = 64;
+  cfg.context_len = 15;
+  cfg.pred_len = 100;
+  cfg.n_points = 64;
+  CphoiFixture<float> fx(2, 9, cfg);
+  const int64_t n = 2 * cfg.pred_len * cfg.n_feats;
+  nn::Rng rng(10);
+  std::vector<float> cot(n);
+  for (auto& v : cot) v = static_cast<float>(rng.normal());
+  auto run = [&] {
+    Arena arena;
+    fx.grads.zero();
+    nn::CphoiMemory<float> mem;
+    const nn::RunMode mode{true, 77};
+    fx.net->encode_condition(mem, fx.condition(arena, mode.sub(1), true),
+                             nn::MemoryRows::text_dropout({0, 1}), mode.sub(2), arena, true);
+    std::vector<float> x0(n), dx(n);
+    const int64_t t[2] = {1, 6};
+    nn::CphoiTape<float> tape;
+    const nn::Shape s{2, cfg.pred_len, cfg.n_feats};
+    fx.net->forward(View<float>(x0.data(), s), fx.x_t_view(), fx.prefix_view(), t, mem, mode.sub(3), arena,
+                    &tape);
+    fx.net->backward(View<float>(dx.data(), s), CView<float>(cot.data(), s), mem, tape, true, arena);
+    fx.net->backward_condition(mem, arena);
+    std::vector<float> all(x0);
+    all.insert(all.end(), dx.begin(), dx.end());
+    all.insert(all.end(), fx.grads.data(), fx.grads.data() + fx.grads.size());
+    return all;
+  };
+  const auto first = run();
+  EXPECT_TRUE(first == run());
+}
+
+}  // namespace
+}  // namespace hoidini::test
