@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdint>
 
@@ -28,15 +29,20 @@ double measure_fma_peak_gflops(int threads) {
   const int64_t iters = 20'000'000;
   volatile float sink = 0;
   fma_loop(iters / 20);  // warm up the clocks
-  const auto t0 = std::chrono::steady_clock::now();
+  // Best of three: on a shared machine a run can lose its core for a while.
+  double best = 0;
+  for (int rep = 0; rep < 3; ++rep) {
+    const auto t0 = std::chrono::steady_clock::now();
 #pragma omp parallel num_threads(threads)
-  {
-    const float s = fma_loop(iters);
+    {
+      const float s = fma_loop(iters);
 #pragma omp critical
-    sink = sink + s;
+      sink = sink + s;
+    }
+    const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    best = std::max(best, 2.0 * 16 * 12 * static_cast<double>(iters) * threads / sec / 1e9);
   }
-  const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return 2.0 * 16 * 12 * static_cast<double>(iters) * threads / sec / 1e9;
+  return best;
 }
 
 }  // namespace hoidini::tools
