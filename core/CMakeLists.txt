@@ -1,6 +1,7 @@
 # hoidini_core: the method, no I/O frameworks in its public headers.
 add_library(hoidini_core STATIC
   nn/check.cpp
+  nn/atomic_file.cpp
   nn/arena.cpp
   nn/gemm.cpp
   nn/param_store.cpp

@@ -9,6 +9,8 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 
+#include "nn/atomic_file.h"
+
 namespace hoidini::nn {
 
 static_assert(std::endian::native == std::endian::little, "safetensors data is little-endian");
@@ -339,27 +341,13 @@ std::vector<uint8_t> SafeTensorsWriter::serialize() const {
 }
 
 void SafeTensorsWriter::write(const std::string& path) const {
-  // Streamed from the added tensors (no serialised copy is built) into a temporary file renamed
-  // into place, so a reader never sees a partial file under the final name.
-  const std::string tmp = path + ".partial";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    HOI_CHECK(out, path, ": cannot open for writing");
+  // Streamed from the added tensors (no serialised copy is built).
+  write_file_atomically(path, [&](std::ostream& out) {
     const std::string h = header();
     out.write(h.data(), static_cast<std::streamsize>(h.size()));
     for (const auto& it : items_)
       out.write(reinterpret_cast<const char*>(it.data.data()), static_cast<std::streamsize>(it.data.size()));
-    out.flush();
-    if (!out) {
-      out.close();
-      std::filesystem::remove(tmp);
-      HOI_FAIL(path, ": write failed");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) std::filesystem::remove(tmp);
-  HOI_CHECK(!ec, path, ": cannot move the written file into place (", ec.message(), ")");
+  });
 }
 
 template <class T>
