@@ -22,6 +22,9 @@ add_library(hoidini_core STATIC
   nn/pointnet2.cpp
   nn/optim.cpp
   body/body_model.cpp
+  body/rotations.cpp
+  body/kinematics.cpp
+  body/skinning.cpp
 )
 # FPS and radius picks must see distances rounded as PyTorch rounds them: no FMA contraction.
 set_source_files_properties(nn/pointnet2.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
