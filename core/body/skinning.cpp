@@ -137,6 +137,7 @@ void skin_forward(View<T> verts, View<T> v_posed, const SkinSet& set, CView<T> g
   }
   // Rows of each joint's affine map [G_j | p_j - G_j J_j], 12 values, so a vertex blends one 3x4.
   View<T> aff = scratch.alloc<T>({d.nf, kJoints, 12});
+#pragma omp parallel for schedule(static) if (d.nf >= 8)
   for (int64_t f = 0; f < d.nf; ++f)
     for (int j = 0; j < kJoints; ++j) {
       const T* g = global_rot.data + (f * kJoints + j) * 9;
