@@ -8,17 +8,17 @@ namespace hoidini::body {
 
 namespace {
 
-// sin(theta/2)/theta and its derivative with respect to theta, PyTorch3D's small-angle branch included.
+// sin(theta/2)/theta, PyTorch3D's small-angle branch included, and (when ds is given) its derivative
+// with respect to theta.
 template <class T>
-void half_sin_ratio(T theta, T* s, T* ds) {
-  const T h = T(0.5) * theta;
+T half_sin_ratio(T theta, T* ds = nullptr) {
   if (std::abs(theta) < T(kSmallAngle)) {
-    *s = T(0.5) - theta * theta / T(48);
-    *ds = -theta / T(24);
-  } else {
-    *s = std::sin(h) / theta;
-    *ds = (T(0.5) * std::cos(h) - *s) / theta;
+    if (ds) *ds = -theta / T(24);
+    return T(0.5) - theta * theta / T(48);
   }
+  const T s = std::sin(T(0.5) * theta) / theta;
+  if (ds) *ds = (T(0.5) * std::cos(T(0.5) * theta) - s) / theta;
+  return s;
 }
 
 // sqrt of the positive part; its derivative is 0 where the argument is not positive (as PyTorch's
@@ -106,8 +106,7 @@ void normalize3_backward(T* dx, const T* dy, const T* y, T den) {
 template <class T>
 void axis_angle_to_quaternion(T* q, const T* aa) {
   const T theta = std::sqrt(dot3(aa, aa));
-  T s, ds;
-  half_sin_ratio(theta, &s, &ds);
+  const T s = half_sin_ratio(theta);
   q[0] = std::cos(T(0.5) * theta);
   for (int i = 0; i < 3; ++i) q[i + 1] = aa[i] * s;
 }
@@ -115,8 +114,8 @@ void axis_angle_to_quaternion(T* q, const T* aa) {
 template <class T>
 void axis_angle_to_quaternion_backward(T* daa, const T* dq, const T* aa) {
   const T theta = std::sqrt(dot3(aa, aa));
-  T s, ds;
-  half_sin_ratio(theta, &s, &ds);
+  T ds;
+  const T s = half_sin_ratio(theta, &ds);
   // d cos(theta/2) / d aa = -sin(theta/2)/(2 theta) aa = -s/2 aa; d s / d aa = ds/theta aa (0 at 0,
   // where ds is 0 too).
   const T ds_over_theta = theta > T(0) ? ds / theta : T(0);
@@ -127,18 +126,15 @@ void axis_angle_to_quaternion_backward(T* daa, const T* dq, const T* aa) {
 template <class T>
 void quaternion_to_axis_angle(T* aa, const T* q) {
   const T n = std::sqrt(dot3(q + 1, q + 1));
-  const T angle = T(2) * std::atan2(n, q[0]);
-  T s, ds;
-  half_sin_ratio(angle, &s, &ds);
+  const T s = half_sin_ratio(T(2) * std::atan2(n, q[0]));
   for (int i = 0; i < 3; ++i) aa[i] = q[i + 1] / s;
 }
 
 template <class T>
 void quaternion_to_axis_angle_backward(T* dq, const T* daa, const T* q) {
   const T n = std::sqrt(dot3(q + 1, q + 1));
-  const T angle = T(2) * std::atan2(n, q[0]);
-  T s, ds;
-  half_sin_ratio(angle, &s, &ds);
+  T ds;
+  const T s = half_sin_ratio(T(2) * std::atan2(n, q[0]), &ds);
   const T g_s = -dot3(daa, q + 1) / (s * s);
   const T g_half = T(2) * ds * g_s;  // angle = 2 * atan2(n, w)
   T g_n = 0, g_w = 0;

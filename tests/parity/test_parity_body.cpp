@@ -3,6 +3,7 @@
 // outputs and the gradients autograd gives for random cotangents.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <functional>
 #include <map>
 #include <string>
