@@ -155,7 +155,7 @@ void skin_forward(View<T> verts, View<T> v_posed, const SkinSet& set, CView<T> g
   const int32_t* sj = m.skin_joints.data();
   const float* sw = m.skin_weights.data();
   const int64_t nb = blocks(d.n);
-#pragma omp parallel for collapse(2) schedule(static)
+#pragma omp parallel for collapse(2) schedule(dynamic, 8)
   for (int64_t f = 0; f < d.nf; ++f)
     for (int64_t b = 0; b < nb; ++b) {
       const T* af = aff.data + f * kJoints * 12;
@@ -215,7 +215,7 @@ void skin_backward(View<T> d_global_rot, View<T> d_joints, View<T> d_local_rot, 
   const int32_t* sj = m.skin_joints.data();
   const float* sw = m.skin_weights.data();
   // One frame per task: each frame's joint sums are its own, so there is no cross-thread reduction.
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic)
   for (int64_t f = 0; f < d.nf; ++f) {
     std::array<T, kJoints * 12> acc{};  // per joint: sum w dv x^T (9), sum w dv (3)
     const T* gf = global_rot.data + f * kJoints * 9;
