@@ -22,7 +22,12 @@ add_library(hoidini_core STATIC
   nn/pointnet2.cpp
   nn/optim.cpp
   body/body_model.cpp
+  body/body_io.cpp
+  body/builtin_body.cpp
 )
+# The built-in body asset in the source tree; HOIDINI_BUILTIN_BODY overrides it at run time.
+set_source_files_properties(body/builtin_body.cpp PROPERTIES COMPILE_DEFINITIONS
+  HOIDINI_BUILTIN_BODY_DEFAULT="${PROJECT_SOURCE_DIR}/assets/body/builtin_body.safetensors")
 # FPS and radius picks must see distances rounded as PyTorch rounds them: no FMA contraction.
 set_source_files_properties(nn/pointnet2.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 target_include_directories(hoidini_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

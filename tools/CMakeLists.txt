@@ -5,3 +5,13 @@ target_link_libraries(hoidini PRIVATE hoidini_api hoidini_core hoidini_options)
 # The C++ half of scripts/bench-denoiser (not part of CI).
 add_executable(hoidini-bench hoidini_bench.cpp peak_flops.cpp)
 target_link_libraries(hoidini-bench PRIVATE hoidini_core hoidini_options Eigen3::Eigen nlohmann_json::nlohmann_json)
+
+# The built-in body's generator (assets/body/). No FMA contraction: the same bytes on every machine.
+add_library(hoidini_body_gen STATIC body_gen/shape.cpp body_gen/surface.cpp body_gen/build_mesh.cpp
+                                    body_gen/rig.cpp)
+target_include_directories(hoidini_body_gen PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(hoidini_body_gen PRIVATE -ffp-contract=off)
+target_link_libraries(hoidini_body_gen PUBLIC hoidini_core PRIVATE hoidini_options)
+add_executable(make_body make_body.cpp)
+target_compile_options(make_body PRIVATE -ffp-contract=off)
+target_link_libraries(make_body PRIVATE hoidini_body_gen hoidini_core hoidini_options)
