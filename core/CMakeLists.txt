@@ -22,6 +22,9 @@ add_library(hoidini_core STATIC
   nn/pointnet2.cpp
   nn/optim.cpp
   body/body_model.cpp
+  body/rotations.cpp
+  body/kinematics.cpp
+  body/skinning.cpp
   body/body_io.cpp
   body/builtin_body.cpp
 )
