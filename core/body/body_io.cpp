@@ -8,8 +8,9 @@ namespace {
 
 constexpr const char* kFormat = "hoidini-body";
 constexpr const char* kVersion = "1";
-constexpr Part kParts[] = {Part::LeftHand, Part::RightHand, Part::LeftForeArm, Part::RightForeArm, Part::LeftArm,
-                           Part::RightArm, Part::Hips,     Part::Spine,       Part::Spine1,       Part::Spine2};
+constexpr Part kParts[] = {Part::LeftHand, Part::RightHand, Part::LeftForeArm, Part::RightForeArm,
+                           Part::LeftArm,  Part::RightArm,  Part::Hips,        Part::Spine,
+                           Part::Spine1,   Part::Spine2};
 constexpr const char* kSides[] = {"left", "right"};
 
 template <class T>
@@ -24,8 +25,8 @@ template <class T>
 std::vector<T> get(const nn::SafeTensorsFile& f, const std::string& name, int64_t cols = 0) {
   const nn::TensorRecord& r = f.get(name);
   if (cols > 0)
-    HOI_CHECK(r.shape.size() == 2 && r.shape[1] == cols, f.origin(), ": tensor '", name, "' must be [n, ", cols,
-              "]");
+    HOI_CHECK(r.shape.size() == 2 && r.shape[1] == cols, f.origin(), ": tensor '", name, "' must be [n, ",
+              cols, "]");
   else
     HOI_CHECK(r.shape.size() == 1, f.origin(), ": tensor '", name, "' must be one-dimensional");
   return f.values<T>(name);

@@ -21,22 +21,44 @@ double blend_radius(int j) {
     const bool thumb = k >= 12;
     const int seg = k % 3;
     if (thumb) return seg == 0 ? 0.016 : seg == 1 ? 0.011 : 0.008;
-    return seg == 0 ? 0.013 : seg == 1 ? 0.008 : 0.007;
+    return seg == 0 ? 0.016 : seg == 1 ? 0.010 : 0.008;
   }
   switch (j) {
-    case 1: case 2: return 0.070;    // hips
-    case 4: case 5: return 0.050;    // knees
-    case 7: case 8: return 0.040;    // ankles
-    case 10: case 11: return 0.025;  // toes
-    case 3: return 0.070;
-    case 6: case 9: return 0.060;
-    case 12: return 0.040;           // neck
-    case 15: return 0.035;           // head
-    case 13: case 14: return 0.050;  // collars
-    case 16: case 17: return 0.060;  // shoulders
-    case 18: case 19: return 0.045;  // elbows
-    case 20: case 21: return 0.025;  // wrists
-    default: return 0.05;
+    case 1:
+    case 2:
+      return 0.090;  // hips
+    case 4:
+    case 5:
+      return 0.090;  // knees
+    case 7:
+    case 8:
+      return 0.040;  // ankles
+    case 10:
+    case 11:
+      return 0.025;  // toes
+    case 3:
+      return 0.070;
+    case 6:
+    case 9:
+      return 0.060;
+    case 12:
+      return 0.040;  // neck
+    case 15:
+      return 0.035;  // head
+    case 13:
+    case 14:
+      return 0.070;  // collars
+    case 16:
+    case 17:
+      return 0.110;  // shoulders
+    case 18:
+    case 19:
+      return 0.120;  // elbows
+    case 20:
+    case 21:
+      return 0.025;  // wrists
+    default:
+      return 0.05;
   }
 }
 
@@ -97,7 +119,8 @@ std::vector<std::vector<std::pair<int, double>>> skin(const BodyShape& shape, co
     std::vector<std::pair<int, double>> w;
     for (int j = 0; j < kJoints; ++j)
       if (acc[j] > 0) w.push_back({j, acc[j]});
-    std::sort(w.begin(), w.end(), [](auto a, auto b) { return a.second != b.second ? a.second > b.second : a.first < b.first; });
+    std::sort(w.begin(), w.end(),
+              [](auto a, auto b) { return a.second != b.second ? a.second > b.second : a.first < b.first; });
     if (w.size() > 4) w.resize(4);
     double sum = 0;
     for (auto& [j, x] : w) sum += x;

@@ -48,9 +48,9 @@ double smin(double a, double b, double k) {
 }
 
 struct Finger {
-  int first;    // right-hand joint of the proximal segment
-  V3 knuckle;   // proximal joint relative to the wrist
-  V3 dir;       // pointing direction (rest: along +x, slightly fanned)
+  int first;   // right-hand joint of the proximal segment
+  V3 knuckle;  // proximal joint relative to the wrist
+  V3 dir;      // pointing direction (rest: along +x, slightly fanned)
   std::array<double, 3> len;
   std::array<double, 4> radius;  // at the three joints and the tip centre
 };
@@ -93,11 +93,14 @@ int BodyShape::leaf(const Primitive& p) {
   n.prim = static_cast<int>(prims_.size()) - 1;
   switch (p.kind) {
     case Primitive::Kind::Ellipsoid: {
-      const double lo = std::min({p.half.x, p.half.y, p.half.z}), hi = std::max({p.half.x, p.half.y, p.half.z});
+      const double lo = std::min({p.half.x, p.half.y, p.half.z}),
+                   hi = std::max({p.half.x, p.half.y, p.half.z});
       n.c = p.a, n.radius = hi, n.slope = lo / hi;  // (|q| - 1) * lo >= (|p - c| / hi - 1) * lo
       break;
     }
-    case Primitive::Kind::RoundBox: n.c = p.a, n.radius = norm(p.half) + p.r1; break;
+    case Primitive::Kind::RoundBox:
+      n.c = p.a, n.radius = norm(p.half) + p.r1;
+      break;
     case Primitive::Kind::RoundCone:
       n.c = (p.a + p.b) * 0.5, n.radius = norm(p.b - p.a) * 0.5 + std::max(p.r1, p.r2);
       break;
@@ -179,9 +182,13 @@ int BodyShape::owner(V3 p) const {
   return 0;
 }
 
-V3 BodyShape::bone_end(int joint) const { return ends_[joint]; }
+V3 BodyShape::bone_end(int joint) const {
+  return ends_[joint];
+}
 
-BodyShape::BodyShape() { build(); }
+BodyShape::BodyShape() {
+  build();
+}
 
 // Dimensions in metres for an adult of about 1.70 m, arms horizontal, palms down, facing +y.
 void BodyShape::build() {
@@ -207,10 +214,22 @@ void BodyShape::build() {
   const V3 W = J[kRWrist];
 
   const std::array<Finger, 4> fingers = {{
-      {kRIndex, {0.090, 0.027, -0.002}, normalize({1, 0.09, 0}), {0.040, 0.024, 0.019}, {0.0095, 0.0085, 0.0075, 0.0068}},
+      {kRIndex,
+       {0.090, 0.027, -0.002},
+       normalize({1, 0.09, 0}),
+       {0.040, 0.024, 0.019},
+       {0.0095, 0.0085, 0.0075, 0.0068}},
       {kRMiddle, {0.094, 0.006, 0.000}, {1, 0, 0}, {0.044, 0.028, 0.020}, {0.0098, 0.0088, 0.0078, 0.0070}},
-      {kRRing, {0.089, -0.014, -0.001}, normalize({1, -0.07, 0}), {0.041, 0.026, 0.019}, {0.0092, 0.0082, 0.0073, 0.0066}},
-      {kRPinky, {0.081, -0.032, -0.003}, normalize({1, -0.16, 0}), {0.033, 0.020, 0.017}, {0.0082, 0.0073, 0.0065, 0.0060}},
+      {kRRing,
+       {0.089, -0.014, -0.001},
+       normalize({1, -0.07, 0}),
+       {0.041, 0.026, 0.019},
+       {0.0092, 0.0082, 0.0073, 0.0066}},
+      {kRPinky,
+       {0.081, -0.032, -0.003},
+       normalize({1, -0.16, 0}),
+       {0.033, 0.020, 0.017},
+       {0.0082, 0.0073, 0.0065, 0.0060}},
   }};
   // Thumb: the base on the palm's front (+y) and palmar (-z) side, so that it can oppose.
   const V3 thumb_base = W + V3{0.020, 0.022, -0.012};
@@ -291,26 +310,28 @@ void BodyShape::build() {
 
   auto arm = [&](bool left) {
     const V3 S = J[kRShoulder], E = J[kRElbow];
-    const int g = side_group(left, {
-                                       {ellipsoid(S + V3{0.015, 0, 0.008}, {0.070, 0.055, 0.055}, kRShoulder), 0},
-                                       {cone(S, E, 0.050, 0.038, kRShoulder), 0.030},
-                                       {cone(E, W, 0.038, 0.025, kRElbow), 0.020},
-                                       {ellipsoid(E + V3{0.075, 0, 0.002}, {0.085, 0.042, 0.038}, kRElbow), 0.030},
-                                   });
+    const int g =
+        side_group(left, {
+                             {ellipsoid(S + V3{0.015, 0, 0.008}, {0.070, 0.055, 0.055}, kRShoulder), 0},
+                             {cone(S, E, 0.050, 0.035, kRShoulder), 0.030},
+                             {cone(E, W, 0.035, 0.025, kRElbow), 0.020},
+                             {ellipsoid(E + V3{0.095, 0, 0.002}, {0.080, 0.040, 0.038}, kRElbow), 0.030},
+                         });
     return group({{g, 0}, {hand(left), 0.012}});
   };
 
   auto leg = [&](bool left) {
     const V3 H = J[kRHip], K = J[kRKnee], A = J[kRAnkle];
-    return side_group(left, {
-                                {cone(H, K, 0.086, 0.055, kRHip), 0},
-                                {cone(K, A, 0.053, 0.034, kRKnee), 0.025},
-                                {ellipsoid({0.100, -0.025, 0.360}, {0.053, 0.052, 0.105}, kRKnee), 0.030},
-                                {ellipsoid(A, {0.034, 0.042, 0.040}, kRAnkle), 0.020},
-                                {cone({0.105, -0.045, 0.038}, {0.110, 0.075, 0.028}, 0.036, 0.028, kRAnkle), 0.020},
-                                {ellipsoid({0.112, 0.080, 0.030}, {0.044, 0.060, 0.030}, kRAnkle), 0.020},
-                                {ellipsoid({0.115, 0.140, 0.020}, {0.043, 0.040, 0.020}, kRFoot), 0.015},
-                            });
+    return side_group(left,
+                      {
+                          {cone(H, K, 0.086, 0.055, kRHip), 0},
+                          {cone(K, A, 0.053, 0.034, kRKnee), 0.025},
+                          {ellipsoid({0.100, -0.025, 0.360}, {0.053, 0.052, 0.105}, kRKnee), 0.030},
+                          {ellipsoid(A, {0.034, 0.042, 0.040}, kRAnkle), 0.020},
+                          {cone({0.105, -0.045, 0.038}, {0.110, 0.075, 0.028}, 0.036, 0.028, kRAnkle), 0.020},
+                          {ellipsoid({0.112, 0.080, 0.030}, {0.044, 0.060, 0.030}, kRAnkle), 0.020},
+                          {ellipsoid({0.115, 0.140, 0.020}, {0.043, 0.040, 0.020}, kRFoot), 0.015},
+                      });
   };
 
   auto pair_group = [&](const Primitive& right, double k_between) {
@@ -335,7 +356,8 @@ void BodyShape::build() {
   const int neck = leaf(cone({0, -0.020, 1.39}, {0, -0.005, 1.535}, 0.058, 0.050, 12));
   // The legs join the torso but not each other, which keeps the thighs apart below the crotch.
   const int legs = group({{leg(false), 0}, {leg(true), 0}});
-  root_ = group({{torso, 0}, {neck, 0.03}, {head, 0.02}, {arm(false), 0.035}, {arm(true), 0.035}, {legs, 0.05}});
+  root_ =
+      group({{torso, 0}, {neck, 0.03}, {head, 0.02}, {arm(false), 0.035}, {arm(true), 0.035}, {legs, 0.05}});
 
   // Axis-aligned bounds of the primitives (smooth unions only fill concave creases).
   lo_ = {kInf, kInf, kInf}, hi_ = -lo_;

@@ -16,10 +16,10 @@ namespace hoidini::body_gen {
 
 struct Primitive {
   enum class Kind { Ellipsoid, RoundCone, RoundBox } kind;
-  V3 a, b;             // ellipsoid/box centre in a; cone axis a -> b
-  V3 half;             // ellipsoid semi-axes, box half extents (before rounding)
+  V3 a, b;                // ellipsoid/box centre in a; cone axis a -> b
+  V3 half;                // ellipsoid semi-axes, box half extents (before rounding)
   double r1 = 0, r2 = 0;  // cone radii at a and b; box rounding radius in r1
-  int owner = 0;       // joint whose bone the primitive models; -1: the torso, owned by height
+  int owner = 0;          // joint whose bone the primitive models; -1: the torso, owned by height
   double distance(V3 p) const;
 };
 
@@ -39,10 +39,10 @@ class BodyShape {
 
  private:
   struct Node {
-    int prim = -1;                               // a leaf when >= 0
-    std::vector<std::pair<int, double>> kids;    // (node, blend radius), folded in order
-    V3 c;                                        // bounding sphere
-    double radius = 0, slope = 1, margin = 0;    // lower bound slope*(|p-c|-radius) - margin
+    int prim = -1;                             // a leaf when >= 0
+    std::vector<std::pair<int, double>> kids;  // (node, blend radius), folded in order
+    V3 c;                                      // bounding sphere
+    double radius = 0, slope = 1, margin = 0;  // lower bound slope*(|p-c|-radius) - margin
   };
   int leaf(const Primitive& p);
   int group(std::vector<std::pair<int, double>> kids);

@@ -22,9 +22,12 @@ double spacing_at(double x, double coarse, const std::vector<FineInterval>& fine
 
 // Cube corners are numbered by bits (x, y, z); the Kuhn split into six tetrahedra along the main
 // diagonal is the same in every cube, so neighbouring cubes' faces are split alike (conforming).
-constexpr int kTets[6][4] = {{0, 1, 3, 7}, {0, 1, 5, 7}, {0, 2, 3, 7}, {0, 2, 6, 7}, {0, 4, 5, 7}, {0, 4, 6, 7}};
+constexpr int kTets[6][4] = {{0, 1, 3, 7}, {0, 1, 5, 7}, {0, 2, 3, 7},
+                             {0, 2, 6, 7}, {0, 4, 5, 7}, {0, 4, 6, 7}};
 
-double orient(V3 a, V3 b, V3 c, V3 d) { return dot(cross(b - a, c - a), d - a); }
+double orient(V3 a, V3 b, V3 c, V3 d) {
+  return dot(cross(b - a, c - a), d - a);
+}
 
 double quality(V3 a, V3 b, V3 c) {
   const double l = dot(b - a, b - a) + dot(c - b, c - b) + dot(a - c, a - c);
@@ -34,8 +37,8 @@ double quality(V3 a, V3 b, V3 c) {
 struct Quadric {
   std::array<double, 10> q{};  // a11 a12 a13 a22 a23 a33 b1 b2 b3 c
   void add_plane(V3 n, double d, double w) {
-    const double v[10] = {n.x * n.x, n.x * n.y, n.x * n.z, n.y * n.y, n.y * n.z, n.z * n.z,
-                          n.x * d,   n.y * d,   n.z * d,   d * d};
+    const double v[10] = {n.x * n.x, n.x * n.y, n.x * n.z, n.y * n.y, n.y * n.z,
+                          n.z * n.z, n.x * d,   n.y * d,   n.z * d,   d * d};
     for (int i = 0; i < 10; ++i) q[i] += w * v[i];
   }
   double error(V3 p) const {
@@ -273,7 +276,8 @@ TriMesh extract_surface(const Field& f, const Grid& g) {
   for (int64_t bk = 0; bk < nz - 1; bk += B)
     for (int64_t bj = 0; bj < ny - 1; bj += B)
       for (int64_t bi = 0; bi < nx - 1; bi += B) {
-        const int64_t ei = std::min(bi + B, nx - 1), ej = std::min(bj + B, ny - 1), ek = std::min(bk + B, nz - 1);
+        const int64_t ei = std::min(bi + B, nx - 1), ej = std::min(bj + B, ny - 1),
+                      ek = std::min(bk + B, nz - 1);
         const V3 lo = node_pos(bi, bj, bk), hi = node_pos(ei, ej, ek);
         // The field is 1-Lipschitz: no zero crossing in a block whose centre is farther than its
         // half diagonal from the surface.
@@ -326,7 +330,9 @@ TriMesh extract_surface(const Field& f, const Grid& g) {
   return m;
 }
 
-std::vector<int> simplify(TriMesh& m, const SimplifyOptions& opt) { return Simplifier(m, opt).run(); }
+std::vector<int> simplify(TriMesh& m, const SimplifyOptions& opt) {
+  return Simplifier(m, opt).run();
+}
 
 std::vector<V3> vertex_normals(const TriMesh& m) {
   std::vector<V3> n(m.v.size());
