@@ -124,17 +124,22 @@ def anchor_views(t, meta, out):
 
 
 def pose_views(objs, out):
-    cols = 5
+    cols = 6
     rows = (len(objs) + cols - 1) // cols
-    fig, axs = plt.subplots(rows, cols, figsize=(4 * cols, 5 * rows))
-    three_quarter = np.array([[-0.8, 0.6, 0], [0, 0, 1], [0.6, 0.8, 0]], float)
-    for ax, path in zip(np.ravel(axs), objs):
+    fig, axs = plt.subplots(2 * rows, cols, figsize=(3.2 * cols, 8 * rows))
+    # From the front-right and from the right, so that arms in front of the body are seen.
+    front_right = np.array([[-0.6, 0.8, 0], [0, 0, 1], [0.8, 0.6, 0]], float)
+    for i, path in enumerate(objs):
         V, F = read_obj(path)
-        draw(ax, V, F, three_quarter, path.rsplit("/", 1)[-1].removesuffix(".obj"))
-    for ax in np.ravel(axs)[len(objs):]:
-        ax.axis("off")
+        name = path.rsplit("/", 1)[-1].removesuffix(".obj")
+        r, c = 2 * (i // cols), i % cols
+        draw(axs[r, c], V, F, front_right, name)
+        draw(axs[r + 1, c], V, F, RIGHT_SIDE, "")
+    for ax in np.ravel(axs):
+        if not ax.collections:
+            ax.axis("off")
     plt.tight_layout()
-    plt.savefig(f"{out}/builtin_body_poses.png", dpi=60)
+    plt.savefig(f"{out}/builtin_body_poses.png", dpi=55)
     plt.close(fig)
 
 
