@@ -2,7 +2,8 @@
 // byte-identical, and the body is a plausible, closed, well-rigged person that does not intersect
 // itself in eleven test poses posed with the library's forward kinematics and skinning.
 //
-// HOIDINI_POSE_DUMP=DIR writes the posed meshes as OBJ files (for scripts/render_body.py).
+// HOIDINI_POSE_DUMP=DIR writes the posed meshes as OBJ files (for scripts/render_body.py) and, per
+// pose, the intersecting face pairs found (NAME.hits, one pair a line).
 #include <gtest/gtest.h>
 
 #include <algorithm>

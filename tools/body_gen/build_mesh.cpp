@@ -37,6 +37,9 @@ TriMesh build_rest_mesh(const BodyShape& shape) {
   simplify(mesh, opt);
   relax(
       mesh, [&](V3 p) { return shape.sdf(p); }, 4);
+  const std::string done = closed_sphere_problem(mesh);
+  HOI_CHECK(done.empty() && signed_volume(mesh) > 0,
+            "simplified body surface: ", done.empty() ? "inside out" : done);
   return mesh;
 }
 

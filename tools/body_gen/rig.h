@@ -44,7 +44,8 @@ inline constexpr const char* kAnchorNames[body::kAnchorsPerHand] = {"thumb1",
                                                                     "palm_proximal_pinky",
                                                                     "palm_heel"};
 
-// Builds the model; the mesh must be the closed rest surface of the shape, resting on z = 0.
+// Builds the model from the closed rest surface of the shape; the body is lowered (with its joints)
+// so that its lowest vertex is on z = 0.
 body::BodyModel rig_body(const BodyShape& shape, const TriMesh& mesh);
 
 }  // namespace hoidini::body_gen

@@ -154,18 +154,6 @@ double BodyShape::eval(int node, V3 p) const {
   return f;
 }
 
-V3 BodyShape::gradient(V3 p) const {
-  constexpr double h = 1e-4;
-  V3 g;
-  for (int i = 0; i < 3; ++i) {
-    V3 a = p, b = p;
-    a[i] += h;
-    b[i] -= h;
-    g[i] = sdf(a) - sdf(b);
-  }
-  return normalize(g);
-}
-
 int BodyShape::owner(V3 p) const {
   int best = 0;
   double best_d = kInf;

@@ -29,7 +29,6 @@ class BodyShape {
   const std::array<V3, body::kJoints>& joints() const { return joints_; }
   const std::vector<Primitive>& primitives() const { return prims_; }
   double sdf(V3 p) const { return eval(root_, p); }
-  V3 gradient(V3 p) const;  // central differences, normalised
   // The joint that owns the surface at p: the owner of the nearest primitive (torso by height).
   int owner(V3 p) const;
   // Tips of the end bones (head top, toes, finger tips), for bone segments of end joints.
