@@ -25,6 +25,9 @@ endif()
 find_package(Eigen3 3.4 REQUIRED CONFIG)
 find_package(OpenMP REQUIRED)                      # without it Eigen GEMM is single-threaded
 find_package(nlohmann_json 3.11 REQUIRED CONFIG)
+find_package(embree 3 REQUIRED CONFIG)             # target `embree` (no namespace); rays need mask 0xFFFFFFFF
+find_package(assimp 5.2 REQUIRED CONFIG)           # assimp::assimp; the config says 5.2.4, so not 5.2.5
+find_package(meshoptimizer 0.18 REQUIRED CONFIG)   # meshoptimizer::meshoptimizer; 0.18 adds `options` to simplify
 
 # Options every target of ours compiles with (not propagated to dependencies).
 add_library(hoidini_options INTERFACE)

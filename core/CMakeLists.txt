@@ -29,3 +29,4 @@ target_include_directories(hoidini_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hoidini_core
   PUBLIC OpenMP::OpenMP_CXX
   PRIVATE hoidini_options Eigen3::Eigen nlohmann_json::nlohmann_json)
+add_subdirectory(geometry)   # adds its sources and the Embree, assimp, meshoptimizer links
