@@ -50,3 +50,7 @@ add_dependencies(test_cli hoidini)
 hoidini_test(test_geometry_mesh LABEL unit SOURCES unit/test_geometry_mesh.cpp)
 hoidini_test(test_geometry_io LABEL unit SOURCES unit/test_geometry_io.cpp)
 hoidini_test(test_geometry_scene LABEL unit SOURCES unit/test_geometry_scene.cpp)
+hoidini_test(test_geometry_objects LABEL unit SOURCES unit/test_geometry_objects.cpp)
+target_compile_definitions(test_geometry_objects PRIVATE HOIDINI_MAKE_OBJECTS="$<TARGET_FILE:make_objects>"
+                           HOIDINI_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets/objects")
+add_dependencies(test_geometry_objects make_objects)
