@@ -15,3 +15,7 @@ target_link_libraries(hoidini_body_gen PUBLIC hoidini_core PRIVATE hoidini_optio
 add_executable(make_body make_body.cpp)
 target_compile_options(make_body PRIVATE -ffp-contract=off)
 target_link_libraries(make_body PRIVATE hoidini_body_gen hoidini_core hoidini_options)
+# Regenerates the built-in object library (assets/objects); deterministic to the byte.
+add_executable(make_objects make_objects.cpp)
+target_link_libraries(make_objects PRIVATE hoidini_core hoidini_options nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+target_compile_options(make_objects PRIVATE -ffp-contract=off)   # identical vertices on every machine
