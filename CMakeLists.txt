@@ -28,6 +28,7 @@ find_package(nlohmann_json 3.11 REQUIRED CONFIG)
 find_package(embree 3 REQUIRED CONFIG)             # target `embree` (no namespace); rays need mask 0xFFFFFFFF
 find_package(assimp 5.2 REQUIRED CONFIG)           # assimp::assimp; the config says 5.2.4, so not 5.2.5
 find_package(meshoptimizer 0.18 REQUIRED CONFIG)   # meshoptimizer::meshoptimizer; 0.18 adds `options` to simplify
+find_package(TinyGLTF 2.7 REQUIRED CONFIG)         # TinyGLTF::TinyGLTF; its implementation is in the .so (no TINYGLTF_IMPLEMENTATION)
 
 # Options every target of ours compiles with (not propagated to dependencies).
 add_library(hoidini_options INTERFACE)

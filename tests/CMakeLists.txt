@@ -61,3 +61,7 @@ hoidini_test(test_geometry_objects LABEL unit SOURCES unit/test_geometry_objects
 target_compile_definitions(test_geometry_objects PRIVATE HOIDINI_MAKE_OBJECTS="$<TARGET_FILE:make_objects>"
                            HOIDINI_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets/objects")
 add_dependencies(test_geometry_objects make_objects)
+hoidini_test(test_glb LABEL integration SOURCES integration/test_glb.cpp)
+target_link_libraries(test_glb PRIVATE hoidini_api)
+target_compile_definitions(test_glb PRIVATE HOIDINI_JS_DIR="${CMAKE_SOURCE_DIR}/tests/js"
+                                            HOIDINI_ASSETS_DIR="${CMAKE_SOURCE_DIR}/assets")

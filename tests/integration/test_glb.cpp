@@ -144,8 +144,12 @@ TEST(Glb, ErrorsInsteadOfInvalidFiles) {
   EXPECT_TRUE(contains(error_of([&] { api::write_glb(dir + "/x.glb", body, anim, nullptr); }), "no object mesh"));
   anim.local_rotations[4] = 3.f;
   EXPECT_TRUE(contains(error_of([&] { api::encode_glb(body, anim, nullptr); }), "not orthonormal"));
-  EXPECT_TRUE(contains(error_of([&] { api::write_glb("/nonexistent/dir/x.glb", body, make_animation(), nullptr); }),
-                       "/nonexistent/dir/x.glb"));
+  anim = make_animation();
+  anim.joint_positions.assign(anim.frames * body::kJoints * 3, 0.f);
+  anim.object_translation.clear();
+  anim.object_rotation.clear();
+  EXPECT_TRUE(contains(error_of([&] { api::write_glb("/nonexistent/dir/x.glb", body, anim, nullptr); }),
+                       "/nonexistent/dir/x.glb: cannot open"));
 }
 
 TEST(AnimationJson, FollowsTheDocumentedSchema) {
