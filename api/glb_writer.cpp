@@ -192,7 +192,8 @@ SkinAttributes top4_skin(const body::BodyModel& body) {
   return s;
 }
 
-std::vector<uint8_t> encode_glb(const body::BodyModel& body, const Animation& anim, const geometry::Mesh* object_mesh) {
+std::vector<uint8_t> encode_glb(const body::BodyModel& body, const Animation& anim, const geometry::Mesh* object_mesh,
+                                const std::vector<StaticMesh>& statics) {
   body.validate();
   anim.validate();
   HOI_CHECK(!anim.has_object() || object_mesh, "GLB: the animation has an object but no object mesh was given");
@@ -272,6 +273,22 @@ std::vector<uint8_t> encode_glb(const body::BodyModel& body, const Animation& an
       g.channel(a, time, g.floats(t, 3, TINYGLTF_TYPE_VEC3, 0, false), node, "translation");
     }
   }
+  // Static meshes keep their world vertices; their node carries the change of frame.
+  if (!statics.empty()) {
+    std::vector<float> frame(kZUpToGltf, kZUpToGltf + 9), none;
+    to_gltf_frame(frame, none);  // identity rotation moved into glTF's frame = the change of frame itself
+    const std::vector<float> q = gltf_quaternions(std::vector<float>(kZUpToGltf, kZUpToGltf + 9), 1, 1);
+    for (const StaticMesh& st : statics) {
+      st.mesh.validate();
+      tinygltf::Node n;
+      n.name = st.name;
+      n.mesh = g.mesh(st.name.c_str(), st.mesh.vertices, st.mesh.faces,
+                      g.material(st.name.c_str(), {st.color[0], st.color[1], st.color[2], st.color[3]}, 0.8), nullptr);
+      n.rotation = {q[0], q[1], q[2], q[3]};
+      m.nodes.push_back(n);
+      roots.push_back(static_cast<int>(m.nodes.size()) - 1);
+    }
+  }
   m.animations.push_back(a);
   tinygltf::Scene scene;
   scene.nodes = roots;
@@ -288,8 +305,8 @@ std::vector<uint8_t> encode_glb(const body::BodyModel& body, const Animation& an
 }
 
 void write_glb(const std::string& path, const body::BodyModel& body, const Animation& anim,
-               const geometry::Mesh* object_mesh) {
-  const std::vector<uint8_t> bytes = encode_glb(body, anim, object_mesh);
+               const geometry::Mesh* object_mesh, const std::vector<StaticMesh>& statics) {
+  const std::vector<uint8_t> bytes = encode_glb(body, anim, object_mesh, statics);
   nn::write_file_atomically(path, [&](std::ostream& out) {
     out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
   });

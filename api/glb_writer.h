@@ -9,6 +9,7 @@
 // Pose blend shapes are not representable in glTF skinning: the GLB is linear blend skinning only.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -19,11 +20,19 @@
 
 namespace hoidini::api {
 
+// A mesh of the scene that does not move (the table), in world coordinates.
+struct StaticMesh {
+  std::string name;
+  geometry::Mesh mesh;
+  std::array<double, 4> color{0.6, 0.45, 0.3, 1.0};
+};
+
 // The GLB bytes; object_mesh may be null (no object node).
-std::vector<uint8_t> encode_glb(const body::BodyModel& body, const Animation& anim, const geometry::Mesh* object_mesh);
+std::vector<uint8_t> encode_glb(const body::BodyModel& body, const Animation& anim, const geometry::Mesh* object_mesh,
+                                const std::vector<StaticMesh>& statics = {});
 // Writes encode_glb atomically (a temporary file renamed into place).
 void write_glb(const std::string& path, const body::BodyModel& body, const Animation& anim,
-               const geometry::Mesh* object_mesh);
+               const geometry::Mesh* object_mesh, const std::vector<StaticMesh>& statics = {});
 
 // The at most 4 strongest influences of every vertex as glTF JOINTS_0 / WEIGHTS_0: weights
 // renormalised in double, the largest set to 1 - (float sum of the others), unused slots joint 0

@@ -8,7 +8,8 @@ target_sources(hoidini_core PRIVATE
   sampling.cpp
   topology.cpp
   isosurface.cpp
-  scene.cpp)
+  scene.cpp
+  table.cpp)
 # The object library (tools/make_objects) must come out byte-identical on every machine: no FMA
 # contraction in the code that computes its vertices.
 set_source_files_properties(mesh.cpp clean.cpp isosurface.cpp decimate.cpp TARGET_DIRECTORY hoidini_core

@@ -18,6 +18,8 @@
 #include "geometry/closest_triangle.h"
 #include "geometry/decimate.h"
 #include "geometry/sampling.h"
+#include "geometry/table.h"
+#include "geometry/topology.h"
 #include "geometry/scene.h"
 #include "nn/rng.h"
 #include "support/meshes.h"
@@ -328,3 +330,31 @@ TEST(GeometryScene, Timing1000PointsOn3000Faces) {
 
 }  // namespace
 }  // namespace hoidini::test
+
+namespace hoidini::geometry {
+namespace {
+
+TEST(GeometryTable, CanonicalFootprintHeightAndEdges) {
+  const Table t = Table::canonical();
+  EXPECT_NEAR(t.corners()[0][1], 0.35, 1e-12);  // near edge 0.35 m ahead
+  EXPECT_NEAR(t.signed_height({0.0, 0.6, 0.80}), 0.05, 1e-12);
+  EXPECT_TRUE(t.inside_footprint({0.4, 0.6, 0.7}));
+  EXPECT_FALSE(t.inside_footprint({0.6, 0.6, 0.7}));  // beyond the right edge (x = 0.5)
+  EXPECT_NEAR(t.edge_distance({0.45, 0.6, 0.75}), 0.05, 1e-12);
+  EXPECT_EQ(t.nearest_edge({0.0, 0.36, 0.75}), 0);  // the near edge, c1 -> c2
+  EXPECT_NEAR(t.edge_normal(0)[1], 1.0, 1e-12);      // pointing into the table (+y)
+  const Mesh m = t.mesh();
+  EXPECT_TRUE(check_edges(m).watertight()) << check_edges(m).str();
+  EXPECT_GT(signed_volume(m), 0);
+  EXPECT_NEAR(bounds(m).hi[2], 0.75, 1e-6);
+  EXPECT_NEAR(bounds(m).lo[2], 0.0, 1e-6);
+}
+
+TEST(GeometryTable, RejectsClockwiseOrDegenerateCorners) {
+  EXPECT_THROW(Table({Vec3d{0, 0, 0}, {0, 1, 0}, {1, 1, 0}, {1, 0, 0}}), Error);  // clockwise
+  EXPECT_THROW(Table({Vec3d{0, 0, 0}, {0, 0, 0}, {1, 1, 0}, {0, 1, 0}}), Error);
+  EXPECT_THROW(Table({Vec3d{0, 0, 0}, {1, 0, 0}, {1, 1, 0.1}, {0, 1, 0}}), Error);  // not planar
+}
+
+}  // namespace
+}  // namespace hoidini::geometry
