@@ -22,6 +22,7 @@ add_library(hoidini_core STATIC
   nn/pointnet2.cpp
   nn/optim.cpp
   body/body_model.cpp
+  io/npz.cpp
 )
 # FPS and radius picks must see distances rounded as PyTorch rounds them: no FMA contraction.
 set_source_files_properties(nn/pointnet2.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
@@ -29,3 +30,7 @@ target_include_directories(hoidini_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hoidini_core
   PUBLIC OpenMP::OpenMP_CXX
   PRIVATE hoidini_options Eigen3::Eigen nlohmann_json::nlohmann_json)
+# .npz archives (a user's SMPL-X model) are zips: zlib's minizip, which assimp links anyway.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MINIZIP REQUIRED IMPORTED_TARGET GLOBAL minizip)
+target_link_libraries(hoidini_core PRIVATE PkgConfig::MINIZIP)
