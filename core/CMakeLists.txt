@@ -32,6 +32,7 @@ target_include_directories(hoidini_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hoidini_core
   PUBLIC OpenMP::OpenMP_CXX
   PRIVATE hoidini_options Eigen3::Eigen nlohmann_json::nlohmann_json)
+add_subdirectory(geometry)   # adds its sources and the Embree, assimp, meshoptimizer links
 # .npz archives (a user's SMPL-X model) are zips: zlib's minizip, which assimp links anyway.
 target_sources(hoidini_core PRIVATE io/npz.cpp)
 find_package(PkgConfig REQUIRED)
