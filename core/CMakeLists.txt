@@ -38,3 +38,4 @@ target_sources(hoidini_core PRIVATE io/npz.cpp)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MINIZIP REQUIRED IMPORTED_TARGET GLOBAL minizip)
 target_link_libraries(hoidini_core PRIVATE PkgConfig::MINIZIP)
+target_sources(hoidini_core PRIVATE body/smplx_loader.cpp)   # a user-supplied SMPL-X model as a BodyModel

@@ -58,3 +58,9 @@ hoidini_test(test_geometry_objects LABEL unit SOURCES unit/test_geometry_objects
 target_compile_definitions(test_geometry_objects PRIVATE HOIDINI_MAKE_OBJECTS="$<TARGET_FILE:make_objects>"
                            HOIDINI_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets/objects")
 add_dependencies(test_geometry_objects make_objects)
+hoidini_test(test_smplx_loader LABEL unit SOURCES unit/test_smplx_loader.cpp)
+target_compile_definitions(test_smplx_loader PRIVATE
+  HOIDINI_PYTHON="${HOIDINI_PYTHON}"
+  HOIDINI_REFERENCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/reference"
+  HOIDINI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+hoidini_test(test_parity_smplx LABEL parity SOURCES parity/test_parity_smplx.cpp)

@@ -51,6 +51,10 @@ struct BodyModel {
   std::array<int32_t, kAnchors> anchors{};
   std::array<HandMesh, 2> hands;           // left, right
   std::map<Part, std::vector<int32_t>> parts;
+  // Row-major rotation C that took the source model's coordinates into this frame: identity for the
+  // built-in body, smplx_loader.h's kSmplxToBody for SMPL-X (Y up). A pose of the source model is
+  // the same motion here with root rotation R_0 C^T and local rotations C R_j C^T.
+  std::array<float, 9> source_rotation = {1, 0, 0, 0, 1, 0, 0, 0, 1};
 
   int64_t num_vertices() const { return static_cast<int64_t>(rest_vertices.size() / 3); }
   int64_t num_faces() const { return static_cast<int64_t>(faces.size() / 3); }
