@@ -39,3 +39,9 @@ target_link_libraries(hoidini_core
   PUBLIC OpenMP::OpenMP_CXX
   PRIVATE hoidini_options Eigen3::Eigen nlohmann_json::nlohmann_json)
 add_subdirectory(geometry)   # adds its sources and the Embree, assimp, meshoptimizer links
+# .npz archives (a user's SMPL-X model) are zips: zlib's minizip, which assimp links anyway.
+target_sources(hoidini_core PRIVATE io/npz.cpp)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MINIZIP REQUIRED IMPORTED_TARGET GLOBAL minizip)
+target_link_libraries(hoidini_core PRIVATE PkgConfig::MINIZIP)
+target_sources(hoidini_core PRIVATE body/smplx_loader.cpp)   # a user-supplied SMPL-X model as a BodyModel

@@ -65,3 +65,9 @@ hoidini_test(test_glb LABEL integration SOURCES integration/test_glb.cpp)
 target_link_libraries(test_glb PRIVATE hoidini_api)
 target_compile_definitions(test_glb PRIVATE HOIDINI_JS_DIR="${CMAKE_SOURCE_DIR}/tests/js"
                                             HOIDINI_ASSETS_DIR="${CMAKE_SOURCE_DIR}/assets")
+hoidini_test(test_smplx_loader LABEL unit SOURCES unit/test_smplx_loader.cpp)
+target_compile_definitions(test_smplx_loader PRIVATE
+  HOIDINI_PYTHON="${HOIDINI_PYTHON}"
+  HOIDINI_REFERENCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/reference"
+  HOIDINI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+hoidini_test(test_parity_smplx LABEL parity SOURCES parity/test_parity_smplx.cpp)
