@@ -26,6 +26,8 @@ add_library(hoidini_core STATIC
   body/rotations.cpp
   body/kinematics.cpp
   body/skinning.cpp
+  repr/features.cpp
+  repr/normalizer.cpp
 )
 # FPS and radius picks must see distances rounded as PyTorch rounds them: no FMA contraction.
 set_source_files_properties(nn/pointnet2.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
