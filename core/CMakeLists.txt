@@ -28,6 +28,8 @@ add_library(hoidini_core STATIC
   body/skinning.cpp
   body/body_io.cpp
   body/builtin_body.cpp
+  repr/features.cpp
+  repr/normalizer.cpp
 )
 # The built-in body asset in the source tree; HOIDINI_BUILTIN_BODY overrides it at run time.
 set_source_files_properties(body/builtin_body.cpp PROPERTIES COMPILE_DEFINITIONS

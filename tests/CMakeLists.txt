@@ -71,3 +71,7 @@ target_compile_definitions(test_smplx_loader PRIVATE
   HOIDINI_REFERENCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/reference"
   HOIDINI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 hoidini_test(test_parity_smplx LABEL parity SOURCES parity/test_parity_smplx.cpp)
+target_sources(hoidini_test_support PRIVATE support/motion_fixture.cpp)
+hoidini_test(test_features LABEL unit SOURCES unit/test_features.cpp)
+hoidini_test(test_grad_features LABEL gradcheck SOURCES gradcheck/test_grad_features.cpp)
+hoidini_test(test_parity_features LABEL parity SOURCES parity/test_parity_features.cpp)
