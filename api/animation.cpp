@@ -10,7 +10,8 @@ namespace hoidini::api {
 namespace {
 
 void check_size(const std::vector<float>& v, int64_t n, const char* field) {
-  HOI_CHECK(static_cast<int64_t>(v.size()) == n, "animation: ", field, " has ", v.size(), " values, expected ", n);
+  HOI_CHECK(static_cast<int64_t>(v.size()) == n, "animation: ", field, " has ", v.size(),
+            " values, expected ", n);
   for (float x : v) HOI_CHECK(std::isfinite(x), "animation: ", field, " has a non-finite value");
 }
 
@@ -22,7 +23,8 @@ void check_rotations(const std::vector<float>& r, const char* field) {
       for (int j = 0; j < 3; ++j) {
         double dot = 0;
         for (int c = 0; c < 3; ++c) dot += double(m[3 * i + c]) * m[3 * j + c];
-        HOI_CHECK(std::abs(dot - (i == j)) < 1e-3, "animation: ", field, " rotation ", k / 9, " is not orthonormal");
+        HOI_CHECK(std::abs(dot - (i == j)) < 1e-3, "animation: ", field, " rotation ", k / 9,
+                  " is not orthonormal");
       }
     const double det = m[0] * (m[4] * m[8] - m[5] * m[7]) - m[1] * (m[3] * m[8] - m[5] * m[6]) +
                        m[2] * (m[3] * m[7] - m[4] * m[6]);

@@ -14,7 +14,9 @@ using nlohmann::json;
 
 // Values rounded to 1e-6 (a micrometre, or 1e-6 of a unit quaternion) print short and stay exact
 // enough for every use; the same input always prints the same bytes.
-double round6(double x) { return std::round(x * 1e6) / 1e6; }
+double round6(double x) {
+  return std::round(x * 1e6) / 1e6;
+}
 
 // [n, width] floats -> [[...], ...] (grouped by `group` rows when group > 1: [frames][group][width]).
 json rows(const float* v, int64_t n, int width, int64_t group = 1) {
@@ -34,9 +36,11 @@ json rows(const float* v, int64_t n, int width, int64_t group = 1) {
 // Rotation matrices [n, 9] -> quaternions (x, y, z, w) and axis-angle [n, 3].
 void rotations(const std::vector<float>& r, int64_t n, std::vector<float>& xyzw, std::vector<float>& aa) {
   std::vector<float> wxyz(n * 4);
-  body::matrix_to_quaternion<float>(nn::View<float>(wxyz.data(), {n, 4}), nn::CView<float>(r.data(), {n, 3, 3}));
+  body::matrix_to_quaternion<float>(nn::View<float>(wxyz.data(), {n, 4}),
+                                    nn::CView<float>(r.data(), {n, 3, 3}));
   aa.resize(n * 3);
-  body::quaternion_to_axis_angle<float>(nn::View<float>(aa.data(), {n, 3}), nn::CView<float>(wxyz.data(), {n, 4}));
+  body::quaternion_to_axis_angle<float>(nn::View<float>(aa.data(), {n, 3}),
+                                        nn::CView<float>(wxyz.data(), {n, 4}));
   xyzw.resize(n * 4);
   for (int64_t k = 0; k < n; ++k) {
     const float* q = wxyz.data() + 4 * k;
@@ -67,7 +71,8 @@ json animation_to_json(const Animation& anim, const std::string& body_model, con
   j["root_translation"] = rows(anim.root_translation.data(), F, 3);
   std::vector<float> q, aa;
   rotations(anim.local_rotations, F * J, q, aa);
-  j["joint_rotations"] = {{"quaternion", rows(q.data(), F * J, 4, J)}, {"axis_angle", rows(aa.data(), F * J, 3, J)}};
+  j["joint_rotations"] = {{"quaternion", rows(q.data(), F * J, 4, J)},
+                          {"axis_angle", rows(aa.data(), F * J, 3, J)}};
   j["joint_positions"] = rows(anim.joint_positions.data(), F * J, 3, J);
   if (anim.has_object()) {
     rotations(anim.object_rotation, F, q, aa);
@@ -83,9 +88,10 @@ json animation_to_json(const Animation& anim, const std::string& body_model, con
     for (int64_t f = 0; f < F; ++f)
       on.push_back(std::vector<int>(anim.contact.begin() + f * body::kAnchors,
                                     anim.contact.begin() + (f + 1) * body::kAnchors));
-    j["contacts"] = {{"anchors", body::kAnchors},
-                     {"on", on},
-                     {"object_points", rows(anim.contact_points.data(), F * body::kAnchors, 3, body::kAnchors)}};
+    j["contacts"] = {
+        {"anchors", body::kAnchors},
+        {"on", on},
+        {"object_points", rows(anim.contact_points.data(), F * body::kAnchors, 3, body::kAnchors)}};
   } else {
     j["contacts"] = nullptr;
   }

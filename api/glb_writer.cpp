@@ -78,13 +78,14 @@ class GlbBuilder {
     return static_cast<int>(model.materials.size()) - 1;
   }
 
-  int mesh(const char* name, const std::vector<float>& positions, const std::vector<int32_t>& faces, int material,
-           const SkinAttributes* skin) {
+  int mesh(const char* name, const std::vector<float>& positions, const std::vector<int32_t>& faces,
+           int material, const SkinAttributes* skin) {
     geometry::Mesh m{positions, faces};
     tinygltf::Primitive prim;
     prim.mode = TINYGLTF_MODE_TRIANGLES;  // tinygltf's default (-1) is invalid glTF
     prim.material = material;
-    prim.attributes["POSITION"] = floats(positions, 3, TINYGLTF_TYPE_VEC3, TINYGLTF_TARGET_ARRAY_BUFFER, true);
+    prim.attributes["POSITION"] =
+        floats(positions, 3, TINYGLTF_TYPE_VEC3, TINYGLTF_TARGET_ARRAY_BUFFER, true);
     prim.attributes["NORMAL"] =
         floats(geometry::vertex_normals(m), 3, TINYGLTF_TYPE_VEC3, TINYGLTF_TARGET_ARRAY_BUFFER, false);
     if (skin) {
@@ -126,7 +127,8 @@ class GlbBuilder {
 
 void mat3_mul(float* out, const float* a, const float* b) {
   for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) out[3 * i + j] = a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
+    for (int j = 0; j < 3; ++j)
+      out[3 * i + j] = a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
 }
 
 // Rotation matrices [n, 9] -> glTF quaternions [n, 4] (x, y, z, w), unit in float, each key in the
@@ -134,7 +136,8 @@ void mat3_mul(float* out, const float* a, const float* b) {
 // the short way.
 std::vector<float> gltf_quaternions(const std::vector<float>& rotations, int64_t n, int64_t stride) {
   std::vector<float> wxyz(n * 4), out(n * 4);
-  body::matrix_to_quaternion<float>(nn::View<float>(wxyz.data(), {n, 4}), nn::CView<float>(rotations.data(), {n, 3, 3}));
+  body::matrix_to_quaternion<float>(nn::View<float>(wxyz.data(), {n, 4}),
+                                    nn::CView<float>(rotations.data(), {n, 3, 3}));
   for (int64_t k = 0; k < n; ++k) {
     float* q = out.data() + 4 * k;
     const float* s = wxyz.data() + 4 * k;
@@ -154,13 +157,14 @@ std::vector<float> gltf_quaternions(const std::vector<float>& rotations, int64_t
 void to_gltf_frame(std::vector<float>& rotations, std::vector<float>& translations) {
   for (size_t k = 0; k < rotations.size(); k += 9) {
     float r[9];
-    mat3_mul(r, kZUpToGltf, rotations.data() + k);
+    mat3_mul(r, geometry::kGltfFrame, rotations.data() + k);
     std::copy(r, r + 9, rotations.begin() + static_cast<std::ptrdiff_t>(k));
   }
   for (size_t k = 0; k < translations.size(); k += 3) {
     const float x = translations[k], y = translations[k + 1], z = translations[k + 2];
     for (int i = 0; i < 3; ++i)
-      translations[k + i] = kZUpToGltf[3 * i] * x + kZUpToGltf[3 * i + 1] * y + kZUpToGltf[3 * i + 2] * z;
+      translations[k + i] = geometry::kGltfFrame[3 * i] * x + geometry::kGltfFrame[3 * i + 1] * y +
+                            geometry::kGltfFrame[3 * i + 2] * z;
   }
 }
 
@@ -175,7 +179,8 @@ SkinAttributes top4_skin(const body::BodyModel& body) {
     for (int32_t k = body.skin_offsets[v]; k < body.skin_offsets[v + 1]; ++k)
       if (body.skin_weights[k] > 0) infl.push_back({body.skin_weights[k], body.skin_joints[k]});
     // Strongest first; ties by joint id so the result does not depend on the input order.
-    std::sort(infl.begin(), infl.end(), [](auto& a, auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
+    std::sort(infl.begin(), infl.end(),
+              [](auto& a, auto& b) { return a.first != b.first ? a.first > b.first : a.second < b.second; });
     const size_t n = std::min<size_t>(4, infl.size());
     HOI_CHECK(n > 0, "GLB: vertex ", v, " has no skinning weight");
     double total = 0;
@@ -192,11 +197,12 @@ SkinAttributes top4_skin(const body::BodyModel& body) {
   return s;
 }
 
-std::vector<uint8_t> encode_glb(const body::BodyModel& body, const Animation& anim, const geometry::Mesh* object_mesh,
-                                const std::vector<StaticMesh>& statics) {
+std::vector<uint8_t> encode_glb(const body::BodyModel& body, const Animation& anim,
+                                const geometry::Mesh* object_mesh, const std::vector<StaticMesh>& statics) {
   body.validate();
   anim.validate();
-  HOI_CHECK(!anim.has_object() || object_mesh, "GLB: the animation has an object but no object mesh was given");
+  HOI_CHECK(!anim.has_object() || object_mesh,
+            "GLB: the animation has an object but no object mesh was given");
   const int64_t F = anim.frames, J = body::kJoints;
   GlbBuilder g;
   tinygltf::Model& m = g.model;
@@ -216,7 +222,8 @@ std::vector<uint8_t> encode_glb(const body::BodyModel& body, const Animation& an
     tinygltf::Node n;
     n.name = std::string(body::kJointNames[j]);
     const int p = body::kParents[j];
-    for (int c = 0; c < 3; ++c) n.translation.push_back(p < 0 ? rj[3 * j + c] : rj[3 * j + c] - rj[3 * p + c]);
+    for (int c = 0; c < 3; ++c)
+      n.translation.push_back(p < 0 ? rj[3 * j + c] : rj[3 * j + c] - rj[3 * p + c]);
     m.nodes.push_back(n);
   }
   for (int j = 1; j < J; ++j) m.nodes[1 + body::kParents[j]].children.push_back(1 + j);
@@ -232,8 +239,8 @@ std::vector<uint8_t> encode_glb(const body::BodyModel& body, const Animation& an
   sk.name = "body";
   for (int j = 0; j < J; ++j) sk.joints.push_back(1 + j);
   sk.skeleton = 1;
-  sk.inverseBindMatrices =
-      g.accessor(ibm.data(), ibm.size() * sizeof(float), TINYGLTF_COMPONENT_TYPE_FLOAT, TINYGLTF_TYPE_MAT4, J, 0);
+  sk.inverseBindMatrices = g.accessor(ibm.data(), ibm.size() * sizeof(float), TINYGLTF_COMPONENT_TYPE_FLOAT,
+                                      TINYGLTF_TYPE_MAT4, J, 0);
   m.skins.push_back(sk);
 
   // Animation: one time accessor shared by every sampler.
@@ -269,21 +276,24 @@ std::vector<uint8_t> encode_glb(const body::BodyModel& body, const Animation& an
     if (anim.has_object()) {
       std::vector<float> r = anim.object_rotation, t = anim.object_translation;
       to_gltf_frame(r, t);
-      g.channel(a, time, g.floats(gltf_quaternions(r, F, 1), 4, TINYGLTF_TYPE_VEC4, 0, false), node, "rotation");
+      g.channel(a, time, g.floats(gltf_quaternions(r, F, 1), 4, TINYGLTF_TYPE_VEC4, 0, false), node,
+                "rotation");
       g.channel(a, time, g.floats(t, 3, TINYGLTF_TYPE_VEC3, 0, false), node, "translation");
     }
   }
   // Static meshes keep their world vertices; their node carries the change of frame.
   if (!statics.empty()) {
-    std::vector<float> frame(kZUpToGltf, kZUpToGltf + 9), none;
+    std::vector<float> frame(geometry::kGltfFrame, geometry::kGltfFrame + 9), none;
     to_gltf_frame(frame, none);  // identity rotation moved into glTF's frame = the change of frame itself
-    const std::vector<float> q = gltf_quaternions(std::vector<float>(kZUpToGltf, kZUpToGltf + 9), 1, 1);
+    const std::vector<float> q =
+        gltf_quaternions(std::vector<float>(geometry::kGltfFrame, geometry::kGltfFrame + 9), 1, 1);
     for (const StaticMesh& st : statics) {
       st.mesh.validate();
       tinygltf::Node n;
       n.name = st.name;
       n.mesh = g.mesh(st.name.c_str(), st.mesh.vertices, st.mesh.faces,
-                      g.material(st.name.c_str(), {st.color[0], st.color[1], st.color[2], st.color[3]}, 0.8), nullptr);
+                      g.material(st.name.c_str(), {st.color[0], st.color[1], st.color[2], st.color[3]}, 0.8),
+                      nullptr);
       n.rotation = {q[0], q[1], q[2], q[3]};
       m.nodes.push_back(n);
       roots.push_back(static_cast<int>(m.nodes.size()) - 1);

@@ -4,8 +4,9 @@
 // as a mesh node animated by translation and rotation, at the animation's frame rate.
 //
 // glTF is Y up with +Z the model's front; our world is Z up with the body facing +y. The one change
-// of frame is a rotation applied to the animated root (pelvis) and object transforms:
-// (x, y, z) -> (-x, z, y). The rest mesh and inverse bind matrices stay in the body's own frame.
+// of frame (geometry/frames.h) is a rotation applied to the animated root (pelvis) and object
+// transforms and to static meshes' nodes. The rest mesh and inverse bind matrices stay in the body's
+// own frame.
 // Pose blend shapes are not representable in glTF skinning: the GLB is linear blend skinning only.
 #pragma once
 
@@ -16,6 +17,7 @@
 
 #include "animation.h"
 #include "body/body_model.h"
+#include "geometry/frames.h"
 #include "geometry/mesh.h"
 
 namespace hoidini::api {
@@ -28,7 +30,8 @@ struct StaticMesh {
 };
 
 // The GLB bytes; object_mesh may be null (no object node).
-std::vector<uint8_t> encode_glb(const body::BodyModel& body, const Animation& anim, const geometry::Mesh* object_mesh,
+std::vector<uint8_t> encode_glb(const body::BodyModel& body, const Animation& anim,
+                                const geometry::Mesh* object_mesh,
                                 const std::vector<StaticMesh>& statics = {});
 // Writes encode_glb atomically (a temporary file renamed into place).
 void write_glb(const std::string& path, const body::BodyModel& body, const Animation& anim,
@@ -42,8 +45,5 @@ struct SkinAttributes {
   std::vector<float> weights;   // [V, 4]
 };
 SkinAttributes top4_skin(const body::BodyModel& body);
-
-// The change of frame of the GLB: row-major 3x3.
-inline constexpr float kZUpToGltf[9] = {-1, 0, 0, 0, 0, 1, 0, 1, 0};
 
 }  // namespace hoidini::api

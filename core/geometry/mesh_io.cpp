@@ -1,5 +1,7 @@
 #include "geometry/mesh_io.h"
 
+#include "geometry/frames.h"
+
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 #include <assimp/Importer.hpp>
@@ -144,9 +146,9 @@ LoadedMesh finish(const aiScene* s, const Assimp::Importer& imp, const std::stri
   if (o.gltf_to_z_up && (format == "gltf" || format == "glb")) {
     for (int64_t v = 0; v < r.mesh.num_vertices(); ++v) {
       float* p = r.mesh.vertices.data() + 3 * v;
-      const float y = p[1];
-      p[1] = -p[2];
-      p[2] = y;
+      const float q[3] = {p[0], p[1], p[2]};
+      for (int i = 0; i < 3; ++i)
+        p[i] = kGltfFrame[3 * i] * q[0] + kGltfFrame[3 * i + 1] * q[1] + kGltfFrame[3 * i + 2] * q[2];
     }
     r.converted_y_up = true;
   }

@@ -30,7 +30,9 @@ std::string run(const std::string& cmd, int* code) {
   return out;
 }
 
-std::string node_script(const std::string& name) { return std::string("node ") + HOIDINI_JS_DIR + "/" + name; }
+std::string node_script(const std::string& name) {
+  return std::string("node ") + HOIDINI_JS_DIR + "/" + name;
+}
 
 // A 12-frame animation of the built-in body: every joint turning smoothly about its own axis, the
 // pelvis walking forward, the object rising and turning.
@@ -104,7 +106,8 @@ TEST(Glb, ValidatesAndThreeJsSkinsLikeOurLbs) {
     top4.skin_offsets.push_back(static_cast<int32_t>(top4.skin_joints.size()));
   }
   std::vector<int32_t> ids;
-  for (int64_t v = 0; v < body.num_vertices(); v += body.num_vertices() / 40) ids.push_back(static_cast<int32_t>(v));
+  for (int64_t v = 0; v < body.num_vertices(); v += body.num_vertices() / 40)
+    ids.push_back(static_cast<int32_t>(v));
   ids.insert(ids.end(), body.anchors.begin(), body.anchors.begin() + 5);
   const body::SkinSet set(top4, ids);
   const int64_t f = 7, n = set.size();
@@ -115,9 +118,9 @@ TEST(Glb, ValidatesAndThreeJsSkinsLikeOurLbs) {
                             nn::CView<float>(anim.joint_positions.data() + f * J * 3, {1, J, 3}), {}, arena);
   std::string list;
   for (size_t i = 0; i < ids.size(); ++i) list += (i ? "," : "") + std::to_string(ids[i]);
-  const std::string three = run(node_script("skin_positions.mjs") + " " + path + " " + std::to_string(f / anim.fps) +
-                                    " " + list,
-                                &code);
+  const std::string three =
+      run(node_script("skin_positions.mjs") + " " + path + " " + std::to_string(f / anim.fps) + " " + list,
+          &code);
   ASSERT_EQ(code, 0) << three;
   const auto t = nlohmann::json::parse(three);
   EXPECT_EQ(t["bones"], J);
@@ -125,14 +128,16 @@ TEST(Glb, ValidatesAndThreeJsSkinsLikeOurLbs) {
   for (int64_t i = 0; i < n; ++i)
     for (int c = 0; c < 3; ++c) {
       const float* v = ours.data() + 3 * i;
-      const double gl = api::kZUpToGltf[3 * c] * v[0] + api::kZUpToGltf[3 * c + 1] * v[1] + api::kZUpToGltf[3 * c + 2] * v[2];
+      const double gl = geometry::kGltfFrame[3 * c] * v[0] + geometry::kGltfFrame[3 * c + 1] * v[1] +
+                        geometry::kGltfFrame[3 * c + 2] * v[2];
       worst = std::max(worst, std::abs(gl - t["positions"][i][c].get<double>()));
     }
   EXPECT_LT(worst, 1e-4) << "three.js skinning differs from ours by " << worst << " m";
   const float* o = anim.object_translation.data() + f * 3;
   for (int c = 0; c < 3; ++c)
     EXPECT_NEAR(t["objectPosition"][c].get<double>(),
-                api::kZUpToGltf[3 * c] * o[0] + api::kZUpToGltf[3 * c + 1] * o[1] + api::kZUpToGltf[3 * c + 2] * o[2],
+                geometry::kGltfFrame[3 * c] * o[0] + geometry::kGltfFrame[3 * c + 1] * o[1] +
+                    geometry::kGltfFrame[3 * c + 2] * o[2],
                 1e-5);
 }
 
@@ -141,7 +146,8 @@ TEST(Glb, ErrorsInsteadOfInvalidFiles) {
   api::Animation anim = make_animation();
   anim.joint_positions.assign(anim.frames * body::kJoints * 3, 0.f);
   const std::string dir = work_dir("glb");
-  EXPECT_TRUE(contains(error_of([&] { api::write_glb(dir + "/x.glb", body, anim, nullptr); }), "no object mesh"));
+  EXPECT_TRUE(
+      contains(error_of([&] { api::write_glb(dir + "/x.glb", body, anim, nullptr); }), "no object mesh"));
   anim.local_rotations[4] = 3.f;
   EXPECT_TRUE(contains(error_of([&] { api::encode_glb(body, anim, nullptr); }), "not orthonormal"));
   anim = make_animation();
