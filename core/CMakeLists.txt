@@ -47,3 +47,13 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(MINIZIP REQUIRED IMPORTED_TARGET GLOBAL minizip)
 target_link_libraries(hoidini_core PRIVATE PkgConfig::MINIZIP)
 target_sources(hoidini_core PRIVATE body/smplx_loader.cpp)   # a user-supplied SMPL-X model as a BodyModel
+# DNO loss terms, forward + gradient (spec 11), and the quality metrics of a motion (spec 14).
+target_sources(hoidini_core PRIVATE
+  losses/common.cpp
+  losses/body_vertices.cpp
+  losses/scene_losses.cpp
+  losses/object_losses.cpp
+  losses/contact.cpp
+  losses/penetration.cpp
+  losses/motion_losses.cpp)
+target_sources(hoidini_core PRIVATE eval/metrics.cpp)

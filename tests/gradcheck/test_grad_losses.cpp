@@ -1,0 +1,378 @@
+// Finite-difference checks in double of every DNO loss term (core/losses). Each term is checked on
+// L = w sum_b loss_b with the gradient buffers pre-filled with noise (the terms add to them), at
+// inputs away from the hinges' kinks; the penetration term's selection (inside points, closest
+// faces and barycentrics) is computed once and held fixed, as the backward holds it.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "body/rotations.h"
+#include "body/skeleton.h"
+#include "geometry/table.h"
+#include "losses/contact.h"
+#include "losses/motion_losses.h"
+#include "losses/object_losses.h"
+#include "losses/penetration.h"
+#include "losses/scene_losses.h"
+#include "support/gradcheck.h"
+#include "support/loss_fixture.h"
+#include "support/meshes.h"
+
+namespace hoidini::test {
+namespace {
+
+using namespace hoidini::losses;
+using nn::Shape;
+
+constexpr double kW = 0.7;  // the grad_scale of every check
+
+struct Buf {
+  std::vector<double> data;
+  Shape shape;
+  explicit Buf(Shape s, double fill = 0.0) : data(static_cast<size_t>(s.numel()), fill), shape(s) {}
+  View<double> view() { return {data.data(), shape}; }
+  CView<double> cview() const { return {data.data(), shape}; }
+};
+
+Buf randn(Shape s, nn::Rng& rng, double scale = 1.0) {
+  Buf b(s);
+  fill_normal(b.view(), rng, scale);
+  return b;
+}
+
+// A gradient buffer pre-filled with noise, and the part the term added.
+struct Grad {
+  Buf buf, prior;
+  Grad(Shape s, nn::Rng& rng) : buf(randn(s, rng)), prior(buf) {}
+  Buf added() const {
+    Buf out = buf;
+    for (size_t i = 0; i < out.data.size(); ++i) out.data[i] -= prior.data[i];
+    return out;
+  }
+};
+
+double total(const Buf& loss) {
+  double s = 0;
+  for (double x : loss.data) s += x;
+  return kW * s;
+}
+
+// Rotations [n, 3, 3] whose quaternion components are all at least 0.1 in magnitude (matrix ->
+// axis-angle is smooth there).
+Buf regular_rotations(int64_t n, nn::Rng& rng) {
+  Buf r({n, 3, 3});
+  for (int64_t i = 0; i < n; ++i) {
+    double q[4];
+    do {
+      double s = 0;
+      for (double& x : q) x = rng.normal(), s += x * x;
+      for (double& x : q) x = (q[0] < 0 ? -x : x) / std::sqrt(s);
+    } while (std::min({std::abs(q[0]), std::abs(q[1]), std::abs(q[2]), std::abs(q[3])}) < 0.1);
+    body::quaternion_to_matrix(r.data.data() + 9 * i, q);
+  }
+  return r;
+}
+
+TEST(GradLosses, PosePoints) {
+  nn::Rng rng(1);
+  Buf rot = randn({2, 3, 3, 3}, rng), trans = randn({2, 3, 3}, rng), rest = randn({5, 3}, rng);
+  const Buf r = randn({2, 3, 5, 3}, rng);
+  Buf dr({2, 3, 3, 3}), dt({2, 3, 3});
+  pose_points_backward<double>(dr.view(), dt.view(), r.cview(), rest.cview());
+  Buf out({2, 3, 5, 3});
+  auto loss = [&] {
+    pose_points<double>(out.view(), rot.cview(), trans.cview(), rest.cview());
+    return dot(r.cview(), out.cview());
+  };
+  EXPECT_EQ(check_gradients(loss, {{"rot", rot.view(), dr.cview()}, {"trans", trans.view(), dt.cview()}}),
+            "");
+}
+
+TEST(GradLosses, ObjectAboveTable) {
+  nn::Rng rng(2);
+  const geometry::Table table = geometry::Table::rectangle({0.1, 0.2, 0.75}, 1.0, 0.6, 0.3);
+  // Points over the top and beside it, 1-5 cm above or below the plane (away from the kink).
+  Buf pts({2, 4, 30, 3});
+  for (int64_t i = 0; i < 2 * 4 * 30; ++i) {
+    const double h = (rng.uniform() < 0.6 ? -1 : 1) * rng.uniform(0.01, 0.05);
+    pts.data[3 * i] = 0.1 + rng.uniform(-0.7, 0.7);
+    pts.data[3 * i + 1] = 0.2 + rng.uniform(-0.45, 0.45);
+    pts.data[3 * i + 2] = 0.75 + h;
+    if (std::abs(table.edge_distance(geometry::Vec3d{pts.data[3 * i], pts.data[3 * i + 1], 0.75})) < 0.01)
+      pts.data[3 * i + 2] = 0.8;  // near the footprint's edge: lift it clear of the mask's kink
+  }
+  Grad g(pts.shape, rng);
+  Buf loss({2});
+  object_above_table<double>(loss.view(), g.buf.view(), pts.cview(), table, 1, kW);
+  ASSERT_GT(loss.data[0], 0);
+  const Buf d = g.added();
+  auto f = [&] {
+    object_above_table<double>(loss.view(), {}, pts.cview(), table, 1, kW);
+    return total(loss);
+  };
+  EXPECT_EQ(check_gradients(f, {{"points", pts.view(), d.cview()}}), "");
+  // Frames before the start frame get no gradient.
+  for (int64_t b = 0; b < 2; ++b)
+    for (int64_t k = 0; k < 30 * 3; ++k) EXPECT_EQ(d.data[b * 4 * 90 + k], 0.0);
+}
+
+// A layout of 40 rows: rows 0-19 arms, 20-39 torso (no hands are read by the table terms).
+BodyLossVertices table_layout() {
+  std::array<HandSpec, 2> hands{HandSpec{cube_mesh(0.01f), {0, 1, 2}}, HandSpec{cube_mesh(0.01f), {0, 1, 2}}};
+  std::vector<int32_t> arms, torso;
+  for (int32_t r = 0; r < 20; ++r) arms.push_back(r), torso.push_back(20 + r);
+  return synthetic_layout(40, hands, {0, 8}, arms, torso);
+}
+
+TEST(GradLosses, BodyAboveTable) {
+  nn::Rng rng(3);
+  const geometry::Table table = geometry::Table::canonical();
+  const BodyLossVertices layout = table_layout();
+  Buf v({2, 3, 40, 3});
+  for (int64_t i = 0; i < 2 * 3 * 40; ++i) {
+    v.data[3 * i] = rng.uniform(-0.4, 0.4);
+    v.data[3 * i + 1] = rng.uniform(0.4, 0.9);
+    v.data[3 * i + 2] = 0.75 + (rng.uniform() < 0.5 ? -1 : 1) * rng.uniform(0.005, 0.05);
+  }
+  Grad g(v.shape, rng);
+  Buf loss({2});
+  body_above_table<double>(loss.view(), g.buf.view(), v.cview(), layout, table, kW);
+  ASSERT_GT(loss.data[1], 0);
+  const Buf d = g.added();
+  auto f = [&] {
+    body_above_table<double>(loss.view(), {}, v.cview(), layout, table, kW);
+    return total(loss);
+  };
+  EXPECT_EQ(check_gradients(f, {{"verts", v.view(), d.cview()}}), "");
+}
+
+TEST(GradLosses, TorsoSideTable) {
+  using namespace hoidini::geometry;  // the Vec3d operators
+  nn::Rng rng(4);
+  const geometry::Table table = geometry::Table::rectangle({0, 0.65, 0.75}, 1.0, 0.6, 0.2);
+  const BodyLossVertices layout = table_layout();
+  // Torso vertices within 2 cm of the top plane, 2-18 mm inside the near edge (x along the edge).
+  Buf v({2, 3, 40, 3});
+  const geometry::Vec3d c0 = table.corners()[0], e = geometry::normalized(table.corners()[1] - c0),
+                        m = table.edge_normal(0);
+  for (int64_t i = 0; i < 2 * 3 * 40; ++i) {
+    const double along = rng.uniform(0.2, 0.8), in = rng.uniform(0.002, 0.018),
+                 up = rng.uniform(-0.015, 0.015);
+    for (int c = 0; c < 3; ++c) v.data[3 * i + c] = c0[c] + along * e[c] + in * m[c] + (c == 2 ? up : 0);
+  }
+  Grad g(v.shape, rng);
+  Buf loss({2});
+  torso_side_table<double>(loss.view(), g.buf.view(), v.cview(), layout, table, kW);
+  ASSERT_GT(loss.data[0], 0);
+  const Buf d = g.added();
+  auto f = [&] {
+    torso_side_table<double>(loss.view(), {}, v.cview(), layout, table, kW);
+    return total(loss);
+  };
+  EXPECT_EQ(check_gradients(f, {{"verts", v.view(), d.cview()}}), "");
+}
+
+TEST(GradLosses, GoalPose) {
+  nn::Rng rng(5);
+  const int64_t frames = 12;
+  Buf rot = regular_rotations(2 * frames, rng), trans = randn({2, frames, 3}, rng, 0.1);
+  rot.shape = {2, frames, 3, 3};
+  for (bool location_only : {false, true}) {
+    GoalPose goal;
+    goal.frames = {0, 3, 4, 5, 9, 11, 40};  // 40 is beyond the frames given; 0 before the start
+    const Buf tr = randn({2, 3}, rng, 0.1), rr = regular_rotations(2, rng);
+    goal.trans = tr.data;
+    goal.rot = rr.data;
+    goal.location_only = location_only;
+    Grad gr(rot.shape, rng), gt(trans.shape, rng);
+    Buf loss({2});
+    goal_loss<double>(loss.view(), gr.buf.view(), gt.buf.view(), rot.cview(), trans.cview(), goal, 2, kW);
+    const Buf dr = gr.added(), dt = gt.added();
+    auto f = [&] {
+      goal_loss<double>(loss.view(), {}, {}, rot.cview(), trans.cview(), goal, 2, kW);
+      return total(loss);
+    };
+    EXPECT_EQ(check_gradients(f, {{"rot", rot.view(), dr.cview()}, {"trans", trans.view(), dt.cview()}}), "")
+        << "location_only " << location_only;
+  }
+}
+
+TEST(GradLosses, ObjectStatic) {
+  nn::Rng rng(6);
+  const int64_t frames = 14;
+  Buf rot = regular_rotations(2 * frames, rng), trans = randn({2, frames, 3}, rng, 0.1);
+  rot.shape = {2, frames, 3, 3};
+  Buf contacts({2, frames, body::kAnchors});
+  // Runs without contact: sample 0 frames 0-4 and 7-13 (contact at 5, 6), sample 1 all but frame 9.
+  for (int64_t f : {5, 6}) contacts.data[(0 * frames + f) * body::kAnchors + 17] = 0.9;
+  contacts.data[(1 * frames + 9) * body::kAnchors + 44] = 0.6;
+  contacts.data[(1 * frames + 3) * body::kAnchors + 2] = 0.45;  // below the threshold
+  Grad gr(rot.shape, rng), gt(trans.shape, rng);
+  Buf loss({2});
+  object_static<double>(loss.view(), gr.buf.view(), gt.buf.view(), rot.cview(), trans.cview(),
+                        contacts.cview(), kW);
+  const Buf dr = gr.added(), dt = gt.added();
+  auto f = [&] {
+    object_static<double>(loss.view(), {}, {}, rot.cview(), trans.cview(), contacts.cview(), kW);
+    return total(loss);
+  };
+  EXPECT_EQ(check_gradients(f, {{"rot", rot.view(), dr.cview()}, {"trans", trans.view(), dt.cview()}}), "");
+}
+
+TEST(GradLosses, Contact) {
+  nn::Rng rng(7);
+  std::array<HandSpec, 2> hands{HandSpec{cube_mesh(0.01f), {0, 1}}, HandSpec{cube_mesh(0.01f), {0, 1}}};
+  const BodyLossVertices layout = synthetic_layout(70, hands, {0, 8});
+  const int64_t frames = 5;
+  Buf v = randn({2, frames, 70, 3}, rng, 0.05), targets = randn({2, frames, 60, 3}, rng, 0.05);
+  Buf contacts({2, frames, 60});
+  for (double& c : contacts.data) c = rng.uniform();
+  // Sample 1's left hand has no active anchor.
+  for (int64_t f = 0; f < frames; ++f)
+    for (int a = 0; a < 30; ++a) contacts.data[(frames + f) * 60 + a] = 0.3;
+  Grad g(v.shape, rng);
+  Buf loss({2});
+  contact_loss<double>(loss.view(), g.buf.view(), v.cview(), layout, targets.cview(), contacts.cview(), kW);
+  const Buf d = g.added();
+  auto f = [&] {
+    contact_loss<double>(loss.view(), {}, v.cview(), layout, targets.cview(), contacts.cview(), kW);
+    return total(loss);
+  };
+  EXPECT_EQ(check_gradients(f, {{"verts", v.view(), d.cview()}}), "");
+}
+
+// Two sphere "hands" with a cap on their surface facing each other, overlapping each other and a
+// bigger sphere object; the selection is frozen at the base point.
+TEST(GradLosses, HandPenetrationFrozenSelection) {
+  const geometry::Mesh sphere = icosphere(0.02f, 1);
+  // The cap replaces vertex 0; its rim is vertex 0's ring of neighbours.
+  std::vector<int32_t> ring;
+  for (int64_t f = 0; f < sphere.num_faces(); ++f) {
+    const int32_t* t = sphere.face(f);
+    for (int k = 0; k < 3; ++k)
+      if (t[k] == 0)
+        for (int j : {1, 2}) {
+          const int32_t n = t[(k + j) % 3];
+          if (std::find(ring.begin(), ring.end(), n) == ring.end()) ring.push_back(n);
+        }
+  }
+  const int32_t nv = static_cast<int32_t>(sphere.num_vertices());
+  std::array<HandSpec, 2> hands{HandSpec{sphere, ring, 0}, HandSpec{sphere, ring, 0}};
+  const BodyLossVertices layout = synthetic_layout(2 * nv, hands, {0, nv});
+  const HandPenetration pen(layout, icosphere(0.05f, 2));
+
+  const float* d0 = sphere.vertex(0);
+  const double u[3] = {d0[0] / 0.02, d0[1] / 0.02, d0[2] / 0.02};  // unit direction of the caps
+  const double id[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, half_turn[9] = {-1, 0, 0, 0, -1, 0, 0, 0, 1};
+  const int64_t frames = 2;
+  Buf v({2, frames, 2 * nv, 3});
+  Buf rot({2, frames, 3, 3}), trans({2, frames, 3});
+  nn::Rng rng(8);
+  for (int64_t i = 0; i < 2 * frames; ++i) {
+    // Right hand B at c, left hand A turned half about z at c + 0.03 u: the caps face each other.
+    const std::array<double, 3> c{0.06 + 0.003 * double(i), 0.001 * double(i), 0.01};
+    std::vector<double> fv(static_cast<size_t>(3 * 2 * nv));
+    place_mesh(fv, sphere, nv, id, c);
+    place_mesh(fv, sphere, 0, half_turn, {c[0] + 0.03 * u[0], c[1] + 0.03 * u[1], c[2] + 0.03 * u[2]});
+    std::copy(fv.begin(), fv.end(), v.data.begin() + i * 3 * 2 * nv);
+    // The object: the 5 cm sphere, turned, near the origin, overlapping the right hand.
+    const Buf r = regular_rotations(1, rng);
+    std::copy(r.data.begin(), r.data.end(), rot.data.begin() + 9 * i);
+    for (int k = 0; k < 3; ++k) trans.data[3 * i + k] = 0.01 * rng.normal();
+  }
+  const PenetrationSelection sel = pen.select<double>(v.cview(), rot.cview(), trans.cview());
+  int by_pair[4] = {0, 0, 0, 0}, cap_in_face = 0, cap_point = 0;
+  for (const PenetrationHit& h : sel.hits) {
+    ++by_pair[int(h.pair)];
+    const int a = (h.pair == PenetrationPair::LeftInObject || h.pair == PenetrationPair::LeftInRight) ? 0 : 1;
+    cap_point += h.point == static_cast<int32_t>(layout.hands[a].vertices.size());
+    if (h.pair == PenetrationPair::LeftInRight || h.pair == PenetrationPair::RightInLeft) {
+      const auto& hb = layout.hands[1 - a];
+      for (int k = 0; k < 3; ++k)
+        cap_in_face += hb.faces[3 * h.face + k] == static_cast<int32_t>(hb.vertices.size());
+    }
+  }
+  EXPECT_GT(by_pair[1], 0);  // right in object
+  EXPECT_GT(by_pair[2], 0);  // left in right
+  EXPECT_GT(by_pair[3], 0);  // right in left
+  EXPECT_GT(cap_point, 0);
+  EXPECT_GT(cap_in_face, 0);
+
+  Grad g(v.shape, rng);
+  Buf loss({2});
+  pen.evaluate<double>(loss.view(), g.buf.view(), v.cview(), rot.cview(), trans.cview(), sel, kW);
+  ASSERT_GT(loss.data[0], 0);
+  const Buf d = g.added();
+  auto f = [&] {
+    pen.evaluate<double>(loss.view(), {}, v.cview(), rot.cview(), trans.cview(), sel, kW);
+    return total(loss);
+  };
+  GradCheckOptions opt;
+  opt.full_check_limit = 1000;
+  opt.sampled_indices = 400;
+  EXPECT_EQ(check_gradients(f, {{"verts", v.view(), d.cview()}}, opt), "");
+}
+
+TEST(GradLosses, JointJitter) {
+  nn::Rng rng(9);
+  Buf j = randn({2, 9, body::kJoints, 3}, rng, 0.01);
+  Grad g(j.shape, rng);
+  Buf loss({2});
+  joint_jitter<double>(loss.view(), g.buf.view(), j.cview(), 20.0, kW);
+  const Buf d = g.added();
+  auto f = [&] {
+    joint_jitter<double>(loss.view(), {}, j.cview(), 20.0, kW);
+    return total(loss);
+  };
+  EXPECT_EQ(check_gradients(f, {{"joints", j.view(), d.cview()}}), "");
+}
+
+TEST(GradLosses, FootSkate) {
+  nn::Rng rng(10);
+  const int64_t frames = 10;
+  Buf j = randn({2, frames, body::kJoints, 3}, rng, 0.1);
+  // Feet planted (within 1 cm of their lowest point) on most frames, lifted 10 cm on a few.
+  for (int64_t b = 0; b < 2; ++b)
+    for (int64_t f = 0; f < frames; ++f)
+      for (int foot : {body::kLeftFoot, body::kRightFoot})
+        j.data[((b * frames + f) * body::kJoints + foot) * 3 + 2] =
+            (f % 4 == 3 ? 0.15 : 0.05) + rng.uniform(0.0, 0.01);
+  Grad g(j.shape, rng);
+  Buf loss({2});
+  foot_skate<double>(loss.view(), g.buf.view(), j.cview(), kW);
+  ASSERT_GT(loss.data[0], 0);
+  const Buf d = g.added();
+  auto f = [&] {
+    foot_skate<double>(loss.view(), {}, j.cview(), kW);
+    return total(loss);
+  };
+  EXPECT_EQ(check_gradients(f, {{"joints", j.view(), d.cview()}}), "");
+}
+
+TEST(GradLosses, FeetFloorContact) {
+  nn::Rng rng(11);
+  const int64_t frames = 8;
+  Buf j = randn({2, frames, body::kJoints, 3}, rng, 0.1);
+  for (int64_t i = 0; i < 2 * frames; ++i) {  // the two toes at least 1 cm apart in height
+    j.data[(i * body::kJoints + body::kLeftFoot) * 3 + 2] = rng.uniform(0.0, 0.1);
+    j.data[(i * body::kJoints + body::kRightFoot) * 3 + 2] =
+        j.data[(i * body::kJoints + body::kLeftFoot) * 3 + 2] + (i % 2 ? 0.01 : -0.01) * rng.uniform(1, 3);
+  }
+  Grad g(j.shape, rng);
+  Buf loss({2});
+  feet_floor_contact<double>(loss.view(), g.buf.view(), j.cview(), kW);
+  const Buf d = g.added();
+  auto f = [&] {
+    feet_floor_contact<double>(loss.view(), {}, j.cview(), kW);
+    return total(loss);
+  };
+  EXPECT_EQ(check_gradients(f, {{"joints", j.view(), d.cview()}}), "");
+}
+
+}  // namespace
+}  // namespace hoidini::test

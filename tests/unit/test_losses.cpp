@@ -1,0 +1,616 @@
+// Analytic cases of every DNO loss term (core/losses) on hand-made geometry and on the built-in body
+// with library objects, plus the timing of the phase-2 terms for 100 frames of the built-in body.
+#include <gtest/gtest.h>
+
+#include <omp.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "body/builtin_body.h"
+#include "body/rotations.h"
+#include "body/skeleton.h"
+#include "geometry/decimate.h"
+#include "geometry/mesh.h"
+#include "geometry/mesh_io.h"
+#include "geometry/table.h"
+#include "losses/body_vertices.h"
+#include "losses/contact.h"
+#include "losses/motion_losses.h"
+#include "losses/object_losses.h"
+#include "losses/penetration.h"
+#include "losses/scene_losses.h"
+#include "nn/rng.h"
+#include "support/errors.h"
+#include "support/loss_fixture.h"
+#include "support/meshes.h"
+
+namespace hoidini::test {
+namespace {
+
+using namespace hoidini::losses;
+using body::kAnchors;
+using body::kJoints;
+using nn::Shape;
+
+template <class T = double>
+struct Buf {
+  std::vector<T> data;
+  Shape shape;
+  explicit Buf(Shape s, T fill = T(0)) : data(static_cast<size_t>(s.numel()), fill), shape(s) {}
+  View<T> view() { return {data.data(), shape}; }
+  CView<T> cview() const { return {data.data(), shape}; }
+};
+
+const body::BodyModel& builtin() {
+  static const body::BodyModel m = body::load_builtin_body();
+  return m;
+}
+const BodyLossVertices& builtin_layout() {
+  static const BodyLossVertices l = body_loss_vertices(builtin());
+  return l;
+}
+// The built-in body's rest pose (T-pose) as subset vertices [1, F, n, 3], shifted by `shift` per frame.
+Buf<> rest_subset(int64_t frames, const std::array<double, 3>& shift = {0, 0, 0}) {
+  const BodyLossVertices& l = builtin_layout();
+  Buf<> v({1, frames, l.size(), 3});
+  for (int64_t f = 0; f < frames; ++f)
+    for (int64_t r = 0; r < l.size(); ++r)
+      for (int c = 0; c < 3; ++c)
+        v.data[(f * l.size() + r) * 3 + c] = builtin().rest_vertices[3 * l.ids[r] + c] + double(f) * shift[c];
+  return v;
+}
+
+void rot_z(double* r, double a) {
+  body::rotation_z(r, a);
+}
+
+// ---- layout ----
+
+TEST(Losses, BodyLossVerticesOfTheBuiltinBody) {
+  const body::BodyModel& m = builtin();
+  const BodyLossVertices& l = builtin_layout();
+  EXPECT_TRUE(std::is_sorted(l.ids.begin(), l.ids.end()));
+  EXPECT_EQ(std::adjacent_find(l.ids.begin(), l.ids.end()), l.ids.end());
+  for (int a = 0; a < kAnchors; ++a) EXPECT_EQ(l.ids[l.anchors[a]], m.anchors[a]);
+  for (int h = 0; h < 2; ++h) {
+    ASSERT_EQ(l.hands[h].vertices.size(), m.hands[h].vertices.size());
+    for (size_t i = 0; i < m.hands[h].vertices.size(); ++i)
+      EXPECT_EQ(l.ids[l.hands[h].vertices[i]], m.hands[h].vertices[i]);
+    for (size_t i = 0; i < m.hands[h].rim.size(); ++i) EXPECT_EQ(l.ids[l.hands[h].rim[i]], m.hands[h].rim[i]);
+    EXPECT_EQ(l.hands[h].num_points(), int64_t(m.hands[h].vertices.size()) + 1);
+  }
+  // Each arm vertex once (spec 16.9: the reference counts rightHand twice).
+  size_t arm_total = 0;
+  for (body::Part p : {body::Part::LeftHand, body::Part::RightHand, body::Part::LeftForeArm,
+                       body::Part::RightForeArm, body::Part::LeftArm, body::Part::RightArm})
+    arm_total += m.parts.at(p).size();
+  std::vector<int32_t> arms = l.arms;
+  std::sort(arms.begin(), arms.end());
+  EXPECT_EQ(std::adjacent_find(arms.begin(), arms.end()), arms.end());
+  EXPECT_EQ(arms.size(), arm_total);  // the built-in parts are disjoint
+  EXPECT_EQ(l.torso.size(), m.parts.at(body::Part::Hips).size() + m.parts.at(body::Part::Spine).size() +
+                                m.parts.at(body::Part::Spine1).size() +
+                                m.parts.at(body::Part::Spine2).size());
+  EXPECT_LT(l.size(), m.num_vertices());
+}
+
+// ---- penetration ----
+
+// A 2 mm cube "hand" (its cap at the centre) 1 cm inside the +x face of a 10 cm box object.
+TEST(Losses, PenetrationOfACubeAtAKnownDepthInABox) {
+  const std::vector<int32_t> all = {0, 1, 2, 3, 4, 5, 6, 7};
+  std::array<HandSpec, 2> hands{HandSpec{cube_mesh(0.001f), all}, HandSpec{cube_mesh(0.001f), all}};
+  const BodyLossVertices layout = synthetic_layout(16, hands, {0, 8});
+  const HandPenetration pen(layout, box_mesh({0.05f, 0.05f, 0.05f}));
+  double r[9];
+  rot_z(r, 0.4);
+  const std::array<double, 3> t{0.2, 0.1, 0.9};
+  const auto world = [&](std::array<double, 3> p) {
+    return std::array<double, 3>{r[0] * p[0] + r[1] * p[1] + r[2] * p[2] + t[0],
+                                 r[3] * p[0] + r[4] * p[1] + r[5] * p[2] + t[1],
+                                 r[6] * p[0] + r[7] * p[1] + r[8] * p[2] + t[2]};
+  };
+  // Frame 0: left cube at object-local (0.04, 0, 0); frame 1: outside. The right cube is outside.
+  Buf<> v({1, 2, 16, 3}), rot({1, 2, 3, 3}), trans({1, 2, 3});
+  for (int f = 0; f < 2; ++f) {
+    std::vector<double> fv(16 * 3);
+    place_mesh(fv, cube_mesh(0.001f), 0, r, world({f == 0 ? 0.04 : 0.08, 0, 0}));
+    place_mesh(fv, cube_mesh(0.001f), 8, r, world({0, 0.2, 0}));
+    std::copy(fv.begin(), fv.end(), v.data.begin() + f * 48);
+    std::copy(r, r + 9, rot.data.begin() + 9 * f);
+    std::copy(t.begin(), t.end(), trans.data.begin() + 3 * f);
+  }
+  const PenetrationSelection sel = pen.select<double>(v.cview(), rot.cview(), trans.cview());
+  ASSERT_EQ(sel.hits.size(), 9u);  // the 8 corners and the cap, all left-in-object
+  for (const PenetrationHit& h : sel.hits) {
+    EXPECT_EQ(h.pair, PenetrationPair::LeftInObject);
+    EXPECT_EQ(h.frame, 0);
+  }
+  const double per_frame = (4 * 0.011 * 0.011 + 4 * 0.009 * 0.009 + 0.01 * 0.01) / 9;
+  Buf<> loss({1}), d({1, 2, 16, 3});
+  pen.evaluate<double>(loss.view(), d.view(), v.cview(), rot.cview(), trans.cview(), sel, 1.0);
+  EXPECT_NEAR(loss.data[0], per_frame / 2, 1e-10);
+  // The gradients of the 9 points, 2 (p - q) / 9 / F each, all along the local -x (towards the face).
+  const double expect_sum = 2 * (-(4 * 0.011 + 4 * 0.009 + 0.01)) / 9 / 2;
+  std::array<double, 3> sum{0, 0, 0};
+  for (int i = 0; i < 16; ++i)
+    for (int c = 0; c < 3; ++c) sum[c] += d.data[3 * i + c];
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(sum[c], expect_sum * r[3 * c], 1e-8) << c;  // float barycentrics
+  for (size_t i = 48; i < d.data.size(); ++i) EXPECT_EQ(d.data[i], 0.0);
+  // Float gives the same.
+  Buf<float> vf({1, 2, 16, 3}), rf({1, 2, 3, 3}), tf({1, 2, 3}), lf({1});
+  std::copy(v.data.begin(), v.data.end(), vf.data.begin());
+  std::copy(rot.data.begin(), rot.data.end(), rf.data.begin());
+  std::copy(trans.data.begin(), trans.data.end(), tf.data.begin());
+  pen(lf.view(), View<float>{}, vf.cview(), rf.cview(), tf.cview(), 1.0f);
+  EXPECT_NEAR(lf.data[0], per_frame / 2, 1e-7);
+}
+
+// Hand in hand: a 2 cm cube whose +x face is 4 mm inside a 4 cm cube; the big cube's points are
+// outside the small one, so only left -> right counts.
+TEST(Losses, PenetrationBetweenHands) {
+  const std::vector<int32_t> all = {0, 1, 2, 3, 4, 5, 6, 7};
+  std::array<HandSpec, 2> hands{HandSpec{cube_mesh(0.01f), all}, HandSpec{cube_mesh(0.02f), all}};
+  const BodyLossVertices layout = synthetic_layout(16, hands, {0, 8});
+  const HandPenetration pen(layout, box_mesh({0.05f, 0.05f, 0.05f}));
+  const double id[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  std::vector<double> fv(48);
+  place_mesh(fv, cube_mesh(0.01f), 0, id, {1.0, 0, 0});
+  place_mesh(fv, cube_mesh(0.02f), 8, id, {1.026, 0, 0});
+  Buf<> v({1, 1, 16, 3}), rot({1, 1, 3, 3}), trans({1, 1, 3});
+  std::copy(fv.begin(), fv.end(), v.data.begin());
+  std::copy(id, id + 9, rot.data.begin());  // the object at the origin, far away
+  const PenetrationSelection sel = pen.select<double>(v.cview(), rot.cview(), trans.cview());
+  ASSERT_EQ(sel.hits.size(), 4u);
+  for (const PenetrationHit& h : sel.hits) EXPECT_EQ(h.pair, PenetrationPair::LeftInRight);
+  Buf<> loss({1}), d({1, 1, 16, 3});
+  pen.evaluate<double>(loss.view(), d.view(), v.cview(), rot.cview(), trans.cview(), sel, 1.0);
+  EXPECT_NEAR(loss.data[0], 4 * 0.004 * 0.004 / 9, 1e-11);
+  // Both hands get gradient, equal and opposite in total (the distance depends on their difference).
+  double left = 0, right = 0;
+  for (int i = 0; i < 8; ++i) left += d.data[3 * i], right += d.data[3 * (8 + i)];
+  EXPECT_NEAR(left, 4 * 2 * 0.004 / 9, 1e-8);  // descending moves the small cube's face back out, to -x
+  EXPECT_NEAR(left + right, 0, 1e-8);
+}
+
+// The right palm of the built-in body pushed 3 mm into a box: the value matches the brute-force sum
+// over the hand's points of their squared depth in the box, / |V_hand|.
+TEST(Losses, PenetrationOfTheBuiltinHandInABox) {
+  const BodyLossVertices& l = builtin_layout();
+  Buf<> v = rest_subset(1);
+  const HandRows& hand = l.hands[1];
+  std::vector<std::array<double, 3>> pts;
+  for (int32_t r : hand.vertices) pts.push_back({v.data[3 * r], v.data[3 * r + 1], v.data[3 * r + 2]});
+  std::array<double, 3> cap{0, 0, 0};
+  for (int32_t r : hand.rim)
+    for (int c = 0; c < 3; ++c) cap[c] += v.data[3 * r + c] / double(hand.rim.size());
+  pts.push_back(cap);
+  const auto lowest = *std::min_element(pts.begin(), pts.end(), [](auto& a, auto& b) { return a[2] < b[2]; });
+  const std::array<float, 3> h{0.03f, 0.03f, 0.03f};
+  const std::array<double, 3> centre{lowest[0], lowest[1], lowest[2] + 0.003 - 0.03};
+  const HandPenetration pen(l, box_mesh(h));
+  Buf<> rot({1, 1, 3, 3}), trans({1, 1, 3});
+  rot_z(rot.data.data(), 0.0);
+  std::copy(centre.begin(), centre.end(), trans.data.begin());
+  double expect = 0;
+  int inside = 0;
+  for (const auto& p : pts) {
+    double depth = 1e9;
+    for (int c = 0; c < 3; ++c) depth = std::min(depth, double(h[c]) - std::abs(p[c] - centre[c]));
+    if (depth <= 0) continue;
+    ++inside;
+    expect += depth * depth;
+  }
+  expect /= double(hand.num_points());
+  ASSERT_GT(inside, 3);
+  Buf<> loss({1}), d({1, 1, l.size(), 3});
+  pen(loss.view(), d.view(), v.cview(), rot.cview(), trans.cview(), 1.0);
+  EXPECT_NEAR(loss.data[0], expect, 1e-3 * expect);
+  EXPECT_LE(loss.data[0], 0.003 * 0.003 * inside / double(hand.num_points()) + 1e-12);
+  // The box 1 cm lower: nothing inside.
+  trans.data[2] -= 0.01;
+  pen(loss.view(), View<double>{}, v.cview(), rot.cview(), trans.cview(), 1.0);
+  EXPECT_EQ(loss.data[0], 0.0);
+}
+
+// The grid's shortcut answers as the ray cast does, on points all over the mug's bounding box.
+TEST(Losses, PenetrationGridAgreesWithTheRayCast) {
+  const geometry::Mesh mug = geometry::load_mesh(std::string(HOIDINI_ASSETS_DIR) + "/mug.ply").mesh;
+  const HandPenetration pen(builtin_layout(), mug);
+  const geometry::Bounds b = geometry::bounds(mug);
+  nn::Rng rng(3);
+  int inside = 0;
+  for (int i = 0; i < 20000; ++i) {
+    geometry::Vec3f p;
+    for (int c = 0; c < 3; ++c) p[c] = float(rng.uniform(b.lo[c] - 0.002, b.hi[c] + 0.002));
+    const bool ray = pen.object().inside(p);
+    inside += ray;
+    ASSERT_EQ(pen.inside_object(p), ray) << p[0] << " " << p[1] << " " << p[2];
+  }
+  EXPECT_GT(inside, 1000);
+}
+
+TEST(Losses, PenetrationChecksShapes) {
+  const BodyLossVertices& l = builtin_layout();
+  const HandPenetration pen(l, box_mesh({0.03f, 0.03f, 0.03f}));
+  Buf<> v({1, 2, 7, 3}), rot({1, 2, 3, 3}), trans({1, 2, 3});
+  EXPECT_TRUE(
+      contains(error_of([&] { pen.select<double>(v.cview(), rot.cview(), trans.cview()); }), "loss subset"));
+}
+
+// ---- contact ----
+
+TEST(Losses, ContactIsZeroOnTargetsAndL4MeanOffThem) {
+  const BodyLossVertices& l = builtin_layout();
+  const int64_t frames = 3;
+  Buf<> v = rest_subset(frames), targets({1, frames, kAnchors, 3}), contacts({1, frames, kAnchors}, 0.9);
+  for (int64_t f = 0; f < frames; ++f)
+    for (int a = 0; a < kAnchors; ++a)
+      for (int c = 0; c < 3; ++c)
+        targets.data[(f * kAnchors + a) * 3 + c] = v.data[(f * l.size() + l.anchors[a]) * 3 + c];
+  Buf<> loss({1}), d({1, frames, l.size(), 3});
+  contact_loss<double>(loss.view(), d.view(), v.cview(), l, targets.cview(), contacts.cview(), 1.0);
+  EXPECT_EQ(loss.data[0], 0.0);
+  for (double x : d.data) EXPECT_EQ(x, 0.0);
+  // One right-hand anchor 1 cm off in x at frame 1; inactive anchors far off do not count.
+  targets.data[(1 * kAnchors + 40) * 3] += 0.01;
+  for (int a : {3, 50}) {
+    contacts.data[2 * kAnchors + a] = 0.4;  // not above the threshold
+    targets.data[(2 * kAnchors + a) * 3 + 1] += 0.5;
+  }
+  contact_loss<double>(loss.view(), d.view(), v.cview(), l, targets.cview(), contacts.cview(), 1.0);
+  EXPECT_NEAR(loss.data[0], 0.01 / std::pow(double(frames) * 30 * 3, 0.25), 1e-12);
+  // Both hands off: the per-hand values add.
+  targets.data[(0 * kAnchors + 7) * 3 + 2] -= 0.02;
+  contact_loss<double>(loss.view(), {}, v.cview(), l, targets.cview(), contacts.cview(), 1.0);
+  EXPECT_NEAR(loss.data[0], 0.03 / std::pow(double(frames) * 30 * 3, 0.25), 1e-12);
+}
+
+TEST(Losses, ContactTargetsSnapToTheTemplateAndArePosed) {
+  const geometry::Mesh box = box_mesh({0.05f, 0.03f, 0.02f});
+  Buf<> local({1, 1, kAnchors, 3}), rot({1, 1, 3, 3}), trans({1, 1, 3}), targets({1, 1, kAnchors, 3});
+  for (int a = 0; a < kAnchors; ++a) {
+    const float* p = box.vertex(a % 8);
+    for (int c = 0; c < 3; ++c) local.data[3 * a + c] = 0.8 * p[c];  // nearer vertex a % 8 than any other
+  }
+  rot_z(rot.data.data(), 0.7);
+  trans.data = {0.3, -0.2, 0.8};
+  contact_targets<double>(targets.view(), local.cview(), rot.cview(), trans.cview(), box.vertex_view());
+  for (int a = 0; a < kAnchors; ++a) {
+    const float* p = box.vertex(a % 8);
+    for (int c = 0; c < 3; ++c) {
+      const double* r = rot.data.data() + 3 * c;
+      EXPECT_NEAR(targets.data[3 * a + c], r[0] * p[0] + r[1] * p[1] + r[2] * p[2] + trans.data[c], 1e-7);
+    }
+  }
+}
+
+// ---- object vs table ----
+
+TEST(Losses, ObjectAboveTable) {
+  const geometry::Table table = geometry::Table::canonical();
+  Buf<> pts({1, 3, 8, 3});  // a 10 cm cube's corners: 4 at the bottom, 4 at the top
+  const auto place = [&](int f, double bottom, double x) {
+    for (int i = 0; i < 8; ++i) {
+      pts.data[(f * 8 + i) * 3] = x + ((i & 1) ? 0.05 : -0.05);
+      pts.data[(f * 8 + i) * 3 + 1] = 0.65 + ((i & 2) ? 0.05 : -0.05);
+      pts.data[(f * 8 + i) * 3 + 2] = bottom + ((i & 4) ? 0.1 : 0.0);
+    }
+  };
+  Buf<> loss({1}), d({1, 3, 8, 3});
+  // Resting on the top, and at start frame 0: 0.
+  for (int f = 0; f < 3; ++f) place(f, 0.75, 0.0);
+  object_above_table<double>(loss.view(), d.view(), pts.cview(), table, 0, 1.0);
+  EXPECT_EQ(loss.data[0], 0.0);
+  // Frame 2 sunk 1 cm: its 4 bottom corners give pen + e^pen - 1, pen = 0.01.
+  place(2, 0.74, 0.0);
+  const double h = 0.01 + std::exp(0.01) - 1;
+  object_above_table<double>(loss.view(), d.view(), pts.cview(), table, 0, 1.0);
+  EXPECT_NEAR(loss.data[0], 4 * h / 24, 1e-12);
+  EXPECT_NEAR(d.data[(2 * 8 + 0) * 3 + 2], -(1 + std::exp(0.01)) / 24, 1e-12);
+  // From start frame 2 the mean is over that frame only; beside the table nothing counts.
+  object_above_table<double>(loss.view(), {}, pts.cview(), table, 2, 1.0);
+  EXPECT_NEAR(loss.data[0], 4 * h / 8, 1e-12);
+  place(2, 0.74, 0.7);
+  object_above_table<double>(loss.view(), {}, pts.cview(), table, 2, 1.0);
+  EXPECT_EQ(loss.data[0], 0.0);
+  object_above_table<double>(loss.view(), {}, pts.cview(), table, 5, 1.0);
+  EXPECT_EQ(loss.data[0], 0.0);
+}
+
+// ---- body vs table ----
+
+TEST(Losses, ArmsAboveTableAndTorsoOffTheEdge) {
+  const geometry::Table table = geometry::Table::canonical();  // near edge y = 0.35, top 0.75
+  const BodyLossVertices& l = builtin_layout();
+  Buf<> v({1, 2, l.size(), 3});
+  for (int64_t i = 0; i < 2 * l.size(); ++i) v.data[3 * i + 2] = 2.0;  // every vertex high above
+  const auto set = [&](int f, int32_t row, double x, double y, double z) {
+    double* p = v.data.data() + (f * l.size() + row) * 3;
+    p[0] = x, p[1] = y, p[2] = z;
+  };
+  Buf<> loss({1});
+  body_above_table<double>(loss.view(), {}, v.cview(), l, table, 1.0);
+  EXPECT_EQ(loss.data[0], 0.0);
+  set(1, l.arms[10], 0.1, 0.6, 0.74);  // 1 cm into the top
+  set(0, l.arms[20], 0.1, 0.2, 0.70);  // below the top's height but off the footprint
+  set(0, l.torso[5], 0.0, 0.6, 0.70);  // torso vertices do not count here
+  Buf<> d({1, 2, l.size(), 3});
+  body_above_table<double>(loss.view(), d.view(), v.cview(), l, table, 1.0);
+  EXPECT_NEAR(loss.data[0], 0.01 / (2.0 * double(l.arms.size())), 1e-12);
+  EXPECT_NEAR(d.data[(l.size() + l.arms[10]) * 3 + 2], -1.0 / (2.0 * double(l.arms.size())), 1e-12);
+
+  torso_side_table<double>(loss.view(), {}, v.cview(), l, table, 1.0);
+  EXPECT_EQ(loss.data[0], 0.0);
+  set(0, l.torso[5], 0.0, 0.355, 0.76);  // 1 cm above the top, 5 mm past the near edge
+  set(1, l.torso[6], 0.0, 0.375, 0.76);  // 2.5 cm past it: clear of the 2 cm margin
+  set(1, l.torso[7], 0.0, 0.355, 0.78);  // 3 cm above: outside the 2 cm band
+  set(1, l.torso[8], 0.0, 0.345, 0.76);  // in front of the edge: outside the footprint
+  torso_side_table<double>(loss.view(), d.view(), v.cview(), l, table, 1.0);
+  EXPECT_NEAR(loss.data[0], 0.015 * 0.015 / (2.0 * double(l.torso.size())), 1e-12);
+}
+
+// ---- goal and static ----
+
+TEST(Losses, GoalPose) {
+  const int64_t frames = 6;
+  Buf<> rot({2, frames, 3, 3}), trans({2, frames, 3});
+  for (int64_t i = 0; i < 2 * frames; ++i) rot_z(rot.data.data() + 9 * i, 0.0);
+  GoalPose goal;
+  goal.frames = {1, 3, 4, 9};
+  goal.trans = {0, 0, 0, 0, 0, 0};
+  goal.rot = std::vector<double>(rot.data.begin(), rot.data.begin() + 9);
+  goal.rot.insert(goal.rot.end(), rot.data.begin(), rot.data.begin() + 9);
+  // On target the angle is the clamp's floor arccos(1 - 1e-6) ~ 1.4e-3 rad, as in the reference.
+  const double floor = std::acos(1 - kGeodesicEps);
+  Buf<> loss({2});
+  goal_loss<double>(loss.view(), {}, {}, rot.cview(), trans.cview(), goal, 0, 1.0);
+  EXPECT_NEAR(loss.data[0], floor, 1e-12);
+  // Sample 1: frame 3 off by 3 cm in x and turned 0.5 rad about z; frame 0 (not a goal frame) anywhere.
+  trans.data[3 * (frames + 3)] = 0.03;
+  rot_z(rot.data.data() + 9 * (frames + 3), 0.5);
+  trans.data[3 * frames + 1] = 1.0;
+  goal_loss<double>(loss.view(), {}, {}, rot.cview(), trans.cview(), goal, 0, 1.0);
+  EXPECT_NEAR(loss.data[0], floor, 1e-12);
+  EXPECT_NEAR(loss.data[1], 0.03 * 0.03 / 3 / 3 + (0.5 + 2 * floor) / 3, 1e-9);
+  // Goal frames before the start frame do not count (frames 3, 4 remain).
+  goal_loss<double>(loss.view(), {}, {}, rot.cview(), trans.cview(), goal, 2, 1.0);
+  EXPECT_NEAR(loss.data[1], 0.03 * 0.03 / 3 / 2 + (0.5 + floor) / 2, 1e-9);
+  goal.location_only = true;
+  goal_loss<double>(loss.view(), {}, {}, rot.cview(), trans.cview(), goal, 2, 1.0);
+  EXPECT_NEAR(loss.data[1], 0.03 * 0.03 / 3 / 2, 1e-12);
+  goal_loss<double>(loss.view(), {}, {}, rot.cview(), trans.cview(), goal, 5, 1.0);
+  EXPECT_EQ(loss.data[1], 0.0);
+}
+
+TEST(Losses, TermsCheckShapes) {
+  Buf<> rot({1, 4, 9}), trans({1, 4, 3}), loss({1});
+  GoalPose goal;
+  goal.trans = {0, 0, 0};
+  goal.location_only = true;
+  EXPECT_TRUE(contains(
+      error_of([&] { goal_loss<double>(loss.view(), {}, {}, rot.cview(), trans.cview(), goal, 0, 1.0); }),
+      "shape [1, 4, 9], expected [B, F, 3, 3]"));
+  Buf<> rot3({2, 4, 3, 3}), trans3({2, 4, 3}), loss2({2});
+  EXPECT_TRUE(contains(
+      error_of([&] { goal_loss<double>(loss2.view(), {}, {}, rot3.cview(), trans3.cview(), goal, 0, 1.0); }),
+      "targets for 1 samples, the batch has 2"));
+  Buf<> joints({1, 5, 51, 3});
+  EXPECT_TRUE(contains(error_of([&] { joint_jitter<double>(loss.view(), {}, joints.cview(), 20.0, 1.0); }),
+                       "expected [B, F, 52, 3]"));
+}
+
+TEST(Losses, ReturnToStartGoals) {
+  const int64_t frames = 40;
+  Buf<> rot({2, frames, 3, 3}), trans({2, frames, 3});
+  for (int64_t i = 0; i < 2 * frames; ++i) {
+    rot_z(rot.data.data() + 9 * i, 0.01 * double(i));
+    for (int c = 0; c < 3; ++c) trans.data[3 * i + c] = double(i) + 0.1 * c;
+  }
+  const std::vector<GoalPose> g = return_to_start_goals<double>(rot.cview(), trans.cview(), 215);
+  ASSERT_EQ(g.size(), 2u);
+  ASSERT_EQ(g[0].frames.size(), 28u);
+  EXPECT_EQ(g[0].frames.front(), 0);
+  EXPECT_EQ(g[0].frames.back(), 27);
+  ASSERT_EQ(g[1].frames.size(), 22u);
+  EXPECT_EQ(g[1].frames.front(), 193);
+  EXPECT_EQ(g[1].frames.back(), 214);
+  for (const GoalPose& p : g)
+    for (int b = 0; b < 2; ++b) {
+      EXPECT_EQ(p.trans[3 * b], double(b * frames + 1));
+      EXPECT_EQ(p.rot[9 * b + 1], rot.data[9 * (b * frames + 1) + 1]);
+    }
+  EXPECT_TRUE(contains(error_of([&] { return_to_start_goals<double>(rot.cview(), trans.cview(), 215, 40); }),
+                       "source frame"));
+}
+
+TEST(Losses, ObjectStatic) {
+  const int64_t frames = 8;
+  Buf<> rot({1, frames, 3, 3}), trans({1, frames, 3}), contacts({1, frames, kAnchors});
+  for (int64_t f = 0; f < frames; ++f) rot_z(rot.data.data() + 9 * f, 0.3);
+  Buf<> loss({1});
+  object_static<double>(loss.view(), {}, {}, rot.cview(), trans.cview(), contacts.cview(), 1.0);
+  EXPECT_EQ(loss.data[0], 0.0);
+  // Moving 1 cm/frame in x and turning 0.02 rad/frame about z; contact at frames 3 and 6 leaves the
+  // runs 0-2 (3 frames), 4-5 (2 frames) and 7 (1 frame: ignored).
+  for (int64_t f = 0; f < frames; ++f) {
+    trans.data[3 * f] = 0.01 * double(f);
+    rot_z(rot.data.data() + 9 * f, 0.3 + 0.02 * double(f));
+  }
+  contacts.data[3 * kAnchors + 12] = 0.7;
+  contacts.data[6 * kAnchors + 59] = 0.51;
+  const double run1 = (0.01 + 0.02) / 9 + (0.02 + 0.04) / 9, run2 = 0.01 / 6 + 0.02 / 6;
+  Buf<> dt({1, frames, 3}), dr({1, frames, 3, 3});
+  object_static<double>(loss.view(), dr.view(), dt.view(), rot.cview(), trans.cview(), contacts.cview(), 1.0);
+  EXPECT_NEAR(loss.data[0], run1 + run2, 1e-9);
+  // L1: each moving frame pulls back by 1/n per component; the run's first frame by the rest.
+  EXPECT_NEAR(dt.data[3 * 1], 1.0 / 9, 1e-12);
+  EXPECT_NEAR(dt.data[3 * 0], -2.0 / 9, 1e-12);
+  EXPECT_NEAR(dt.data[3 * 5], 1.0 / 6, 1e-12);
+  EXPECT_EQ(dt.data[3 * 7], 0.0);
+  EXPECT_EQ(dt.data[3 * 3], 0.0);
+  // A contact value of exactly 0.5 is not contact: frames 5-7 join one run.
+  contacts.data[6 * kAnchors + 59] = 0.5;
+  object_static<double>(loss.view(), {}, {}, rot.cview(), trans.cview(), contacts.cview(), 1.0);
+  EXPECT_NEAR(loss.data[0], run1 + (0.01 + 0.02 + 0.03) / 12 + (0.02 + 0.04 + 0.06) / 12, 1e-9);
+}
+
+// ---- joints ----
+
+TEST(Losses, JitterIsZeroForConstantVelocityAndAccelerationAndRmsOfTheJerk) {
+  const int64_t frames = 12;
+  Buf<> j({1, frames, kJoints, 3});
+  for (int64_t f = 0; f < frames; ++f)
+    for (int k = 0; k < kJoints; ++k)
+      for (int c = 0; c < 3; ++c)
+        j.data[(f * kJoints + k) * 3 + c] =
+            0.1 * k + 0.02 * c + 0.03 * double(f) + 0.004 * double(f * f) * (c == 1);
+  Buf<> loss({1}), d({1, frames, kJoints, 3});
+  joint_jitter<double>(loss.view(), d.view(), j.cview(), 20.0, 1.0);
+  EXPECT_NEAR(loss.data[0], 0.0, 1e-9);
+  for (double x : d.data) EXPECT_EQ(x, 0.0);
+  // One joint on x = a t^3 (t in seconds): jerk 6a everywhere; sqrt of the mean over the 52 joints.
+  const double a = 0.5;
+  for (int64_t f = 0; f < frames; ++f) j.data[(f * kJoints + 20) * 3] += a * std::pow(double(f) / 20.0, 3);
+  joint_jitter<double>(loss.view(), {}, j.cview(), 20.0, 1.0);
+  EXPECT_NEAR(loss.data[0], 6 * a / std::sqrt(double(kJoints)), 1e-7);
+  // Below 0.01 m/s^3 the jerk counts as 0.
+  Buf<> small({1, frames, kJoints, 3});
+  for (int64_t f = 0; f < frames; ++f)
+    small.data[(f * kJoints + 3) * 3] = 0.001 * std::pow(double(f) / 20.0, 3);
+  joint_jitter<double>(loss.view(), {}, small.cview(), 20.0, 1.0);
+  EXPECT_EQ(loss.data[0], 0.0);
+}
+
+TEST(Losses, FootSkateOfASlidingPlantedFoot) {
+  const int64_t frames = 10;
+  Buf<> j({1, frames, kJoints, 3});
+  const auto foot = [&](int64_t f, int k) { return j.data.data() + (f * kJoints + k) * 3; };
+  for (int64_t f = 0; f < frames; ++f) {
+    foot(f, body::kLeftFoot)[0] = 0.01 * double(f);  // planted, sliding 1 cm per frame
+    foot(f, body::kLeftFoot)[2] = 0.03;
+    foot(f, body::kRightFoot)[2] = 0.03 + 0.001 * double(f % 2);  // planted, still
+  }
+  Buf<> loss({1}), d({1, frames, kJoints, 3});
+  foot_skate<double>(loss.view(), d.view(), j.cview(), 1.0);
+  EXPECT_NEAR(loss.data[0], 9 * 0.01 / (18 * 2), 1e-12);
+  EXPECT_NEAR(d.data[(0 * kJoints + body::kLeftFoot) * 3], -1.0 / 36, 1e-12);
+  // The right foot lifted 5 cm at frame 5: its pairs (4, 5) and (5, 6) leave the mean.
+  foot(5, body::kRightFoot)[2] = 0.08;
+  foot_skate<double>(loss.view(), {}, j.cview(), 1.0);
+  EXPECT_NEAR(loss.data[0], 9 * 0.01 / (16 * 2), 1e-12);
+  // Both feet in the air except one frame: no pair, 0.
+  for (int64_t f = 1; f < frames; ++f)
+    foot(f, body::kLeftFoot)[2] = foot(f, body::kRightFoot)[2] = 0.3 + 0.1 * double(f);
+  foot_skate<double>(loss.view(), {}, j.cview(), 1.0);
+  EXPECT_EQ(loss.data[0], 0.0);
+}
+
+TEST(Losses, FeetFloorContact) {
+  Buf<> j({1, 2, kJoints, 3});
+  j.data[(0 * kJoints + body::kLeftFoot) * 3 + 2] = 0.05;
+  j.data[(0 * kJoints + body::kRightFoot) * 3 + 2] = 0.03;
+  j.data[(1 * kJoints + body::kLeftFoot) * 3 + 2] = 0.0;
+  j.data[(1 * kJoints + body::kRightFoot) * 3 + 2] = 0.4;
+  Buf<> loss({1}), d({1, 2, kJoints, 3});
+  feet_floor_contact<double>(loss.view(), d.view(), j.cview(), 1.0);
+  EXPECT_NEAR(loss.data[0], (0.01 * 0.01 + 0.02 * 0.02) / 2, 1e-12);
+  EXPECT_NEAR(d.data[(0 * kJoints + body::kRightFoot) * 3 + 2], 0.01, 1e-12);
+  EXPECT_EQ(d.data[(0 * kJoints + body::kLeftFoot) * 3 + 2], 0.0);
+  EXPECT_NEAR(d.data[(1 * kJoints + body::kLeftFoot) * 3 + 2], -0.02, 1e-12);
+}
+
+// ---- timing ----
+
+// Every phase-2 term, forward and gradient, for 100 frames of the built-in body (the segment; 101
+// joint frames), the right hand grasping into a 3000-face mug.
+TEST(Losses, Phase2Timing) {
+  const BodyLossVertices& l = builtin_layout();
+  const int64_t frames = 100;
+  Buf<float> v({1, frames, l.size(), 3}), rot({1, frames, 3, 3}), trans({1, frames, 3});
+  Buf<float> targets({1, frames, kAnchors, 3}), contacts({1, frames, kAnchors}, 0.9f),
+      joints({1, frames + 1, kJoints, 3});
+  const geometry::Mesh mug =
+      geometry::decimate(geometry::load_mesh(std::string(HOIDINI_ASSETS_DIR) + "/mug.ply").mesh, 3000).mesh;
+  // The mug's centre 3 cm below the right palm's anchors, sliding 2 mm per frame across the hand.
+  std::array<double, 3> palm{0, 0, 0};
+  for (int a = 30; a < 60; ++a)
+    for (int c = 0; c < 3; ++c) palm[c] += builtin().rest_vertices[3 * builtin().anchors[a] + c] / 30.0;
+  for (int64_t f = 0; f < frames; ++f) {
+    for (int64_t r = 0; r < l.size(); ++r)
+      for (int c = 0; c < 3; ++c)
+        v.data[(f * l.size() + r) * 3 + c] = builtin().rest_vertices[3 * l.ids[r] + c];
+    double r9[9];
+    rot_z(r9, 0.02 * double(f));
+    std::copy(r9, r9 + 9, rot.data.begin() + 9 * f);
+    trans.data[3 * f] = float(palm[0] - 0.1 + 0.002 * double(f));
+    trans.data[3 * f + 1] = float(palm[1]);
+    trans.data[3 * f + 2] = float(palm[2] - 0.07);
+    for (int a = 0; a < kAnchors; ++a)
+      for (int c = 0; c < 3; ++c)
+        targets.data[(f * kAnchors + a) * 3 + c] = v.data[(f * l.size() + l.anchors[a]) * 3 + c] + 0.01f;
+  }
+  for (int64_t f = 0; f <= frames; ++f)
+    for (int k = 0; k < kJoints; ++k)
+      for (int c = 0; c < 3; ++c)
+        joints.data[(f * kJoints + k) * 3 + c] =
+            builtin().rest_joints[3 * k + c] + 0.001f * float(f * f % 7) * float(c + 1);
+  const auto t_build = std::chrono::steady_clock::now();
+  const HandPenetration pen(l, mug);
+  const double build =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t_build).count();
+  const geometry::Table table = geometry::Table::canonical();
+  Buf<float> dv({1, frames, l.size(), 3}), dj({1, frames + 1, kJoints, 3}), loss({1});
+  size_t hits = 0;
+  const auto run = [&] {
+    contact_loss<float>(loss.view(), dv.view(), v.cview(), l, targets.cview(), contacts.cview(), 0.95f);
+    const PenetrationSelection sel = pen.select<float>(v.cview(), rot.cview(), trans.cview());
+    hits = sel.hits.size();
+    pen.evaluate<float>(loss.view(), dv.view(), v.cview(), rot.cview(), trans.cview(), sel, 0.05f);
+    body_above_table<float>(loss.view(), dv.view(), v.cview(), l, table, 0.2f);
+    torso_side_table<float>(loss.view(), dv.view(), v.cview(), l, table, 0.2f);
+    joint_jitter<float>(loss.view(), dj.view(), joints.cview(), 20.0, 8e-5f);
+    foot_skate<float>(loss.view(), dj.view(), joints.cview(), 0.5f);
+  };
+  run();
+  EXPECT_GT(hits, 0u);
+  const auto time_of = [&](auto&& fn) {
+    double best = 1e30;
+    for (int i = 0; i < 5; ++i) {
+      const auto t0 = std::chrono::steady_clock::now();
+      fn();
+      best = std::min(
+          best, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    }
+    return best;
+  };
+  const double all = time_of(run);
+  const double select = time_of([&] { pen.select<float>(v.cview(), rot.cview(), trans.cview()); });
+  const double contact = time_of([&] {
+    contact_loss<float>(loss.view(), dv.view(), v.cview(), l, targets.cview(), contacts.cview(), 0.95f);
+  });
+  const double tables = time_of([&] {
+    body_above_table<float>(loss.view(), dv.view(), v.cview(), l, table, 0.2f);
+    torso_side_table<float>(loss.view(), dv.view(), v.cview(), l, table, 0.2f);
+  });
+  const double joint_terms = time_of([&] {
+    joint_jitter<float>(loss.view(), dj.view(), joints.cview(), 20.0, 8e-5f);
+    foot_skate<float>(loss.view(), dj.view(), joints.cview(), 0.5f);
+  });
+  for (int64_t f = 0; f < frames; ++f) trans.data[3 * f] += 1.0f;  // the mug 1 m away: nothing to test
+  const double select_far = time_of([&] { pen.select<float>(v.cview(), rot.cview(), trans.cview()); });
+  std::printf(
+      "phase-2 terms, 100 frames, built-in body, %d threads: all %.2f ms; penetration select %.2f ms (%zu "
+      "points inside the mug; %.2f ms with the mug out of reach), contact %.3f ms, tables %.2f ms, jitter + "
+      "foot skate %.3f ms; building the term for the 3000-face mug %.1f ms\n",
+      omp_get_max_threads(), all, select, hits, select_far, contact, tables, joint_terms, build);
+}
+
+}  // namespace
+}  // namespace hoidini::test
