@@ -4,6 +4,11 @@ add_library(hoidini_api STATIC
   model_summary.cpp
   animation.cpp
   animation_json.cpp
-  glb_writer.cpp)
+  glb_writer.cpp
+  object_library.cpp
+  demo_animation.cpp)
 target_include_directories(hoidini_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hoidini_api PUBLIC hoidini_core nlohmann_json::nlohmann_json PRIVATE hoidini_options TinyGLTF::TinyGLTF)
+# The built-in object library in the source tree; HOIDINI_OBJECTS overrides it at run time.
+set_source_files_properties(object_library.cpp PROPERTIES COMPILE_DEFINITIONS
+  HOIDINI_OBJECTS_DEFAULT="${PROJECT_SOURCE_DIR}/assets/objects")

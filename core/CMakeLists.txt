@@ -49,3 +49,4 @@ target_link_libraries(hoidini_core PRIVATE PkgConfig::MINIZIP)
 target_sources(hoidini_core PRIVATE body/smplx_loader.cpp)   # a user-supplied SMPL-X model as a BodyModel
 # Poses edited by inverse kinematics and grasp closing (the demo, synthetic data, start poses).
 target_sources(hoidini_core PRIVATE body/pose.cpp body/ik.cpp body/grasp.cpp)
+target_sources(hoidini_core PRIVATE data/demo_motion.cpp)   # the scripted reach-grasp-lift demo

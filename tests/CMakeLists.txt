@@ -77,3 +77,7 @@ hoidini_test(test_grad_features LABEL gradcheck SOURCES gradcheck/test_grad_feat
 hoidini_test(test_parity_features LABEL parity SOURCES parity/test_parity_features.cpp)
 hoidini_test(test_ik LABEL unit SOURCES unit/test_ik.cpp)
 hoidini_test(test_grasp LABEL unit SOURCES unit/test_grasp.cpp)
+hoidini_test(test_demo LABEL integration SOURCES integration/test_demo.cpp)
+target_compile_definitions(test_demo PRIVATE HOIDINI_CLI="$<TARGET_FILE:hoidini>" HOIDINI_JS_DIR="${CMAKE_SOURCE_DIR}/tests/js"
+                                             HOIDINI_ASSETS_DIR="${CMAKE_SOURCE_DIR}/assets")
+add_dependencies(test_demo hoidini)

@@ -1,11 +1,14 @@
 // hoidini: the offline command line. Subcommands arrive with their issues (generate, train, eval);
-// for now it inspects model files.
+// for now it inspects model files and makes the scripted demo animation.
 //
 //   hoidini info --model FILE      describe a model file as JSON
+//   hoidini demo-animation ...     reach, grasp, lift and put back a library object (GLB + JSON)
+#include <charconv>
 #include <cstdio>
 #include <cstring>
 #include <string>
 
+#include "demo_animation.h"
 #include "model_summary.h"
 
 namespace {
@@ -13,7 +16,10 @@ namespace {
 constexpr const char* kUsage =
     "usage: hoidini <command> [options]\n"
     "commands:\n"
-    "  info --model FILE   describe a CPHOI model file (config, parameter counts, provenance) as JSON\n";
+    "  info --model FILE   describe a CPHOI model file (config, parameter counts, provenance) as JSON\n"
+    "  demo-animation --object NAME --out FILE.glb [--json FILE.json] [--frames N] [--hand left|right]\n"
+    "                      the built-in body reaches for a library object on the table, grasps it, lifts\n"
+    "                      it 21 cm, puts it back and returns to rest; prints the motion's metrics as JSON\n";
 
 int info(int argc, char** argv) {
   std::string model;
@@ -33,6 +39,50 @@ int info(int argc, char** argv) {
   return 0;
 }
 
+int demo_animation(int argc, char** argv) {
+  hoidini::api::DemoRequest req;
+  for (int i = 0; i < argc; ++i) {
+    const std::string opt = argv[i];
+    if (i + 1 >= argc ||
+        (opt != "--object" && opt != "--out" && opt != "--json" && opt != "--frames" && opt != "--hand")) {
+      std::fprintf(stderr, "hoidini demo-animation: unknown or incomplete option '%s'\n", argv[i]);
+      return 2;
+    }
+    const std::string value = argv[++i];
+    if (opt == "--object") {
+      req.object = value;
+    } else if (opt == "--out") {
+      req.glb_path = value;
+    } else if (opt == "--json") {
+      req.json_path = value;
+    } else if (opt == "--frames") {
+      int64_t n = 0;
+      const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), n);
+      if (ec != std::errc() || end != value.data() + value.size() || n < hoidini::data::kDemoMinFrames ||
+          n > hoidini::data::kDemoMaxFrames) {
+        std::fprintf(stderr,
+                     "hoidini demo-animation: --frames must be an integer in [%lld, %lld], got '%s'\n",
+                     static_cast<long long>(hoidini::data::kDemoMinFrames),
+                     static_cast<long long>(hoidini::data::kDemoMaxFrames), value.c_str());
+        return 2;
+      }
+      req.options.frames = n;
+    } else if (value == "left" || value == "right") {
+      req.options.side = value == "left" ? hoidini::body::Side::Left : hoidini::body::Side::Right;
+    } else {
+      std::fprintf(stderr, "hoidini demo-animation: --hand must be left or right, got '%s'\n", value.c_str());
+      return 2;
+    }
+  }
+  if (req.object.empty() || req.glb_path.empty()) {
+    std::fprintf(stderr, "hoidini demo-animation: --object NAME and --out FILE.glb are required\n");
+    return 2;
+  }
+  const nlohmann::json metrics = hoidini::api::run_demo_animation(req);
+  std::printf("%s\n", metrics.dump(2).c_str());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -42,6 +92,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (std::strcmp(argv[1], "info") == 0) return info(argc - 2, argv + 2);
+    if (std::strcmp(argv[1], "demo-animation") == 0) return demo_animation(argc - 2, argv + 2);
     std::fprintf(stderr, "hoidini: unknown command '%s'\n%s", argv[1], kUsage);
     return 2;
   } catch (const std::exception& e) {
