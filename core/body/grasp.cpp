@@ -23,13 +23,6 @@ int hand_first_joint(Side side) {
 int hand_first_anchor(Side side) {
   return side == Side::Left ? 0 : kAnchorsPerHand;
 }
-const std::vector<int32_t>& hand_vertices(const BodyModel& model, Side side) {
-  return model.parts.at(side == Side::Left ? Part::LeftHand : Part::RightHand);
-}
-
-Vec3 rest_joint(const BodyModel& m, int j) {
-  return {m.rest_joints[3 * j], m.rest_joints[3 * j + 1], m.rest_joints[3 * j + 2]};
-}
 Vec3 normal_at(const std::vector<float>& normals, int v) {
   return {normals[3 * v], normals[3 * v + 1], normals[3 * v + 2]};
 }
@@ -130,7 +123,7 @@ GraspResult close_grasp(const BodyModel& model, Pose& pose, Side side, const Sce
     // that moves it: when it touches, that segment and those before it stop.
     std::vector<int32_t> ids;
     std::vector<int> link;
-    for (int32_t v : hand_vertices(model, side)) {
+    for (int32_t v : model.parts.at(hand_part(side))) {
       int last = -1;
       for (int32_t k = model.skin_offsets[v]; k < model.skin_offsets[v + 1]; ++k)
         for (int s = 0; s < 3; ++s)
@@ -231,7 +224,7 @@ GraspContacts anchor_contacts(const BodyModel& model, const WorldPose& world, Si
 
 double hand_clearance(const BodyModel& model, const WorldPose& world, Side side, const Scene& object,
                       const ObjectPose& object_pose) {
-  const std::vector<Vec3> v = skin_vertices(SkinSet(model, hand_vertices(model, side)), world);
+  const std::vector<Vec3> v = skin_vertices(SkinSet(model, model.parts.at(hand_part(side))), world);
   double best = kInf;
   for (const Vec3& p : v) best = std::min(best, signed_distance(object, object_pose, p));
   return best;

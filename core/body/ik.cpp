@@ -32,9 +32,6 @@ Mat3 am(const M3& m) {
   Eigen::Map<RowMat>(r.data()) = m;
   return r;
 }
-Vector3d rest_joint(const BodyModel& m, int j) {
-  return {m.rest_joints[3 * j], m.rest_joints[3 * j + 1], m.rest_joints[3 * j + 2]};
-}
 // Columns x, y, x cross y (x, y orthonormal).
 M3 frame(const Vector3d& x, const Vector3d& y) {
   M3 f;
@@ -61,8 +58,8 @@ struct ArmRest {
 };
 ArmRest arm_rest(const BodyModel& m, const ArmJoints& aj) {
   ArmRest r;
-  r.upper = rest_joint(m, aj.elbow) - rest_joint(m, aj.shoulder);
-  r.fore = rest_joint(m, aj.wrist) - rest_joint(m, aj.elbow);
+  r.upper = ev(rest_joint(m, aj.elbow)) - ev(rest_joint(m, aj.shoulder));
+  r.fore = ev(rest_joint(m, aj.wrist)) - ev(rest_joint(m, aj.elbow));
   // The elbow bends the forearm toward the front of the T-pose.
   r.hinge = r.upper.cross(Vector3d::UnitY()).normalized();
   return r;
@@ -147,7 +144,7 @@ void hinge_hips(const BodyModel& model, Pose& pose, double angle) {
   Vector3d mid_offset = Vector3d::Zero();
   for (int hip : {1, 2}) {
     pose.set_rotation(hip, am(new_root.transpose() * old_root * em(pose.rotation(hip))));
-    mid_offset += 0.5 * (rest_joint(model, hip) - rest_joint(model, 0));
+    mid_offset += 0.5 * (ev(rest_joint(model, hip)) - ev(rest_joint(model, 0)));
   }
   // The hips differ only along the pelvis' own x axis, which the hinge keeps: both stay in place.
   pose.root = av(ev(pose.root) + (old_root - new_root) * mid_offset);

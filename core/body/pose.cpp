@@ -5,6 +5,8 @@
 #include <cmath>
 
 #include "body/kinematics.h"
+#include "body/mat3.h"
+#include "body/rotations.h"
 #include "nn/arena.h"
 
 namespace hoidini::body {
@@ -26,9 +28,7 @@ Mat3 from_quat(const Eigen::Quaterniond& q) {
 
 Mat3 mul(const Mat3& a, const Mat3& b) {
   Mat3 c;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-      c[3 * i + j] = a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
+  mat3_mul(c.data(), a.data(), b.data());
   return c;
 }
 
@@ -37,33 +37,29 @@ Mat3 transpose(const Mat3& a) {
 }
 
 Vec3 mat_vec(const Mat3& r, const Vec3& v) {
-  return {r[0] * v[0] + r[1] * v[1] + r[2] * v[2], r[3] * v[0] + r[4] * v[1] + r[5] * v[2],
-          r[6] * v[0] + r[7] * v[1] + r[8] * v[2]};
+  Vec3 y;
+  mat3_vec(y.data(), r.data(), v.data());
+  return y;
 }
 
 Mat3 axis_angle_matrix(const Vec3& axis, double angle) {
-  const Eigen::Vector3d a(axis[0], axis[1], axis[2]);
-  HOI_CHECK(a.norm() > 0, "axis_angle_matrix: zero axis");
-  return from_quat(Eigen::Quaterniond(Eigen::AngleAxisd(angle, a.normalized())));
+  const double n = std::hypot(axis[0], axis[1], axis[2]);
+  HOI_CHECK(n > 0, "axis_angle_matrix: zero axis");
+  const double aa[3] = {axis[0] * angle / n, axis[1] * angle / n, axis[2] * angle / n};
+  Mat3 r;
+  axis_angle_to_matrix<double>(r.data(), aa);
+  return r;
 }
 
 Vec3 rotation_vector(const Mat3& r) {
-  Eigen::Quaterniond q = to_quat(r);
-  if (q.w() < 0) q.coeffs() = -q.coeffs();
-  const Eigen::AngleAxisd aa(q);
-  const Eigen::Vector3d v = aa.angle() * aa.axis();
-  return {v.x(), v.y(), v.z()};
+  Vec3 aa;
+  matrix_to_axis_angle<double>(aa.data(), r.data());
+  return aa;
 }
 
 double rotation_distance(const Mat3& a, const Mat3& b) {
-  const Mat3 d = mul(transpose(a), b);
-  return std::acos(std::clamp(0.5 * (d[0] + d[4] + d[8] - 1.0), -1.0, 1.0));
-}
-
-Mat3 rotation_between(const Vec3& from, const Vec3& to) {
-  const Eigen::Vector3d f(from[0], from[1], from[2]), t(to[0], to[1], to[2]);
-  HOI_CHECK(f.norm() > 0 && t.norm() > 0, "rotation_between: zero vector");
-  return from_quat(Eigen::Quaterniond::FromTwoVectors(f, t));
+  const Vec3 d = rotation_vector(mul(transpose(a), b));
+  return std::hypot(d[0], d[1], d[2]);
 }
 
 Mat3 slerp(const Mat3& a, const Mat3& b, double t) {
@@ -76,6 +72,14 @@ ArmJoints arm_joints(Side side) {
 
 const char* side_name(Side side) {
   return side == Side::Left ? "left" : "right";
+}
+
+Part hand_part(Side side) {
+  return side == Side::Left ? Part::LeftHand : Part::RightHand;
+}
+
+Vec3 rest_joint(const BodyModel& model, int joint) {
+  return {model.rest_joints[3 * joint], model.rest_joints[3 * joint + 1], model.rest_joints[3 * joint + 2]};
 }
 
 Mat3 Pose::rotation(int joint) const {

@@ -18,6 +18,7 @@ using Mat3 = std::array<double, 9>;
 
 inline constexpr Mat3 kIdentity3 = {1, 0, 0, 0, 1, 0, 0, 0, 1};
 
+// Thin wrappers of mat3.h and rotations.h on arrays.
 Mat3 mul(const Mat3& a, const Mat3& b);
 Mat3 transpose(const Mat3& a);
 Vec3 mat_vec(const Mat3& r, const Vec3& v);
@@ -27,8 +28,6 @@ Mat3 axis_angle_matrix(const Vec3& axis, double angle);
 Vec3 rotation_vector(const Mat3& r);
 // The angle of a^T b (radians).
 double rotation_distance(const Mat3& a, const Mat3& b);
-// The smallest rotation taking the direction of `from` to that of `to`.
-Mat3 rotation_between(const Vec3& from, const Vec3& to);
 // Spherical interpolation, t in [0, 1].
 Mat3 slerp(const Mat3& a, const Mat3& b, double t);
 
@@ -38,6 +37,9 @@ struct ArmJoints {
 };
 ArmJoints arm_joints(Side side);
 const char* side_name(Side side);
+Part hand_part(Side side);
+// A joint's position in the rest pose.
+Vec3 rest_joint(const BodyModel& model, int joint);
 
 struct Pose {
   std::array<double, kJoints * 9> local{};  // [52, 3, 3]

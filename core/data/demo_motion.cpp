@@ -68,6 +68,9 @@ Vec3 sided(Side side, Vec3 v) {
   if (side == Side::Left) v[0] = -v[0];
   return v;
 }
+Side other(Side side) {
+  return side == Side::Left ? Side::Right : Side::Left;
+}
 Mat3 rot(const Vec3& axis, double deg) {
   return axis_angle_matrix(axis, deg * kDeg);
 }
@@ -97,6 +100,7 @@ struct Reach {
   const BodyModel& model;
   Side side;
   Pose standing;
+  Mat3 free_arm;  // the other shoulder's world rotation when standing
   Mat3 hand;
   double arm_length;
 
@@ -114,9 +118,8 @@ struct Reach {
     Pose p = standing;
     hinge_hips(model, p, lean * kMaxHipHinge);
     lean_spine(model, p, look, lean * kMaxSpineBend, 0.35);
-    const int free_shoulder = arm_joints(side == Side::Left ? Side::Right : Side::Left).shoulder;
-    const Mat3 hanging = mul(axis_angle_matrix({-1, 0, 0}, lean * kFreeArmBack),
-                             world_pose(model, standing).rotation(free_shoulder));
+    const int free_shoulder = arm_joints(other(side)).shoulder;
+    const Mat3 hanging = mul(axis_angle_matrix({-1, 0, 0}, lean * kFreeArmBack), free_arm);
     p.set_rotation(free_shoulder,
                    mul(transpose(world_pose(model, p).rotation(kParents[free_shoulder])), hanging));
     return p;
@@ -280,14 +283,16 @@ DemoMotion make_demo_motion(const BodyModel& model, const Mesh& object, const Ta
     look = {out.placement.translation[0], out.placement.translation[1], z};
   }
   const ArmJoints aj = arm_joints(side);
-  auto rest_joint = [&](int j) {
-    return Vec3{model.rest_joints[3 * j], model.rest_joints[3 * j + 1], model.rest_joints[3 * j + 2]};
-  };
   const int palm_centre = model.anchors[palm_anchors(side)[4]];
-  const Vec3 palm_offset = to_d(model.rest_vertices.data() + 3 * palm_centre) - rest_joint(aj.wrist);
-  const Reach reach{model, side, standing_pose(model), hand_orientation(side, palm, fingers),
-                    norm(rest_joint(aj.elbow) - rest_joint(aj.shoulder)) +
-                        norm(rest_joint(aj.wrist) - rest_joint(aj.elbow))};
+  const Vec3 palm_offset = to_d(model.rest_vertices.data() + 3 * palm_centre) - rest_joint(model, aj.wrist);
+  const Pose standing = standing_pose(model);
+  const Reach reach{model,
+                    side,
+                    standing,
+                    world_pose(model, standing).rotation(arm_joints(other(side)).shoulder),
+                    hand_orientation(side, palm, fingers),
+                    norm(rest_joint(model, aj.elbow) - rest_joint(model, aj.shoulder)) +
+                        norm(rest_joint(model, aj.wrist) - rest_joint(model, aj.elbow))};
 
   // The grasp: the open hand moves in until it touches, then the fingers close on the object.
   Pose open = reach.standing;
@@ -299,7 +304,7 @@ DemoMotion make_demo_motion(const BodyModel& model, const Mesh& object, const Ta
   approach_object(model, grasp_open, side, target, palm, object_scene, out.placement, kApproachGap, 0.15);
   // The open hand's lowest point clear of the table top, so that every finger can curl (a few
   // rounds: the skin near the wrist follows the forearm too, so it rises by less than the wrist).
-  const SkinSet hand_set(model, model.parts.at(side == Side::Left ? Part::LeftHand : Part::RightHand));
+  const SkinSet hand_set(model, model.parts.at(hand_part(side)));
   for (int round = 0; round < 6; ++round) {
     double lowest = 1e9;
     for (const Vec3& v : skin_vertices(hand_set, world_pose(model, grasp_open)))

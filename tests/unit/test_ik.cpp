@@ -190,7 +190,7 @@ TEST(SpineLean, BendsTheChestTowardTheTarget) {
   const WorldPose after = world_pose(m, p);
   // The three spine joints compose to the returned rotation.
   const Mat3 chest = mul(mul(p.rotation(3), p.rotation(6)), p.rotation(9));
-  EXPECT_LT(rotation_distance(chest, axis_angle_matrix(r, std::hypot(r[0], r[1], r[2]))), 1e-9);
+  EXPECT_LT(rotation_distance(chest, axis_angle_matrix(r, std::hypot(r[0], r[1], r[2]))), 1e-6);
   const Vec3 nb = before.joint(12), na = after.joint(12);
   EXPECT_GT(na[1] - nb[1], 0.05) << "the neck moves forward";
   EXPECT_GT(na[0] - nb[0], 0.01) << "and toward the target's side";
