@@ -57,3 +57,6 @@ target_sources(hoidini_core PRIVATE
   losses/penetration.cpp
   losses/motion_losses.cpp)
 target_sources(hoidini_core PRIVATE eval/metrics.cpp)
+# Poses edited by inverse kinematics and grasp closing (the demo, synthetic data, start poses).
+target_sources(hoidini_core PRIVATE body/pose.cpp body/ik.cpp body/grasp.cpp)
+target_sources(hoidini_core PRIVATE data/demo_motion.cpp)   # the scripted reach-grasp-lift demo

@@ -80,3 +80,9 @@ hoidini_test(test_grad_losses LABEL gradcheck SOURCES gradcheck/test_grad_losses
 hoidini_test(test_losses LABEL unit SOURCES unit/test_losses.cpp)
 target_compile_definitions(test_losses PRIVATE HOIDINI_ASSETS_DIR="${PROJECT_SOURCE_DIR}/assets/objects")
 hoidini_test(test_metrics LABEL unit SOURCES unit/test_metrics.cpp)
+hoidini_test(test_ik LABEL unit SOURCES unit/test_ik.cpp)
+hoidini_test(test_grasp LABEL unit SOURCES unit/test_grasp.cpp)
+hoidini_test(test_demo LABEL integration SOURCES integration/test_demo.cpp)
+target_compile_definitions(test_demo PRIVATE HOIDINI_CLI="$<TARGET_FILE:hoidini>" HOIDINI_JS_DIR="${CMAKE_SOURCE_DIR}/tests/js"
+                                             HOIDINI_ASSETS_DIR="${CMAKE_SOURCE_DIR}/assets")
+add_dependencies(test_demo hoidini)
