@@ -9,12 +9,14 @@ add_library(hoidini_test_support STATIC
   support/compare.cpp
   support/twin.cpp
   support/parity.cpp
-  support/cphoi_fixture.cpp)
+  support/cphoi_fixture.cpp
+  support/commands.cpp)
 target_include_directories(hoidini_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(hoidini_test_support PRIVATE
   HOIDINI_PYTHON="${HOIDINI_PYTHON}"
-  HOIDINI_REFERENCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/reference")
-target_link_libraries(hoidini_test_support PUBLIC hoidini_core GTest::gtest PRIVATE hoidini_options)
+  HOIDINI_REFERENCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/reference"
+  HOIDINI_JS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/js")
+target_link_libraries(hoidini_test_support PUBLIC hoidini_core hoidini_api GTest::gtest PRIVATE hoidini_options)
 
 # hoidini_test(<name> LABEL <unit|gradcheck|parity|integration> SOURCES <files...>)
 function(hoidini_test name)
@@ -63,8 +65,7 @@ target_compile_definitions(test_geometry_objects PRIVATE HOIDINI_MAKE_OBJECTS="$
 add_dependencies(test_geometry_objects make_objects)
 hoidini_test(test_glb LABEL integration SOURCES integration/test_glb.cpp)
 target_link_libraries(test_glb PRIVATE hoidini_api)
-target_compile_definitions(test_glb PRIVATE HOIDINI_JS_DIR="${CMAKE_SOURCE_DIR}/tests/js"
-                                            HOIDINI_ASSETS_DIR="${CMAKE_SOURCE_DIR}/assets")
+target_compile_definitions(test_glb PRIVATE HOIDINI_ASSETS_DIR="${CMAKE_SOURCE_DIR}/assets")
 hoidini_test(test_smplx_loader LABEL unit SOURCES unit/test_smplx_loader.cpp)
 target_compile_definitions(test_smplx_loader PRIVATE
   HOIDINI_PYTHON="${HOIDINI_PYTHON}"
@@ -83,6 +84,6 @@ hoidini_test(test_metrics LABEL unit SOURCES unit/test_metrics.cpp)
 hoidini_test(test_ik LABEL unit SOURCES unit/test_ik.cpp)
 hoidini_test(test_grasp LABEL unit SOURCES unit/test_grasp.cpp)
 hoidini_test(test_demo LABEL integration SOURCES integration/test_demo.cpp)
-target_compile_definitions(test_demo PRIVATE HOIDINI_CLI="$<TARGET_FILE:hoidini>" HOIDINI_JS_DIR="${CMAKE_SOURCE_DIR}/tests/js"
+target_compile_definitions(test_demo PRIVATE HOIDINI_CLI="$<TARGET_FILE:hoidini>"
                                              HOIDINI_ASSETS_DIR="${CMAKE_SOURCE_DIR}/assets")
 add_dependencies(test_demo hoidini)

@@ -6,31 +6,22 @@
 #include <nlohmann/json.hpp>
 
 #include "nn/model_file.h"
+#include "support/commands.h"
 #include "support/cphoi_fixture.h"
 #include "support/twin.h"
 
 namespace hoidini::test {
 namespace {
 
-struct CliResult {
-  int code;
-  std::string out;
-};
-CliResult run_cli(const std::string& args) {
-  const std::string cmd = std::string(HOIDINI_CLI) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
-  const int status = pclose(p);
-  return {WEXITSTATUS(status), out};
+CommandResult run_cli(const std::string& args) {
+  return run_command(std::string(HOIDINI_CLI) + " " + args);
 }
 
 TEST(Cli, InfoDescribesAModel) {
   CphoiFixture<float> fx(1, 1);
   const std::string path = work_dir("cli") + "/tiny.safetensors";
   nn::write_model(path, fx.cfg, fx.params, {{"trained_steps", "7"}});
-  const CliResult r = run_cli("info --model " + path);
+  const CommandResult r = run_cli("info --model " + path);
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["format"], "hoidini-cphoi");
@@ -41,7 +32,7 @@ TEST(Cli, InfoDescribesAModel) {
 }
 
 TEST(Cli, BadInputGivesOneLineAndNonZeroExit) {
-  CliResult r = run_cli("info --model /nonexistent/model.safetensors");
+  CommandResult r = run_cli("info --model /nonexistent/model.safetensors");
   EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.out.find("/nonexistent/model.safetensors: cannot read"), std::string::npos) << r.out;
   EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;

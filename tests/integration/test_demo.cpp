@@ -20,6 +20,7 @@
 #include "body/skinning.h"
 #include "geometry/mesh_io.h"
 #include "geometry/scene.h"
+#include "support/commands.h"
 #include "support/twin.h"
 
 namespace hoidini::test {
@@ -28,20 +29,8 @@ namespace {
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-struct Result {
-  int code;
-  std::string out;
-};
-Result run(const std::string& cmd) {
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
-  const int status = pclose(p);
-  return {WEXITSTATUS(status), out};
-}
-Result demo(const std::string& args) {
-  return run(std::string(HOIDINI_CLI) + " demo-animation " + args);
+CommandResult demo(const std::string& args) {
+  return run_command(std::string(HOIDINI_CLI) + " demo-animation " + args);
 }
 
 const body::BodyModel& builtin() {
@@ -107,11 +96,11 @@ void check_demo(const std::string& object, const std::string& hand) {
   SCOPED_TRACE(object + ", " + hand + " hand");
   const std::string dir = work_dir("demo_" + object + "_" + hand);
   const std::string glb = dir + "/" + object + ".glb", js = dir + "/" + object + ".json";
-  const Result r = demo("--object " + object + " --hand " + hand + " --out " + glb + " --json " + js);
+  const CommandResult r = demo("--object " + object + " --hand " + hand + " --out " + glb + " --json " + js);
   ASSERT_EQ(r.code, 0) << r.out;
   const json printed = json::parse(r.out);
 
-  const Result v = run(std::string("node ") + HOIDINI_JS_DIR + "/validate_glb.mjs " + glb);
+  const CommandResult v = run_node("validate_glb.mjs", glb);
   ASSERT_EQ(v.code, 0) << v.out;
   const json report = json::parse(v.out);
   EXPECT_EQ(report["errors"], 0) << v.out;
@@ -204,6 +193,18 @@ void check_demo(const std::string& object, const std::string& hand) {
   EXPECT_LE(worst_contact, 0.005) << "a contact anchor is " << worst_contact * 1e3 << " mm from the object";
   EXPECT_GT(deepest, -0.002) << "a hand vertex is " << -deepest * 1e3 << " mm inside the object";
   EXPECT_LT(slide, 1e-3) << "the feet moved " << slide * 1e3 << " mm";
+  // three.js plays the held pose as we pose it (hand vertices and anchors, frame F / 2).
+  const int64_t mid = F / 2;
+  std::vector<double> local(body::kJoints * 9);
+  for (int k = 0; k < body::kJoints; ++k) {
+    const auto r = matrix(j["joint_rotations"]["quaternion"][mid][k]);
+    std::copy(r.begin(), r.end(), local.begin() + 9 * k);
+  }
+  const V3 root = at(j["root_translation"][mid]);
+  std::vector<int32_t> sample(ids.begin(), ids.begin() + 60);
+  for (size_t k = 60; k < ids.size(); k += 25) sample.push_back(ids[k]);
+  const double skin_error = three_js_skinning_error(glb, m, local, root.data(), mid / fps, sample);
+  EXPECT_LT(skin_error, 1e-4) << "three.js skins the held pose " << skin_error * 1e3 << " mm away from ours";
   int on_first = 0;
   for (int a = 0; a < 60; ++a) on_first += j["contacts"]["on"][0][a].get<int>();
   EXPECT_EQ(on_first, 0) << "no contact before the reach";
@@ -221,7 +222,8 @@ TEST(Demo, CanLeftHand) {
 
 TEST(Demo, FrameCountIsHonoured) {
   const std::string dir = work_dir("demo_frames");
-  const Result r = demo("--object box --frames 60 --out " + dir + "/box.glb --json " + dir + "/box.json");
+  const CommandResult r =
+      demo("--object box --frames 60 --out " + dir + "/box.glb --json " + dir + "/box.json");
   ASSERT_EQ(r.code, 0) << r.out;
   std::ifstream in(dir + "/box.json");
   EXPECT_EQ(json::parse(in)["frames"], 60);
@@ -230,7 +232,7 @@ TEST(Demo, FrameCountIsHonoured) {
 TEST(Demo, BadArgumentsFailWithOneLineAndNoFile) {
   const std::string dir = work_dir("demo_bad");
   const std::string glb = dir + "/x.glb", js = dir + "/x.json";
-  auto one_line = [](const Result& r) { return std::count(r.out.begin(), r.out.end(), '\n') == 1; };
+  auto one_line = [](const CommandResult& r) { return std::count(r.out.begin(), r.out.end(), '\n') == 1; };
   struct Case {
     std::string args, says;
   };
@@ -249,7 +251,7 @@ TEST(Demo, BadArgumentsFailWithOneLineAndNoFile) {
       {"--object mug --out " + dir, "is a directory"},
   };
   for (const Case& c : cases) {
-    const Result r = demo(c.args);
+    const CommandResult r = demo(c.args);
     EXPECT_NE(r.code, 0) << c.args;
     EXPECT_NE(r.out.find(c.says), std::string::npos) << c.args << " -> " << r.out;
     EXPECT_TRUE(one_line(r)) << c.args << " -> " << r.out;

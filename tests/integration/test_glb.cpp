@@ -3,9 +3,7 @@
 // positions our own linear blend skinning computes, and place the object where we put it.
 #include <gtest/gtest.h>
 
-#include <array>
 #include <cmath>
-#include <cstdio>
 #include <nlohmann/json.hpp>
 
 #include "animation_json.h"
@@ -15,24 +13,12 @@
 #include "body/skinning.h"
 #include "geometry/mesh_io.h"
 #include "glb_writer.h"
+#include "support/commands.h"
 #include "support/errors.h"
 #include "support/twin.h"
 
 namespace hoidini::test {
 namespace {
-
-std::string run(const std::string& cmd, int* code) {
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
-  *code = WEXITSTATUS(pclose(p));
-  return out;
-}
-
-std::string node_script(const std::string& name) {
-  return std::string("node ") + HOIDINI_JS_DIR + "/" + name;
-}
 
 // A 12-frame animation of the built-in body: every joint turning smoothly about its own axis, the
 // pelvis walking forward, the object rising and turning.
@@ -81,58 +67,32 @@ TEST(Glb, ValidatesAndThreeJsSkinsLikeOurLbs) {
   const std::string path = work_dir("glb") + "/anim.glb";
   api::write_glb(path, body, anim, &mug);
 
-  int code;
-  const std::string report = run(node_script("validate_glb.mjs") + " " + path, &code);
-  ASSERT_EQ(code, 0) << report;
-  const auto r = nlohmann::json::parse(report);
-  EXPECT_EQ(r["errors"], 0) << report;
-  EXPECT_EQ(r["warnings"], 0) << report;
+  const CommandResult v = run_node("validate_glb.mjs", path);
+  ASSERT_EQ(v.code, 0) << v.out;
+  const auto r = nlohmann::json::parse(v.out);
+  EXPECT_EQ(r["errors"], 0) << v.out;
+  EXPECT_EQ(r["warnings"], 0) << v.out;
   EXPECT_TRUE(r["info"]["hasSkins"].get<bool>());
   EXPECT_EQ(r["info"]["animationCount"], 1);
   EXPECT_LE(r["info"]["maxInfluences"].get<int>(), 4);
 
-  // Our skinning of the GLB's (top-4) weights at frame 7, moved into glTF's frame.
-  body::BodyModel top4 = body;
-  const api::SkinAttributes s = api::top4_skin(body);
-  top4.skin_offsets.assign(1, 0);
-  top4.skin_joints.clear();
-  top4.skin_weights.clear();
-  for (int64_t v = 0; v < body.num_vertices(); ++v) {
-    for (int k = 0; k < 4; ++k)
-      if (s.weights[4 * v + k] > 0) {
-        top4.skin_joints.push_back(s.joints[4 * v + k]);
-        top4.skin_weights.push_back(s.weights[4 * v + k]);
-      }
-    top4.skin_offsets.push_back(static_cast<int32_t>(top4.skin_joints.size()));
-  }
+  // three.js plays frame 7 as our skinning poses it.
   std::vector<int32_t> ids;
   for (int64_t v = 0; v < body.num_vertices(); v += body.num_vertices() / 40)
     ids.push_back(static_cast<int32_t>(v));
   ids.insert(ids.end(), body.anchors.begin(), body.anchors.begin() + 5);
-  const body::SkinSet set(top4, ids);
-  const int64_t f = 7, n = set.size();
-  std::vector<float> ours(n * 3);
-  nn::Arena arena;
-  body::skin_forward<float>(nn::View<float>(ours.data(), {1, n, 3}), {}, set,
-                            nn::CView<float>(global.data() + f * J * 9, {1, J, 3, 3}),
-                            nn::CView<float>(anim.joint_positions.data() + f * J * 3, {1, J, 3}), {}, arena);
-  std::string list;
-  for (size_t i = 0; i < ids.size(); ++i) list += (i ? "," : "") + std::to_string(ids[i]);
-  const std::string three =
-      run(node_script("skin_positions.mjs") + " " + path + " " + std::to_string(f / anim.fps) + " " + list,
-          &code);
-  ASSERT_EQ(code, 0) << three;
-  const auto t = nlohmann::json::parse(three);
-  EXPECT_EQ(t["bones"], J);
-  double worst = 0;
-  for (int64_t i = 0; i < n; ++i)
-    for (int c = 0; c < 3; ++c) {
-      const float* v = ours.data() + 3 * i;
-      const double gl = geometry::kGltfFrame[3 * c] * v[0] + geometry::kGltfFrame[3 * c + 1] * v[1] +
-                        geometry::kGltfFrame[3 * c + 2] * v[2];
-      worst = std::max(worst, std::abs(gl - t["positions"][i][c].get<double>()));
-    }
+  const int64_t f = 7;
+  const std::vector<double> local(anim.local_rotations.begin() + f * J * 9,
+                                  anim.local_rotations.begin() + (f + 1) * J * 9);
+  const double root[3] = {anim.root_translation[f * 3], anim.root_translation[f * 3 + 1],
+                          anim.root_translation[f * 3 + 2]};
+  const double worst = three_js_skinning_error(path, body, local, root, f / anim.fps, ids);
   EXPECT_LT(worst, 1e-4) << "three.js skinning differs from ours by " << worst << " m";
+
+  // ... and puts the object where we put it.
+  const std::string three =
+      run_node("skin_positions.mjs", path + " " + std::to_string(f / anim.fps) + " 0").out;
+  const auto t = nlohmann::json::parse(three);
   const float* o = anim.object_translation.data() + f * 3;
   for (int c = 0; c < 3; ++c)
     EXPECT_NEAR(t["objectPosition"][c].get<double>(),
