@@ -4,7 +4,7 @@ target_link_libraries(hoidini PRIVATE hoidini_api hoidini_core hoidini_options)
 
 # The C++ half of scripts/bench-denoiser (not part of CI).
 add_executable(hoidini-bench hoidini_bench.cpp peak_flops.cpp)
-target_link_libraries(hoidini-bench PRIVATE hoidini_core hoidini_options Eigen3::Eigen nlohmann_json::nlohmann_json)
+target_link_libraries(hoidini-bench PRIVATE hoidini_api hoidini_core hoidini_options Eigen3::Eigen nlohmann_json::nlohmann_json)
 
 # The built-in body's generator (assets/body/). No FMA contraction: the same bytes on every machine.
 add_library(hoidini_body_gen STATIC body_gen/shape.cpp body_gen/surface.cpp body_gen/build_mesh.cpp

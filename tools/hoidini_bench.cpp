@@ -19,11 +19,14 @@
 #include <string>
 #include <vector>
 
+#include "geometry/mesh_io.h"
+#include "geometry/sampling.h"
 #include "nn/cphoi.h"
 #include "nn/gemm.h"
 #include "nn/guided_denoiser.h"
 #include "nn/init.h"
 #include "nn/safetensors.h"
+#include "object_library.h"
 #include "peak_flops.h"
 
 namespace hoidini::tools {
@@ -173,17 +176,15 @@ int run(const Args& a) {
   nn::init_default(params, 1);
   nn::Cphoi<float> net(cfg, params);
 
-  // A random condition: points on a 6 cm sphere, a yawed root transform, random text features.
+  // The condition: 512 surface samples of the library mug (centred, as the encoder sees it), a
+  // yawed root transform, random text features.
   nn::Rng rng(7);
-  std::vector<float> pts(B * N * 3), nrm(B * N * 3), tfm(16 * B, 0.f), text(B * L * cfg.text_dim);
-  for (int64_t i = 0; i < B * N; ++i) {
-    double v[3] = {rng.normal(), rng.normal(), rng.normal()};
-    const double r = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-    for (int k = 0; k < 3; ++k) {
-      nrm[i * 3 + k] = static_cast<float>(v[k] / r);
-      pts[i * 3 + k] = static_cast<float>(0.06 * v[k] / r);
-    }
-  }
+  geometry::Mesh mug = geometry::load_mesh(api::library_object_path("mug")).mesh;
+  geometry::centre_at_vertex_mean(mug);
+  const geometry::SurfaceSamples cloud = geometry::sample_surface(mug, B * N, rng);
+  const std::vector<float>& pts = cloud.points;
+  const std::vector<float>& nrm = cloud.normals;
+  std::vector<float> tfm(16 * B, 0.f), text(B * L * cfg.text_dim);
   const double yaw = 0.7;
   const float R[16] = {float(std::cos(yaw)),
                        float(-std::sin(yaw)),

@@ -2,7 +2,9 @@
 
 #include <cmath>
 
+#include "geometry/sampling.h"
 #include "nn/init.h"
+#include "support/meshes.h"
 
 namespace hoidini::test {
 
@@ -50,16 +52,13 @@ CphoiFixture<T>::CphoiFixture(int64_t b, uint64_t seed, nn::CphoiConfig config)
   }
   net = std::make_unique<nn::Cphoi<T>>(cfg, params, &grads);
   const int64_t n = cfg.n_points;
-  points.resize(b * n * 3);
-  normals.resize(b * n * 3);
-  for (int64_t i = 0; i < b * n; ++i) {
-    double v[3] = {rng.normal(), rng.normal(), rng.normal()};
-    const double r = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-    const double radius = 0.3 + 0.1 * rng.uniform();
-    for (int k = 0; k < 3; ++k) {
-      normals[i * 3 + k] = T(v[k] / r);
-      points[i * 3 + k] = T(radius * v[k] / r);
-    }
+  // Each sample's cloud: surface samples of a sphere of its own radius (0.3-0.4 m: the tiny PointNet++
+  // radii are scaled to it).
+  for (int64_t i = 0; i < b; ++i) {
+    const auto cloud =
+        geometry::sample_surface(icosphere(static_cast<float>(0.3 + 0.1 * rng.uniform()), 2), n, rng);
+    points.insert(points.end(), cloud.points.begin(), cloud.points.end());
+    normals.insert(normals.end(), cloud.normals.begin(), cloud.normals.end());
   }
   tfm.assign(b * 16, T(0));
   for (int64_t s = 0; s < b; ++s) {
