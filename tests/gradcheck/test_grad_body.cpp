@@ -16,6 +16,7 @@
 #include "body/rotations.h"
 #include "body/skinning.h"
 #include "support/body_fixture.h"
+#include "support/buffer.h"
 #include "support/gradcheck.h"
 
 namespace hoidini::test {
@@ -25,22 +26,6 @@ using namespace hoidini::body;
 using nn::Shape;
 
 constexpr double kPi = 3.14159265358979323846;
-
-struct Buf {
-  std::vector<double> data;
-  Shape shape;
-  explicit Buf(Shape s, double fill = 0.0) : data(static_cast<size_t>(s.numel()), fill), shape(s) {}
-  View<double> view() { return {data.data(), shape}; }
-  CView<double> cview() const { return {data.data(), shape}; }
-};
-Buf nan_buf(Shape s) {
-  return Buf(s, std::numeric_limits<double>::quiet_NaN());
-}
-Buf randn(Shape s, nn::Rng& rng, double scale = 1.0) {
-  Buf b(s);
-  fill_normal(b.view(), rng, scale);
-  return b;
-}
 
 // Axis-angle vectors with these angles about random axes.
 Buf axis_angles(const std::vector<double>& angles, nn::Rng& rng) {

@@ -22,6 +22,7 @@
 #include "nn/layer_norm.h"
 #include "nn/linear.h"
 #include "nn/transformer.h"
+#include "support/buffer.h"
 #include "support/gradcheck.h"
 
 namespace hoidini::test {
@@ -32,24 +33,6 @@ using nn::Binder;
 using nn::CView;
 using nn::Shape;
 using nn::View;
-
-// An owned double tensor.
-struct Buf {
-  std::vector<double> data;
-  Shape shape;
-  explicit Buf(Shape s, double fill = 0.0) : data(static_cast<size_t>(s.numel()), fill), shape(s) {}
-  View<double> view() { return {data.data(), shape}; }
-  CView<double> cview() const { return {data.data(), shape}; }
-};
-
-Buf randn(Shape s, nn::Rng& rng, double scale = 1.0) {
-  Buf b(s);
-  fill_normal(b.view(), rng, scale);
-  return b;
-}
-Buf nan_buf(Shape s) {
-  return Buf(s, std::numeric_limits<double>::quiet_NaN());
-}
 
 bool bit_equal(const Buf& a, const Buf& b) {
   return a.data.size() == b.data.size() && std::memcmp(a.data.data(), b.data.data(), a.data.size() * 8) == 0;

@@ -19,6 +19,7 @@
 #include "losses/object_losses.h"
 #include "losses/penetration.h"
 #include "losses/scene_losses.h"
+#include "support/buffer.h"
 #include "support/gradcheck.h"
 #include "support/loss_fixture.h"
 #include "support/meshes.h"
@@ -30,20 +31,6 @@ using namespace hoidini::losses;
 using nn::Shape;
 
 constexpr double kW = 0.7;  // the grad_scale of every check
-
-struct Buf {
-  std::vector<double> data;
-  Shape shape;
-  explicit Buf(Shape s, double fill = 0.0) : data(static_cast<size_t>(s.numel()), fill), shape(s) {}
-  View<double> view() { return {data.data(), shape}; }
-  CView<double> cview() const { return {data.data(), shape}; }
-};
-
-Buf randn(Shape s, nn::Rng& rng, double scale = 1.0) {
-  Buf b(s);
-  fill_normal(b.view(), rng, scale);
-  return b;
-}
 
 // A gradient buffer pre-filled with noise, and the part the term added.
 struct Grad {

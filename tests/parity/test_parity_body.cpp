@@ -11,6 +11,7 @@
 #include "body/kinematics.h"
 #include "body/rotations.h"
 #include "body/skinning.h"
+#include "support/body_fixture.h"
 #include "support/parity.h"
 #include "support/twin.h"
 
@@ -95,26 +96,6 @@ TEST(ParityBody, ForwardKinematics) {
   expect_match(f, "grad.trans", dt.cview(), kTol);
 }
 
-// The twin's random model: dense weights to sparse influences.
-BodyModel read_model(const nn::SafeTensorsFile& f) {
-  BodyModel m;
-  m.name = "twin";
-  m.rest_vertices = read_tensor(f, "model.rest_vertices").data;
-  const Tensor rj = read_tensor(f, "model.rest_joints"), w = read_tensor(f, "model.weights");
-  std::copy(rj.data.begin(), rj.data.end(), m.rest_joints.begin());
-  m.skin_offsets.push_back(0);
-  for (int64_t v = 0; v < w.shape[0]; ++v) {
-    for (int j = 0; j < kJoints; ++j)
-      if (const float x = w.data[v * kJoints + j]; x != 0) {
-        m.skin_joints.push_back(j);
-        m.skin_weights.push_back(x);
-      }
-    m.skin_offsets.push_back(static_cast<int32_t>(m.skin_joints.size()));
-  }
-  if (f.find("model.pose_dirs")) m.pose_dirs = read_tensor(f, "model.pose_dirs").data;
-  return m;
-}
-
 std::vector<int32_t> read_ids(const nn::SafeTensorsFile& f) {
   const auto ids = read_ints(f, "input.vertex_ids");
   return {ids.begin(), ids.end()};
@@ -122,7 +103,7 @@ std::vector<int32_t> read_ids(const nn::SafeTensorsFile& f) {
 
 void lbs_case(const std::string& c, bool blend) {
   auto f = twin(c);
-  const BodyModel m = read_model(f);
+  const BodyModel m = read_twin_body(f);
   const SkinSet set(m, read_ids(f));
   Tensor global = read_tensor(f, "input.global_rot"), joints = read_tensor(f, "input.joints");
   Tensor local = blend ? read_tensor(f, "input.local_rot") : zeros_like(global);
@@ -152,7 +133,7 @@ TEST(ParityBody, SkinningVertexSubset) {
 // joints: the composition the representation decoder and DNO run.
 TEST(ParityBody, KinematicsAndSkinning) {
   auto f = twin("body");
-  const BodyModel m = read_model(f);
+  const BodyModel m = read_twin_body(f);
   const SkinSet set(m, read_ids(f));
   Tensor local = read_tensor(f, "input.local_rot"), trans = read_tensor(f, "input.trans");
   Tensor joints = zeros_like(read_tensor(f, "output.joints")),

@@ -12,6 +12,7 @@
 #include "body/kinematics.h"
 #include "body/skinning.h"
 #include "repr/features.h"
+#include "support/body_fixture.h"
 #include "support/parity.h"
 #include "support/twin.h"
 
@@ -24,32 +25,12 @@ using body::kJoints;
 
 constexpr double kTol = 1e-4;
 
-// The twin's random model: dense weights to sparse influences.
-BodyModel read_model(const nn::SafeTensorsFile& f) {
-  BodyModel m;
-  m.name = "twin";
-  m.rest_vertices = read_tensor(f, "model.rest_vertices").data;
-  const Tensor rj = read_tensor(f, "model.rest_joints"), w = read_tensor(f, "model.weights");
-  std::copy(rj.data.begin(), rj.data.end(), m.rest_joints.begin());
-  m.skin_offsets.push_back(0);
-  for (int64_t v = 0; v < w.shape[0]; ++v) {
-    for (int j = 0; j < kJoints; ++j)
-      if (const float x = w.data[v * kJoints + j]; x != 0) {
-        m.skin_joints.push_back(j);
-        m.skin_weights.push_back(x);
-      }
-    m.skin_offsets.push_back(static_cast<int32_t>(m.skin_joints.size()));
-  }
-  m.pose_dirs = read_tensor(f, "model.pose_dirs").data;
-  return m;
-}
-
 const char* const kDecoded[] = {"local_rot",    "trans",    "joints",      "object_rot",
                                 "object_trans", "contacts", "local_points"};
 
 void features_case(const std::string& c) {
   auto f = run_twin("twin_features.py", {"--case", c}, "features_" + c);
-  const BodyModel model = read_model(f);
+  const BodyModel model = read_twin_body(f);
   const auto ids = read_ints(f, "input.vertex_ids");
   const body::SkinSet set(model, std::vector<int32_t>(ids.begin(), ids.end()));
   const Tensor x = read_tensor(f, "input.features"), tfm = read_tensor(f, "input.tfm");

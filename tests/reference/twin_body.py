@@ -12,7 +12,6 @@ import math
 import torch
 import torch.nn.functional as F
 
-import st_io
 import twin_common as tc
 
 # SMPL-X kinematic tree restricted to the 52 joints of spec 2.2 (core/body/skeleton.h).
@@ -332,13 +331,5 @@ def case_body():
     return t
 
 
-def main():
-    ap = tc.parser()
-    ap.add_argument("--case", required=True)
-    args = ap.parse_args()
-    tc.setup(args.seed)
-    st_io.save(args.out, globals()["case_" + args.case](), {"case": args.case, "torch": torch.__version__})
-
-
 if __name__ == "__main__":
-    main()
+    tc.main_cases(globals())

@@ -42,3 +42,13 @@ def params_and_grads(module, prefix_param="param.", prefix_grad="grad."):
     for name, p in module.named_parameters():
         out[prefix_grad + name] = p.grad if p.grad is not None else torch.zeros_like(p)
     return out
+
+
+def main_cases(cases):
+    """The entry point of the twins that run one named case: --case NAME --out FILE [--seed S]."""
+    import st_io
+    ap = parser()
+    ap.add_argument("--case", required=True)
+    args = ap.parse_args()
+    setup(args.seed)
+    st_io.save(args.out, cases["case_" + args.case](), {"case": args.case, "torch": torch.__version__})

@@ -14,7 +14,6 @@ Usage: twin_features.py --case NAME --out FILE [--seed S]
 """
 import torch
 
-import st_io
 import twin_body as tb
 import twin_common as tc
 
@@ -131,13 +130,5 @@ def case_reference_path():
     return features_case(torch.float64, True)
 
 
-def main():
-    ap = tc.parser()
-    ap.add_argument("--case", required=True)
-    args = ap.parse_args()
-    tc.setup(args.seed)
-    st_io.save(args.out, globals()["case_" + args.case](), {"case": args.case, "torch": torch.__version__})
-
-
 if __name__ == "__main__":
-    main()
+    tc.main_cases(globals())

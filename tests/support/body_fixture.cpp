@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "nn/rng.h"
+#include "support/parity.h"
 
 namespace hoidini::test {
 
@@ -42,6 +43,25 @@ body::BodyModel random_body_model(int64_t vertices, bool pose_dirs, uint64_t see
     m.pose_dirs.resize(static_cast<size_t>(vertices * 3 * (kJoints - 1) * 9));
     for (float& x : m.pose_dirs) x = static_cast<float>(0.01 * rng.normal());
   }
+  return m;
+}
+
+body::BodyModel read_twin_body(const nn::SafeTensorsFile& f) {
+  body::BodyModel m;
+  m.name = "twin";
+  m.rest_vertices = read_tensor(f, "model.rest_vertices").data;
+  const Tensor rj = read_tensor(f, "model.rest_joints"), w = read_tensor(f, "model.weights");
+  std::copy(rj.data.begin(), rj.data.end(), m.rest_joints.begin());
+  m.skin_offsets.push_back(0);
+  for (int64_t v = 0; v < w.shape[0]; ++v) {
+    for (int j = 0; j < body::kJoints; ++j)
+      if (const float x = w.data[v * body::kJoints + j]; x != 0) {
+        m.skin_joints.push_back(j);
+        m.skin_weights.push_back(x);
+      }
+    m.skin_offsets.push_back(static_cast<int32_t>(m.skin_joints.size()));
+  }
+  if (f.find("model.pose_dirs")) m.pose_dirs = read_tensor(f, "model.pose_dirs").data;
   return m;
 }
 
