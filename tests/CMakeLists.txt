@@ -87,3 +87,4 @@ hoidini_test(test_demo LABEL integration SOURCES integration/test_demo.cpp)
 target_compile_definitions(test_demo PRIVATE HOIDINI_CLI="$<TARGET_FILE:hoidini>"
                                              HOIDINI_ASSETS_DIR="${CMAKE_SOURCE_DIR}/assets")
 add_dependencies(test_demo hoidini)
+hoidini_test(test_sequence LABEL unit SOURCES unit/test_sequence.cpp)

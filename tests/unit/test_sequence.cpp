@@ -1,0 +1,86 @@
+// The dataset format: sequences round-trip through their files, the index lists them by split, the
+// motion views feed the feature encoder, and broken inputs are refused with the field named.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "body/rotations.h"
+#include "data/sequence.h"
+#include "support/errors.h"
+#include "support/motion_fixture.h"
+#include "support/twin.h"
+
+namespace hoidini::test {
+namespace {
+
+data::Sequence sequence_from(const MotionFixture& m, const std::string& id) {
+  const int64_t F = m.frames, J = body::kJoints;
+  data::Sequence s;
+  s.id = id;
+  s.prompt = "A person lifts the mug with the right hand.";
+  s.object = "mug";
+  s.action = "lift";
+  s.hand = "right";
+  std::vector<double> aa(F * J * 3);
+  body::matrix_to_axis_angle<double>(nn::View<double>(aa.data(), {F * J, 3}),
+                                     nn::CView<double>(m.local_rot.data(), {F * J, 3, 3}));
+  auto f = [](const std::vector<double>& v) { return std::vector<float>(v.begin(), v.end()); };
+  s.pose = f(aa);
+  s.trans = f(m.trans);
+  s.joints = f(m.joints);
+  s.object_rot = f(m.object_rot);
+  s.object_trans = f(m.object_trans);
+  s.contacts = f(m.contacts);
+  s.local_points = f(m.local_points);
+  s.table = {-0.5f, 0.35f, 0.75f, 0.5f, 0.35f, 0.75f, 0.5f, 0.95f, 0.75f, -0.5f, 0.95f, 0.75f};
+  return s;
+}
+
+TEST(Dataset, RoundTripIndexAndEncode) {
+  const std::string dir = work_dir("dataset") + "/d1";
+  std::filesystem::remove_all(dir);
+  data::Dataset d = data::Dataset::create(dir);
+  const data::Sequence a = sequence_from(random_motion(40, 1), "seq_a"),
+                       b = sequence_from(random_motion(25, 2), "seq_b");
+  d.add(a, "train");
+  d.add(b, "val");
+  d.write_index();
+  const data::Dataset r = data::Dataset::open(dir);
+  ASSERT_EQ(r.entries().size(), 2u);
+  EXPECT_EQ(r.split("train").size(), 1u);
+  EXPECT_EQ(r.split("val")[0].frames, 25);
+  const data::Sequence back = r.load(r.entries()[0]);
+  EXPECT_EQ(back.prompt, a.prompt);
+  EXPECT_EQ(back.pose, a.pose);
+  EXPECT_EQ(back.local_points, a.local_points);
+  EXPECT_EQ(back.table, a.table);
+  // A window of the stored motion encodes (axis-angle rotations are accepted).
+  std::vector<float> feats(20 * repr::kFeatureDim);
+  repr::encode<float>(nn::View<float>(feats.data(), {20, repr::kFeatureDim}), {}, back.motion(10, 20));
+  for (float x : feats) ASSERT_TRUE(std::isfinite(x));
+  EXPECT_TRUE(contains(error_of([&] { back.motion(30, 20); }), "frames [30, 50) outside [0, 40)"));
+  EXPECT_TRUE(contains(error_of([&] { d.add(a, "train"); }), "added twice"));
+  EXPECT_TRUE(contains(error_of([&] { d.add(b, "holdout"); }), "unknown split"));
+}
+
+TEST(Dataset, RefusesBrokenSequencesAndIndexes) {
+  data::Sequence s = sequence_from(random_motion(10, 3), "bad");
+  s.joints.pop_back();
+  EXPECT_TRUE(contains(error_of([&] { s.validate(); }), "joints has"));
+  s = sequence_from(random_motion(10, 3), "bad");
+  s.trans[4] = NAN;
+  EXPECT_TRUE(contains(error_of([&] { s.validate(); }), "trans has a non-finite value"));
+  const std::string dir = work_dir("dataset") + "/broken";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir + "/index.json") << R"({"sequences": [{"id": "x", "file": "x.safetensors"}]})";
+  EXPECT_TRUE(contains(error_of([&] { data::Dataset::open(dir); }), "entry 0"));
+  std::ofstream(dir + "/index.json") << "[1, 2";
+  EXPECT_TRUE(contains(error_of([&] { data::Dataset::open(dir); }), "not valid JSON"));
+  EXPECT_TRUE(
+      contains(error_of([&] { data::Dataset::open(dir + "/nowhere"); }), "cannot read the dataset index"));
+}
+
+}  // namespace
+}  // namespace hoidini::test
