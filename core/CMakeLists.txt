@@ -61,3 +61,5 @@ target_sources(hoidini_core PRIVATE eval/metrics.cpp)
 target_sources(hoidini_core PRIVATE body/pose.cpp body/ik.cpp body/grasp.cpp)
 # Motions made by the library (the scripted demo) and the interaction datasets.
 target_sources(hoidini_core PRIVATE data/demo_motion.cpp data/sequence.cpp)
+# Diffusion: the schedule and x0 objective, DDIM with guidance, the autoregressive rollout, start states.
+target_sources(hoidini_core PRIVATE diffusion/schedule.cpp diffusion/sampler.cpp diffusion/start_state.cpp)
