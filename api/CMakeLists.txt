@@ -12,3 +12,7 @@ target_link_libraries(hoidini_api PUBLIC hoidini_core nlohmann_json::nlohmann_js
 # The built-in object library in the source tree; HOIDINI_OBJECTS overrides it at run time.
 set_source_files_properties(object_library.cpp PROPERTIES COMPILE_DEFINITIONS
   HOIDINI_OBJECTS_DEFAULT="${PROJECT_SOURCE_DIR}/assets/objects")
+# `hoidini generate`: the default model in the source tree ($HOIDINI_MODEL overrides it at run time).
+target_sources(hoidini_api PRIVATE generate.cpp)
+set_source_files_properties(generate.cpp PROPERTIES COMPILE_DEFINITIONS
+  "HOIDINI_MODEL_DEFAULT=\"${PROJECT_SOURCE_DIR}/models/embedded.safetensors\";HOIDINI_VERSION=\"${PROJECT_VERSION}\"")

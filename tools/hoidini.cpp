@@ -1,14 +1,15 @@
-// hoidini: the offline command line. Subcommands arrive with their issues (generate, train, eval);
-// for now it inspects model files and makes the scripted demo animation.
+// hoidini: the offline command line. Subcommands arrive with their issues (train, eval next).
 //
 //   hoidini info --model FILE      describe a model file as JSON
 //   hoidini demo-animation ...     reach, grasp, lift and put back a library object (GLB + JSON)
+//   hoidini generate ...           sample the CPHOI model: prompt + object -> animations (GLB + JSON)
 #include <charconv>
 #include <cstdio>
 #include <cstring>
 #include <string>
 
 #include "demo_animation.h"
+#include "generate.h"
 #include "model_summary.h"
 
 namespace {
@@ -19,7 +20,27 @@ constexpr const char* kUsage =
     "  info --model FILE   describe a CPHOI model file (config, parameter counts, provenance) as JSON\n"
     "  demo-animation --object NAME --out FILE.glb [--json FILE.json] [--frames N] [--hand left|right]\n"
     "                      the built-in body reaches for a library object on the table, grasps it, lifts\n"
-    "                      it 21 cm, puts it back and returns to rest; prints the motion's metrics as JSON\n";
+    "                      it 21 cm, puts it back and returns to rest; prints the motion's metrics as JSON\n"
+    "  generate --prompt TEXT --object PATH|NAME --out DIR [options]\n"
+    "                      sample the CPHOI model (DDIM, classifier-free guidance, autoregressive) and\n"
+    "                      write DIR/sample_<k>.json and .glb; 'hoidini generate --help' lists the options\n";
+
+constexpr const char* kGenerateUsage =
+    "usage: hoidini generate --prompt TEXT --object PATH|NAME --out DIR [options]\n"
+    "  --prompt TEXT          what the person does with the object\n"
+    "  --object PATH|NAME     a mesh file (obj, ply, stl, off, gltf, glb) or a library object's name\n"
+    "  --out DIR              created when missing; gets sample_<k>.json, sample_<k>.glb and run.json\n"
+    "  --model PATH           model file (default $HOIDINI_MODEL, else models/embedded.safetensors)\n"
+    "  --scene FILE.json      table, object pose and start pose (docs/file-formats.md)\n"
+    "  --frames N             output frames at 20 fps, the 15-frame start included (default 115)\n"
+    "  --samples K            samples, generated as one batch (default 1, at most 16)\n"
+    "  --seed S               seed of the noise and the object's point clouds (default 0)\n"
+    "  --table-height H       the table top's height in metres (default 0.75, or the scene's)\n"
+    "  --guidance S           classifier-free guidance scale (default 3)\n"
+    "  --goal FRAME:X,Y,Z[:QX,QY,QZ,QW]\n"
+    "                         an object goal pose at an output frame (repeatable); inference only for now:\n"
+    "                         goals are checked and recorded in the provenance, not yet optimised for (DNO)\n"
+    "The same binary, thread count, seed and inputs give byte-identical sample files.\n";
 
 int info(int argc, char** argv) {
   std::string model;
@@ -83,6 +104,102 @@ int demo_animation(int argc, char** argv) {
   return 0;
 }
 
+bool parse_int(const std::string& v, int64_t& out) {
+  const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), out);
+  return ec == std::errc() && end == v.data() + v.size() && !v.empty();
+}
+
+bool parse_double(const std::string& v, double& out) {
+  const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), out);
+  return ec == std::errc() && end == v.data() + v.size() && !v.empty();
+}
+
+// The error's text on one line (some errors list several problems).
+std::string one_line(std::string s) {
+  for (char& c : s)
+    if (c == '\n' || c == '\r') c = ' ';
+  return s;
+}
+
+int generate(int argc, char** argv) {
+  hoidini::api::GenerateRequest req;
+  auto bad = [](const std::string& why) {
+    std::fprintf(stderr, "hoidini generate: %s\n", why.c_str());
+    return 2;
+  };
+  for (int i = 0; i < argc; ++i) {
+    const std::string opt = argv[i];
+    if (opt == "--help" || opt == "-h") {
+      std::printf("%s", kGenerateUsage);
+      return 0;
+    }
+    static const char* const kOptions[] = {"--prompt",       "--object",  "--model",   "--scene",
+                                           "--frames",       "--samples", "--seed",    "--out",
+                                           "--table-height", "--goal",    "--guidance"};
+    bool known = false;
+    for (const char* o : kOptions) known = known || opt == o;
+    if (!known) return bad("unknown option '" + opt + "' (see hoidini generate --help)");
+    if (i + 1 >= argc) return bad(opt + " needs a value");
+    const std::string v = argv[++i];
+    int64_t n = 0;
+    double x = 0;
+    if (opt == "--prompt") {
+      req.prompt = v;
+    } else if (opt == "--object") {
+      req.object = v;
+    } else if (opt == "--model") {
+      req.model = v;
+    } else if (opt == "--scene") {
+      req.scene = v;
+    } else if (opt == "--out") {
+      req.out_dir = v;
+    } else if (opt == "--frames") {
+      if (!parse_int(v, n)) return bad("--frames must be an integer, got '" + v + "'");
+      req.frames = n;
+    } else if (opt == "--samples") {
+      if (!parse_int(v, n)) return bad("--samples must be an integer, got '" + v + "'");
+      req.samples = n;
+    } else if (opt == "--seed") {
+      uint64_t seed = 0;
+      const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), seed);
+      if (ec != std::errc() || end != v.data() + v.size() || v.empty())
+        return bad("--seed must be a non-negative integer, got '" + v + "'");
+      req.seed = seed;
+    } else if (opt == "--table-height") {
+      if (!parse_double(v, x)) return bad("--table-height must be a number, got '" + v + "'");
+      req.table_height = x;
+    } else if (opt == "--guidance") {
+      if (!parse_double(v, x)) return bad("--guidance must be a number, got '" + v + "'");
+      req.guidance = x;
+    } else {
+      try {
+        req.goals.push_back(hoidini::api::parse_goal(v));
+      } catch (const std::exception& e) {
+        return bad(e.what());
+      }
+    }
+  }
+  if (req.prompt.empty() || req.object.empty() || req.out_dir.empty())
+    return bad("--prompt TEXT, --object PATH|NAME and --out DIR are required (see hoidini generate --help)");
+  // A bar on stderr, redrawn after every denoiser step.
+  req.progress = [](int64_t done, int64_t total) {
+    constexpr int kWidth = 30;
+    const int filled = static_cast<int>(kWidth * done / total);
+    std::fprintf(stderr, "\rgenerate [%s%s] %3d%% (%lld/%lld steps)%s", std::string(filled, '#').c_str(),
+                 std::string(kWidth - filled, '.').c_str(), static_cast<int>(100 * done / total),
+                 static_cast<long long>(done), static_cast<long long>(total), done == total ? "\n" : "");
+    std::fflush(stderr);
+  };
+  try {
+    const hoidini::api::GenerateResult r = hoidini::api::run_generate(req);
+    std::printf("%s\n", nlohmann::json{{"files", r.files}, {"timings", r.timings}}.dump(2).c_str());
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hoidini generate: %s\n", one_line(e.what()).c_str());
+    return 1;
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -93,6 +210,7 @@ int main(int argc, char** argv) {
   try {
     if (std::strcmp(argv[1], "info") == 0) return info(argc - 2, argv + 2);
     if (std::strcmp(argv[1], "demo-animation") == 0) return demo_animation(argc - 2, argv + 2);
+    if (std::strcmp(argv[1], "generate") == 0) return generate(argc - 2, argv + 2);
     std::fprintf(stderr, "hoidini: unknown command '%s'\n%s", argv[1], kUsage);
     return 2;
   } catch (const std::exception& e) {

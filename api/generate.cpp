@@ -1,0 +1,485 @@
+#include "generate.h"
+
+#include <omp.h>
+#include <unistd.h>
+
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include "animation.h"
+#include "animation_json.h"
+#include "body/builtin_body.h"
+#include "body/kinematics.h"
+#include "body/rotations.h"
+#include "diffusion/sampler.h"
+#include "geometry/mesh_io.h"
+#include "geometry/sampling.h"
+#include "glb_writer.h"
+#include "nn/atomic_file.h"
+#include "nn/model_file.h"
+#include "nn/rng.h"
+#include "object_library.h"
+#include "repr/features.h"
+
+namespace hoidini::api {
+
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+constexpr double kDeg = M_PI / 180;
+constexpr float kContactOn = 0.5f;  // a decoded contact value above this is a contact
+// Keys of the seeded streams derived from the request's seed.
+constexpr uint64_t kCloudKey = 0x636c6f7564ull, kGraphKey = 0x6670735f7374ull;
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+double parse_number(const std::string& s, const std::string& what) {
+  double v = 0;
+  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  HOI_CHECK(ec == std::errc() && end == s.data() + s.size() && std::isfinite(v), what, ": '", s,
+            "' is not a finite number");
+  return v;
+}
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  size_t a = 0;
+  for (size_t b; (b = s.find(sep, a)) != std::string::npos; a = b + 1) out.push_back(s.substr(a, b - a));
+  out.push_back(s.substr(a));
+  return out;
+}
+
+// ---- scene files ----
+
+struct SceneReader {
+  std::string path;
+
+  [[noreturn]] void fail(const std::string& where, const std::string& why) const {
+    HOI_FAIL(path, ": ", where, ": ", why);
+  }
+  void keys(const json& o, const std::string& where, std::initializer_list<const char*> allowed) const {
+    if (!o.is_object()) fail(where, "must be an object");
+    for (const auto& [k, v] : o.items()) {
+      bool ok = false;
+      for (const char* a : allowed) ok = ok || k == a;
+      if (!ok) {
+        std::string list;
+        for (const char* a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
+        fail(where, "unknown key '" + k + "' (expected " + list + ")");
+      }
+    }
+  }
+  double number(const json& v, const std::string& where) const {
+    if (!v.is_number() || !std::isfinite(v.get<double>())) fail(where, "must be a finite number");
+    return v.get<double>();
+  }
+  template <size_t N>
+  std::array<double, N> numbers(const json& v, const std::string& where) const {
+    if (!v.is_array() || v.size() != N) fail(where, "must be an array of " + std::to_string(N) + " numbers");
+    std::array<double, N> out;
+    for (size_t i = 0; i < N; ++i) out[i] = number(v[i], where);
+    return out;
+  }
+};
+
+body::Mat3 quaternion_matrix(const std::array<double, 4>& xyzw) {
+  const double n = std::sqrt(xyzw[0] * xyzw[0] + xyzw[1] * xyzw[1] + xyzw[2] * xyzw[2] + xyzw[3] * xyzw[3]);
+  const double q[4] = {xyzw[3] / n, xyzw[0] / n, xyzw[1] / n, xyzw[2] / n};
+  body::Mat3 r;
+  body::quaternion_to_matrix<double>(r.data(), q);
+  return r;
+}
+
+std::array<double, 4> matrix_quaternion(const body::Mat3& r) {
+  double q[4];
+  body::matrix_to_quaternion<double>(q, r.data());
+  return {q[1], q[2], q[3], q[0]};
+}
+
+json scene_json(const diffusion::SceneSpec& s) {
+  json corners = json::array();
+  for (const auto& c : s.table.corners()) corners.push_back({c[0], c[1], c[2]});
+  return {{"table", {{"corners", corners}}},
+          {"object",
+           {{"translation", s.object->translation}, {"quaternion", matrix_quaternion(s.object->rotation)}}},
+          {"start", {{"position", {s.start.x, s.start.y}}, {"yaw_deg", s.start.yaw / kDeg}}}};
+}
+
+// ---- outputs ----
+
+api::Animation decode_sample(const body::BodyModel& body, const repr::Normalizer& normalizer,
+                             const float* features, int64_t F, const std::array<float, 16>& decode_tfm,
+                             const std::string& object) {
+  const int64_t D = repr::kFeatureDim, J = body::kJoints, A = body::kAnchors;
+  std::vector<float> raw(F * D);
+  normalizer.denormalize<float>(nn::View<float>(raw.data(), {F, D}), nn::CView<float>(features, {F, D}));
+  Animation a;
+  a.frames = F;
+  a.object_name = object;
+  a.root_translation.resize(F * 3);
+  a.local_rotations.resize(F * J * 9);
+  a.joint_positions.resize(F * J * 3);
+  a.object_translation.resize(F * 3);
+  a.object_rotation.resize(F * 9);
+  std::vector<float> contacts(F * A), global(F * J * 9);
+  a.contact_points.resize(F * A * 3);
+  const repr::Motion<float> m{{a.local_rotations.data(), {F, J, 3, 3}},
+                              {a.root_translation.data(), {F, 3}},
+                              {},
+                              {a.object_rotation.data(), {F, 3, 3}},
+                              {a.object_translation.data(), {F, 3}},
+                              {contacts.data(), {F, A}},
+                              {a.contact_points.data(), {F, A, 3}}};
+  nn::Arena scratch(size_t{1} << 20);
+  repr::decode<float>(m, nn::CView<float>(raw.data(), {F, D}), nn::CView<float>(decode_tfm.data(), {4, 4}),
+                      scratch);
+  // The joints the exported skeleton has: forward kinematics of the decoded rotations.
+  body::forward_kinematics<float>(
+      nn::View<float>(global.data(), {F, J, 3, 3}), nn::View<float>(a.joint_positions.data(), {F, J, 3}),
+      nn::CView<float>(a.local_rotations.data(), {F, J, 3, 3}),
+      nn::CView<float>(a.root_translation.data(), {F, 3}), nn::CView<float>(body.rest_joints.data(), {J, 3}));
+  a.contact.resize(F * A);
+  for (int64_t i = 0; i < F * A; ++i) a.contact[i] = contacts[i] > kContactOn;
+  a.validate();
+  return a;
+}
+
+void write_bytes(const std::string& path, const std::string& bytes) {
+  nn::write_file_atomically(path,
+                            [&](std::ostream& o) { o.write(bytes.data(), std::streamsize(bytes.size())); });
+}
+
+std::string hex64(uint64_t v) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
+  return buf;
+}
+
+// Fails early, before minutes of work, when DIR cannot be made or written.
+void check_out_dir(const std::string& dir) {
+  HOI_CHECK(!dir.empty(), "--out DIR is required");
+  const fs::path p(dir);
+  if (fs::exists(p)) {
+    HOI_CHECK(fs::is_directory(p), dir, ": exists and is not a directory");
+    HOI_CHECK(access(p.c_str(), W_OK) == 0, dir, ": directory not writable");
+    return;
+  }
+  const fs::path parent = p.has_parent_path() ? p.parent_path() : fs::path(".");
+  HOI_CHECK(fs::is_directory(parent), dir, ": cannot create (no directory ", parent.string(), ")");
+  HOI_CHECK(access(parent.c_str(), W_OK) == 0, dir, ": cannot create (", parent.string(), " not writable)");
+}
+
+bool looks_like_path(const std::string& object) {
+  if (object.find('/') != std::string::npos) return true;
+  const std::string ext = fs::path(object).extension().string();
+  for (const std::string& f : geometry::mesh_formats())
+    if (ext == "." + f) return true;
+  return false;
+}
+
+}  // namespace
+
+GoalSpec parse_goal(const std::string& text) {
+  const std::string what = "--goal '" + text + "'";
+  const std::vector<std::string> parts = split(text, ':');
+  HOI_CHECK(parts.size() == 2 || parts.size() == 3, what, ": expected FRAME:X,Y,Z[:QX,QY,QZ,QW]");
+  GoalSpec g;
+  const std::string& f = parts[0];
+  const auto [end, ec] = std::from_chars(f.data(), f.data() + f.size(), g.frame);
+  HOI_CHECK(ec == std::errc() && end == f.data() + f.size() && !f.empty(), what, ": frame '", f,
+            "' is not an integer");
+  const std::vector<std::string> xyz = split(parts[1], ',');
+  HOI_CHECK(xyz.size() == 3, what, ": the position needs 3 comma-separated numbers");
+  for (int i = 0; i < 3; ++i) g.translation[i] = parse_number(xyz[i], what);
+  if (parts.size() == 3) {
+    const std::vector<std::string> q = split(parts[2], ',');
+    HOI_CHECK(q.size() == 4, what, ": the quaternion needs 4 comma-separated numbers (x, y, z, w)");
+    std::array<double, 4> v;
+    double n = 0;
+    for (int i = 0; i < 4; ++i) v[i] = parse_number(q[i], what), n += v[i] * v[i];
+    n = std::sqrt(n);
+    HOI_CHECK(n > 1e-6, what, ": the quaternion is zero");
+    for (double& c : v) c /= n;
+    g.quaternion = v;
+  }
+  return g;
+}
+
+std::string default_model_path() {
+  const char* env = std::getenv("HOIDINI_MODEL");
+  return env && *env ? env : HOIDINI_MODEL_DEFAULT;
+}
+
+uint64_t fnv1a64_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  HOI_CHECK(in, path, ": cannot read");
+  uint64_t h = 0xcbf29ce484222325ull;
+  std::vector<char> buf(size_t{1} << 20);
+  while (in) {
+    in.read(buf.data(), std::streamsize(buf.size()));
+    for (std::streamsize i = 0; i < in.gcount(); ++i) {
+      h ^= static_cast<unsigned char>(buf[i]);
+      h *= 0x100000001b3ull;
+    }
+  }
+  return h;
+}
+
+diffusion::SceneSpec read_scene(const std::string& path, const geometry::Mesh& object,
+                                std::optional<double> table_height) {
+  json j = json::object();
+  const SceneReader r{path};
+  if (!path.empty()) {
+    std::ifstream in(path);
+    HOI_CHECK(in, path, ": cannot read the scene file");
+    try {
+      j = json::parse(in);
+    } catch (const json::exception& e) {
+      HOI_FAIL(path, ": not valid JSON (", e.what(), ")");
+    }
+    r.keys(j, "scene", {"table", "object", "start"});
+  }
+  // The canonical table (geometry::Table::canonical()) unless the file says otherwise.
+  std::array<double, 2> centre{0.0, 0.65}, size{1.0, 0.6};
+  double height = 0.75, yaw = 0;
+  if (j.contains("table")) {
+    const json& t = j["table"];
+    r.keys(t, "table", {"center", "size", "height", "yaw_deg"});
+    if (t.contains("center")) centre = r.numbers<2>(t["center"], "table.center");
+    if (t.contains("size")) size = r.numbers<2>(t["size"], "table.size");
+    if (t.contains("height")) height = r.number(t["height"], "table.height");
+    if (t.contains("yaw_deg")) yaw = r.number(t["yaw_deg"], "table.yaw_deg") * kDeg;
+    if (size[0] < 0.1 || size[1] < 0.1 || size[0] > 5 || size[1] > 5)
+      r.fail("table.size", "each side must be in [0.1, 5] m");
+  }
+  if (table_height) height = *table_height;
+  HOI_CHECK(height >= kMinTableHeight && height <= kMaxTableHeight, "table height ", height,
+            " m is outside [", kMinTableHeight, ", ", kMaxTableHeight, "] m");
+  diffusion::SceneSpec s{
+      geometry::Table::rectangle({centre[0], centre[1], height}, size[0], size[1], yaw), std::nullopt, {}};
+  if (j.contains("start")) {
+    const json& st = j["start"];
+    r.keys(st, "start", {"position", "yaw_deg"});
+    if (st.contains("position")) {
+      const auto p = r.numbers<2>(st["position"], "start.position");
+      s.start.x = p[0], s.start.y = p[1];
+    }
+    if (st.contains("yaw_deg")) s.start.yaw = r.number(st["yaw_deg"], "start.yaw_deg") * kDeg;
+  }
+  HOI_CHECK(!s.table.inside_footprint({s.start.x, s.start.y, 0}), "the start position (", s.start.x, ", ",
+            s.start.y, ") is under the table");
+  if (j.contains("object")) {
+    const json& o = j["object"];
+    r.keys(o, "object", {"translation", "quaternion", "on_table", "yaw_deg"});
+    if (o.contains("translation") == o.contains("on_table"))
+      r.fail("object",
+             "give exactly one of 'translation' (with 'quaternion') and 'on_table' (with 'yaw_deg')");
+    if (o.contains("translation")) {
+      if (o.contains("yaw_deg")) r.fail("object", "'yaw_deg' goes with 'on_table'; give 'quaternion'");
+      body::ObjectPose pose;
+      const auto t = r.numbers<3>(o["translation"], "object.translation");
+      pose.translation = {t[0], t[1], t[2]};
+      if (o.contains("quaternion")) {
+        const auto q = r.numbers<4>(o["quaternion"], "object.quaternion");
+        if (std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]) < 1e-6)
+          r.fail("object.quaternion", "is zero");
+        pose.rotation = quaternion_matrix(q);
+      }
+      s.object = pose;
+    } else {
+      if (o.contains("quaternion")) r.fail("object", "'quaternion' goes with 'translation'; give 'yaw_deg'");
+      const auto xy = r.numbers<2>(o["on_table"], "object.on_table");
+      const double oy = o.contains("yaw_deg") ? r.number(o["yaw_deg"], "object.yaw_deg") * kDeg : 0.0;
+      s.object = diffusion::object_on_table(object, s.table, xy[0], xy[1], oy);
+    }
+  } else {
+    s.object = diffusion::default_object_pose(object, s.table, s.start);
+  }
+  return s;
+}
+
+GenerateResult run_generate(const GenerateRequest& req) {
+  const Clock::time_point t_start = Clock::now();
+  // Everything that can be checked without loading anything first.
+  HOI_CHECK(!req.prompt.empty(), "--prompt TEXT is required");
+  HOI_CHECK(!req.object.empty(), "--object PATH|NAME is required");
+  check_out_dir(req.out_dir);
+  HOI_CHECK(req.frames >= 1 && req.frames <= kMaxFrames, "--frames must be in [1, ", kMaxFrames, "], got ",
+            req.frames);
+  HOI_CHECK(req.samples >= 1 && req.samples <= kMaxSamples, "--samples must be in [1, ", kMaxSamples,
+            "], got ", req.samples);
+  HOI_CHECK(std::isfinite(req.guidance) && req.guidance >= 0 && req.guidance <= 20,
+            "--guidance must be in [0, 20], got ", req.guidance);
+  for (const GoalSpec& g : req.goals)
+    HOI_CHECK(g.frame >= 0 && g.frame < req.frames, "--goal frame ", g.frame,
+              " is outside the output's frames [0, ", req.frames, ")");
+
+  const std::string model_path = req.model.empty() ? default_model_path() : req.model;
+  HOI_CHECK(fs::is_regular_file(model_path), "no model file at ", model_path,
+            " (give --model PATH or set $HOIDINI_MODEL)");
+  nn::ModelFile model = nn::read_model(model_path);
+  const nn::CphoiConfig& cfg = model.config;
+  const repr::Normalizer normalizer = repr::Normalizer::read(model.file);
+  HOI_CHECK(cfg.n_feats == repr::kFeatureDim, model_path, ": the model has ", cfg.n_feats,
+            " features per frame, the representation ", repr::kFeatureDim);
+  HOI_CHECK(cfg.text_encoder == "compact", model_path,
+            ": the model takes external text features (DistilBERT), which generate does not provide yet");
+  const int64_t C = cfg.context_len, P = cfg.pred_len, K = req.samples, N = cfg.n_points,
+                D = repr::kFeatureDim;
+  HOI_CHECK(req.frames > C, "--frames ", req.frames, " leaves no frame to generate after the model's ", C,
+            "-frame prefix (use at least ", C + 1, ")");
+  const uint64_t model_bytes = fs::file_size(model_path);
+  const uint64_t model_hash = fnv1a64_file(model_path);
+
+  const std::string mesh_path = looks_like_path(req.object) ? req.object : library_object_path(req.object);
+  const geometry::LoadedMesh loaded = geometry::load_mesh(mesh_path);
+  const geometry::Mesh& mesh = loaded.mesh;
+  HOI_CHECK(mesh.num_faces() > 0, mesh_path, ": the mesh has no faces");
+  const diffusion::SceneSpec scene = read_scene(req.scene, mesh, req.table_height);
+  const body::BodyModel body = body::load_builtin_body();
+  const diffusion::StartState start = diffusion::canonical_start(body, mesh, scene, normalizer, C);
+  const double t_load = seconds_since(t_start);
+
+  // The condition: one cloud per sample (n_points surface samples of the centred mesh, spec 12.6) and
+  // the prompt.
+  const Clock::time_point t_cond = Clock::now();
+  nn::Cphoi<float> net(cfg, model.params);
+  geometry::Mesh centred = mesh;
+  geometry::centre_at_vertex_mean(centred);
+  std::vector<float> points, normals, tfm(K * 16), prefix(K * C * D), decode_tfm(K * 16);
+  for (int64_t k = 0; k < K; ++k) {
+    nn::Rng rng(nn::splitmix64(req.seed ^ kCloudKey) + static_cast<uint64_t>(k));
+    const geometry::SurfaceSamples cloud = geometry::sample_surface(centred, N, rng);
+    points.insert(points.end(), cloud.points.begin(), cloud.points.end());
+    normals.insert(normals.end(), cloud.normals.begin(), cloud.normals.end());
+    std::copy(start.features.begin(), start.features.end(), prefix.begin() + k * C * D);
+    std::copy(start.decode_tfm.begin(), start.decode_tfm.end(), decode_tfm.begin() + k * 16);
+  }
+  const nn::CView<float> pos(points.data(), {K, N, 3});
+  const nn::PointNetGraph graph =
+      nn::build_pointnet_graph<float>(pos, cfg.pointnet, nn::splitmix64(req.seed ^ kGraphKey));
+  // A placeholder root transform: the rollout sets the real one before every segment.
+  for (int64_t k = 0; k < K; ++k)
+    for (int i = 0; i < 4; ++i) tfm[k * 16 + 5 * i] = 1.f;
+  nn::Arena job_arena, call_arena;
+  nn::CphoiCondition<float> cond{
+      nn::CView<float>(tfm.data(), {K, 4, 4}), pos, nn::CView<float>(normals.data(), {K, N, 3}), &graph, {}};
+  cond.text =
+      net.text_encoder()->encode(std::vector<std::string>(K, req.prompt), nn::RunMode{}, job_arena, false);
+  nn::CphoiMemory<float> mem;
+  const bool guided = req.guidance != 1.0;
+  net.encode_condition(mem, cond, guided ? nn::MemoryRows::guided(K) : nn::MemoryRows::plain(K),
+                       nn::RunMode{}, job_arena, false);
+  const double t_condition = seconds_since(t_cond);
+
+  // Sampling.
+  const Clock::time_point t_samp = Clock::now();
+  const diffusion::Schedule schedule = diffusion::Schedule::cosine(cfg.diffusion_steps);
+  diffusion::CphoiSegmentModel<float> seg_model(net, mem, req.guidance, call_arena);
+  diffusion::RolloutOptions opt;
+  opt.n_frames = req.frames;
+  opt.seed = req.seed;
+  const int64_t segments = diffusion::rollout_segments(req.frames, C, P);
+  if (req.progress)
+    opt.hooks.progress = [&](int64_t segment, int64_t step, int64_t total) {
+      req.progress(segment * total + step, segments * total);
+    };
+  const diffusion::Rollout<float> out =
+      diffusion::rollout<float>(seg_model, schedule, normalizer, nn::CView<float>(prefix.data(), {K, C, D}),
+                                nn::CView<float>(decode_tfm.data(), {K, 4, 4}), opt);
+  const double t_sampling = seconds_since(t_samp);
+
+  // Decoding and export, all in memory before anything is written.
+  const Clock::time_point t_exp = Clock::now();
+  json goals = json::array();
+  for (const GoalSpec& g : req.goals)
+    goals.push_back({{"frame", g.frame},
+                     {"translation", g.translation},
+                     {"quaternion", g.quaternion ? json(*g.quaternion) : json(nullptr)}});
+  const json request = {{"prompt", req.prompt},
+                        {"object", req.object},
+                        {"scene_file", req.scene.empty() ? json(nullptr) : json(req.scene)},
+                        {"frames", req.frames},
+                        {"samples", req.samples},
+                        {"seed", req.seed},
+                        {"guidance", req.guidance},
+                        {"table_height", req.table_height ? json(*req.table_height) : json(nullptr)},
+                        {"goals", goals}};
+  json provenance = {{"command", "generate"},
+                     {"version", HOIDINI_VERSION},
+                     {"model",
+                      {{"file", fs::path(model_path).filename().string()},
+                       {"bytes", model_bytes},
+                       {"fnv1a64", hex64(model_hash)}}},
+                     {"seed", req.seed},
+                     {"request", request},
+                     {"scene", scene_json(scene)},
+                     {"sampler",
+                      {{"method", "ddim"},
+                       {"eta", 0},
+                       {"steps", cfg.diffusion_steps},
+                       {"guidance", req.guidance},
+                       {"segments", segments},
+                       {"context_len", C},
+                       {"pred_len", P}}},
+                     {"threads", omp_get_max_threads()},
+                     {"goals_applied", false},
+                     {"note", "inference only: goals are recorded, not yet optimised for (DNO)"}};
+  const geometry::Table& table = scene.table;
+  std::vector<std::pair<std::string, std::string>> files;  // name, bytes
+  for (int64_t k = 0; k < K; ++k) {
+    const Animation anim = decode_sample(body, normalizer, out.features.data() + k * req.frames * D,
+                                         req.frames, start.decode_tfm, req.object);
+    json prov = provenance;
+    prov["sample"] = k;
+    json tfms = json::array();
+    for (int64_t s = 0; s < segments; ++s)
+      tfms.push_back(std::vector<float>(out.root_tfms.begin() + (k * segments + s) * 16,
+                                        out.root_tfms.begin() + (k * segments + s + 1) * 16));
+    prov["root_transforms"] = tfms;
+    const std::vector<uint8_t> glb = encode_glb(body, anim, &mesh, {StaticMesh{"table", table.mesh()}});
+    const std::string name = "sample_" + std::to_string(k);
+    files.emplace_back(name + ".json",
+                       animation_to_json(anim, "builtin", json::object(), prov).dump() + "\n");
+    files.emplace_back(name + ".glb", std::string(glb.begin(), glb.end()));
+  }
+  const double t_export = seconds_since(t_exp);
+  GenerateResult result;
+  result.timings = {{"load_s", t_load},
+                    {"condition_s", t_condition},
+                    {"sampling_s", t_sampling},
+                    {"export_s", t_export},
+                    {"total_s", seconds_since(t_start)}};
+  json run = provenance;
+  run["timings"] = result.timings;
+  files.emplace_back("run.json", run.dump(2) + "\n");
+
+  // Write; on failure, remove what this run wrote (and DIR when it made it).
+  const fs::path dir(req.out_dir);
+  const bool made_dir = !fs::exists(dir);
+  try {
+    if (made_dir) fs::create_directory(dir);
+    for (const auto& [name, bytes] : files) {
+      write_bytes((dir / name).string(), bytes);
+      result.files.push_back((dir / name).string());
+    }
+  } catch (const std::exception& e) {
+    std::error_code ec;
+    for (const std::string& f : result.files) fs::remove(f, ec);
+    if (made_dir) fs::remove(dir, ec);
+    HOI_FAIL(req.out_dir, ": cannot write the results (", e.what(), ")");
+  }
+  return result;
+}
+
+}  // namespace hoidini::api

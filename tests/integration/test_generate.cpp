@@ -1,0 +1,187 @@
+// The real `hoidini generate` binary with a tiny random-weight model (there is no trained one in the
+// tests): files per sample that pass the Khronos glTF-Validator and follow docs/animation-json.md,
+// the start state at the head of every sample, the model hash in the provenance, a scene file,
+// byte-identical reruns, and one-line errors with a non-zero exit that leave no sample file.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "support/commands.h"
+#include "support/generate_fixture.h"
+#include "support/twin.h"
+
+namespace hoidini::test {
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+std::string read_all(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+// The tiny model, written once per test binary.
+const std::string& model_path() {
+  static const std::string path = [] {
+    const std::string p = work_dir("generate_model") + "/tiny.safetensors";
+    write_tiny_model(p, 7);
+    return p;
+  }();
+  return path;
+}
+
+CommandResult generate(const std::string& args, const std::string& env = "") {
+  return run_command(env + " " + std::string(HOIDINI_CLI) + " generate " + args);
+}
+std::string with_model(const std::string& args) {
+  return "--model " + model_path() + " " + args;
+}
+
+std::vector<std::string> files_in(const std::string& dir) {
+  std::vector<std::string> out;
+  if (fs::is_directory(dir))
+    for (const auto& e : fs::directory_iterator(dir)) out.push_back(e.path().filename().string());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+TEST(Generate, WritesValidSamplesStartingAtTheStartState) {
+  const std::string dir = work_dir("generate_ok") + "/out";  // made by the command
+  const CommandResult r = generate(with_model(
+      "--prompt 'a person lifts the mug' --object mug --frames 120 --samples 2 --seed 3 --out " + dir));
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("100%"), std::string::npos) << "progress bar: " << r.out;
+  EXPECT_EQ(files_in(dir), (std::vector<std::string>{"run.json", "sample_0.glb", "sample_0.json",
+                                                     "sample_1.glb", "sample_1.json"}));
+
+  const CommandResult v = run_node("validate_glb.mjs", dir + "/sample_0.glb");
+  ASSERT_EQ(v.code, 0) << v.out;
+  EXPECT_EQ(json::parse(v.out)["errors"], 0) << v.out;
+
+  // FNV-1a 64 of the model file, computed here.
+  uint64_t h = 0xcbf29ce484222325ull;
+  for (unsigned char c : read_all(model_path())) h = (h ^ c) * 0x100000001b3ull;
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+
+  json s[2];
+  for (int k = 0; k < 2; ++k) {
+    s[k] = json::parse(read_all(dir + "/sample_" + std::to_string(k) + ".json"));
+    const json& j = s[k];
+    EXPECT_EQ(j["format"], "hoidini-animation");
+    EXPECT_EQ(j["fps"], 20);
+    ASSERT_EQ(j["frames"], 120);
+    EXPECT_EQ(j["root_translation"].size(), 120u);
+    EXPECT_EQ(j["joint_rotations"]["quaternion"][119].size(), 52u);
+    EXPECT_EQ(j["object"]["translation"].size(), 120u);
+    EXPECT_EQ(j["contacts"]["on"].size(), 120u);
+    const json& p = j["provenance"];
+    EXPECT_EQ(p["model"]["fnv1a64"], hex);
+    EXPECT_EQ(p["seed"], 3);
+    EXPECT_EQ(p["sample"], k);
+    EXPECT_EQ(p["request"]["prompt"], "a person lifts the mug");
+    EXPECT_EQ(p["sampler"]["segments"], 2) << "120 frames = 15 + 2 segments of 100, cut";
+    EXPECT_EQ(p["root_transforms"].size(), 2u);
+    // The 15-frame start: the body standing still above the origin, the object resting on the
+    // canonical table (top at 0.75 m), before the model's frames.
+    const auto& rt = j["root_translation"];
+    for (int f = 0; f < 15; ++f)
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(rt[f][c].get<double>(), rt[0][c].get<double>(), 1e-5) << f;
+    EXPECT_NEAR(rt[0][0].get<double>(), 0, 1e-4);
+    EXPECT_NEAR(rt[0][1].get<double>(), 0, 1e-4);
+    const double oz = j["object"]["translation"][0][2].get<double>();
+    EXPECT_GE(oz, 0.75 - 1e-6);
+    EXPECT_LT(oz, 0.9);
+  }
+  EXPECT_NE(s[0]["root_translation"][60], s[1]["root_translation"][60]) << "samples differ";
+  EXPECT_EQ(s[0]["root_translation"][0], s[1]["root_translation"][0]) << "same start";
+}
+
+TEST(Generate, SameInputsGiveIdenticalFiles) {
+  const std::string a = work_dir("generate_det_a"), b = work_dir("generate_det_b"),
+                    c = work_dir("generate_det_c");
+  const std::string args =
+      with_model("--prompt 'the person drinks from a cup' --object mug --seed 11 --out ");
+  ASSERT_EQ(generate(args + a).code, 0);
+  ASSERT_EQ(generate(args + b).code, 0);
+  ASSERT_EQ(
+      generate(with_model("--prompt 'the person drinks from a cup' --object mug --seed 12 --out " + c)).code,
+      0);
+  for (const char* f : {"sample_0.json", "sample_0.glb"}) {
+    EXPECT_EQ(read_all(a + "/" + f), read_all(b + "/" + f)) << f;
+    EXPECT_NE(read_all(a + "/" + f), read_all(c + "/" + f)) << f << ": another seed";
+  }
+}
+
+TEST(Generate, SceneFileAndTableHeight) {
+  const std::string dir = work_dir("generate_scene");
+  const std::string scene = dir + "/scene.json";
+  std::ofstream(scene) << R"({"table": {"center": [0.1, 0.8], "size": [0.8, 0.5], "height": 0.7},
+                             "object": {"on_table": [-0.1, 0.7], "yaw_deg": 30},
+                             "start": {"position": [0.2, 0.1], "yaw_deg": 10}})";
+  ASSERT_EQ(generate(with_model("--prompt 'a person lifts the mug' --object box --scene " + scene +
+                                " --out " + dir + "/a"))
+                .code,
+            0);
+  const json j = json::parse(read_all(dir + "/a/sample_0.json"));
+  const auto& o = j["object"]["translation"][0];
+  const json& sc = j["provenance"]["scene"];
+  EXPECT_NEAR(j["root_translation"][0][0].get<double>(), 0.2, 1e-4);
+  EXPECT_NEAR(j["root_translation"][0][1].get<double>(), 0.1, 1e-4);
+  EXPECT_NEAR(sc["table"]["corners"][0][2].get<double>(), 0.7, 1e-9);
+  EXPECT_GE(o[2].get<double>(), 0.7 - 1e-6) << "on the top, not in it";
+  for (int c = 0; c < 3; ++c)
+    EXPECT_NEAR(o[c].get<double>(), sc["object"]["translation"][c].get<double>(), 1e-5);
+  // --table-height replaces the file's height; the object still rests on the top.
+  ASSERT_EQ(generate(with_model("--prompt 'a person lifts the mug' --object box --scene " + scene +
+                                " --table-height 0.9 --out " + dir + "/b"))
+                .code,
+            0);
+  const json k = json::parse(read_all(dir + "/b/sample_0.json"));
+  EXPECT_NEAR(k["object"]["translation"][0][2].get<double>() - o[2].get<double>(), 0.2, 1e-5);
+}
+
+// One line on stderr, a non-zero exit, no sample file.
+void expect_refused(const std::string& args, const std::string& message, const std::string& env = "") {
+  SCOPED_TRACE(args);
+  const std::string dir = work_dir("generate_err");
+  const CommandResult r = generate(args + " --out " + dir, env);
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.out.find(message), std::string::npos) << r.out;
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
+  EXPECT_TRUE(files_in(dir).empty()) << "left behind: " << files_in(dir).size();
+}
+
+TEST(Generate, BadRequestsFailWithOneLineAndNoFiles) {
+  const std::string p = "--prompt 'a person lifts the mug' ";
+  expect_refused(with_model(p + "--object mug --frames ten"), "--frames must be an integer");
+  expect_refused(with_model(p + "--object mug --frames 15"), "leaves no frame to generate");
+  expect_refused(with_model(p + "--object mug --frames 0"), "--frames must be in");
+  expect_refused(with_model(p + "--object mug --samples 0"), "--samples must be in");
+  expect_refused(with_model(p + "--object teapot_of_doom"), "teapot_of_doom");
+  const std::string bad_mesh = work_dir("generate_bad_mesh") + "/broken.obj";
+  std::ofstream(bad_mesh) << "this is not a mesh\n";
+  expect_refused(with_model(p + "--object " + bad_mesh), "broken.obj");
+  expect_refused(with_model(p + "--object /nonexistent/cup.ply"), "/nonexistent/cup.ply");
+  expect_refused(with_model(p + "--object mug --goal 40:0.1,0.2"), "--goal '40:0.1,0.2'");
+  expect_refused(with_model(p + "--object mug --goal 40:0.1,0.2,0.9:0,0,0,0"), "the quaternion is zero");
+  expect_refused(with_model(p + "--object mug --goal 500:0.1,0.2,0.9"), "outside the output's frames");
+  expect_refused(with_model(p + "--object mug --table-height 3"), "table height");
+  expect_refused(with_model(p + "--object mug --scene /nonexistent/scene.json"), "/nonexistent/scene.json");
+  expect_refused(with_model(p + "--object mug --bogus 1"), "unknown option '--bogus'");
+  expect_refused(p + "--object mug --model /nonexistent/m.safetensors",
+                 "no model file at /nonexistent/m.safetensors");
+  expect_refused(p + "--object mug", "no model file at /nonexistent/env.safetensors",
+                 "HOIDINI_MODEL=/nonexistent/env.safetensors");
+  expect_refused("--object mug", "--prompt TEXT");
+}
+
+}  // namespace
+}  // namespace hoidini::test

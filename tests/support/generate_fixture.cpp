@@ -1,0 +1,34 @@
+#include "support/generate_fixture.h"
+
+#include "nn/init.h"
+#include "nn/model_file.h"
+#include "repr/features.h"
+#include "repr/normalizer.h"
+#include "support/cphoi_fixture.h"
+
+namespace hoidini::test {
+
+nn::CphoiConfig tiny_generate_config() {
+  nn::CphoiConfig c = tiny_cphoi_config();
+  const nn::CphoiConfig paper = nn::CphoiConfig::paper();
+  c.n_feats = repr::kFeatureDim;
+  c.context_len = paper.context_len;
+  c.pred_len = paper.pred_len;
+  c.diffusion_steps = paper.diffusion_steps;
+  c.n_points = 64;
+  // Radii for objects of 5-30 cm (the library's), not the fixture's spheres.
+  c.pointnet.sa1_radius = paper.pointnet.sa1_radius;
+  c.pointnet.sa2_radius = paper.pointnet.sa2_radius;
+  return c;
+}
+
+void write_tiny_model(const std::string& path, uint64_t seed, const nn::CphoiConfig& cfg) {
+  nn::ParamStore<float> params(nn::cphoi_layout(cfg));
+  nn::init_default(params, seed);
+  nn::SafeTensorsWriter w;
+  repr::Normalizer(std::vector<float>(repr::kFeatureDim, 0.f), std::vector<float>(repr::kFeatureDim, 1.f))
+      .write_to(w);
+  nn::write_model(path, cfg, params, {{"purpose", "test fixture (random weights)"}}, std::move(w));
+}
+
+}  // namespace hoidini::test
