@@ -27,10 +27,20 @@ std::string read_all(const std::string& path) {
   return {std::istreambuf_iterator<char>(in), {}};
 }
 
-// The tiny model, written once per test binary.
+// An empty work directory of the running test (ctest runs the tests of this file in parallel).
+std::string fresh_dir(const std::string& name) {
+  const std::string dir =
+      work_dir("generate_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name())) +
+      "/" + name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// The tiny model, written once per test.
 const std::string& model_path() {
   static const std::string path = [] {
-    const std::string p = work_dir("generate_model") + "/tiny.safetensors";
+    const std::string p = fresh_dir("model") + "/tiny.safetensors";
     write_tiny_model(p, 7);
     return p;
   }();
@@ -53,7 +63,7 @@ std::vector<std::string> files_in(const std::string& dir) {
 }
 
 TEST(Generate, WritesValidSamplesStartingAtTheStartState) {
-  const std::string dir = work_dir("generate_ok") + "/out";  // made by the command
+  const std::string dir = fresh_dir("ok") + "/out";  // made by the command
   const CommandResult r = generate(with_model(
       "--prompt 'a person lifts the mug' --object mug --frames 120 --samples 2 --seed 3 --out " + dir));
   ASSERT_EQ(r.code, 0) << r.out;
@@ -105,8 +115,7 @@ TEST(Generate, WritesValidSamplesStartingAtTheStartState) {
 }
 
 TEST(Generate, SameInputsGiveIdenticalFiles) {
-  const std::string a = work_dir("generate_det_a"), b = work_dir("generate_det_b"),
-                    c = work_dir("generate_det_c");
+  const std::string a = fresh_dir("a"), b = fresh_dir("b"), c = fresh_dir("c");
   const std::string args =
       with_model("--prompt 'the person drinks from a cup' --object mug --seed 11 --out ");
   ASSERT_EQ(generate(args + a).code, 0);
@@ -121,7 +130,7 @@ TEST(Generate, SameInputsGiveIdenticalFiles) {
 }
 
 TEST(Generate, SceneFileAndTableHeight) {
-  const std::string dir = work_dir("generate_scene");
+  const std::string dir = fresh_dir("scene");
   const std::string scene = dir + "/scene.json";
   std::ofstream(scene) << R"({"table": {"center": [0.1, 0.8], "size": [0.8, 0.5], "height": 0.7},
                              "object": {"on_table": [-0.1, 0.7], "yaw_deg": 30},
@@ -151,7 +160,7 @@ TEST(Generate, SceneFileAndTableHeight) {
 // One line on stderr, a non-zero exit, no sample file.
 void expect_refused(const std::string& args, const std::string& message, const std::string& env = "") {
   SCOPED_TRACE(args);
-  const std::string dir = work_dir("generate_err");
+  const std::string dir = fresh_dir("err");
   const CommandResult r = generate(args + " --out " + dir, env);
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.out.find(message), std::string::npos) << r.out;
@@ -166,7 +175,7 @@ TEST(Generate, BadRequestsFailWithOneLineAndNoFiles) {
   expect_refused(with_model(p + "--object mug --frames 0"), "--frames must be in");
   expect_refused(with_model(p + "--object mug --samples 0"), "--samples must be in");
   expect_refused(with_model(p + "--object teapot_of_doom"), "teapot_of_doom");
-  const std::string bad_mesh = work_dir("generate_bad_mesh") + "/broken.obj";
+  const std::string bad_mesh = fresh_dir("mesh") + "/broken.obj";
   std::ofstream(bad_mesh) << "this is not a mesh\n";
   expect_refused(with_model(p + "--object " + bad_mesh), "broken.obj");
   expect_refused(with_model(p + "--object /nonexistent/cup.ply"), "/nonexistent/cup.ply");
