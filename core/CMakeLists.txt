@@ -61,3 +61,5 @@ target_sources(hoidini_core PRIVATE eval/metrics.cpp)
 target_sources(hoidini_core PRIVATE body/pose.cpp body/ik.cpp body/grasp.cpp)
 # Motions made by the library (the scripted demo) and the interaction datasets.
 target_sources(hoidini_core PRIVATE data/demo_motion.cpp data/sequence.cpp)
+# The noise schedule and the x0 objective (spec 6.1, 6.2).
+target_sources(hoidini_core PRIVATE diffusion/schedule.cpp diffusion/x0_loss.cpp)

@@ -88,3 +88,4 @@ target_compile_definitions(test_demo PRIVATE HOIDINI_CLI="$<TARGET_FILE:hoidini>
                                              HOIDINI_ASSETS_DIR="${CMAKE_SOURCE_DIR}/assets")
 add_dependencies(test_demo hoidini)
 hoidini_test(test_sequence LABEL unit SOURCES unit/test_sequence.cpp)
+hoidini_test(test_diffusion LABEL unit SOURCES unit/test_diffusion.cpp)
