@@ -63,3 +63,5 @@ target_sources(hoidini_core PRIVATE body/pose.cpp body/ik.cpp body/grasp.cpp)
 target_sources(hoidini_core PRIVATE data/demo_motion.cpp data/sequence.cpp)
 # The noise schedule and the x0 objective (spec 6.1, 6.2).
 target_sources(hoidini_core PRIVATE diffusion/schedule.cpp diffusion/x0_loss.cpp)
+# Training windows and their augmentations (spec 7.2).
+target_sources(hoidini_core PRIVATE data/windows.cpp)

@@ -89,3 +89,5 @@ target_compile_definitions(test_demo PRIVATE HOIDINI_CLI="$<TARGET_FILE:hoidini>
 add_dependencies(test_demo hoidini)
 hoidini_test(test_sequence LABEL unit SOURCES unit/test_sequence.cpp)
 hoidini_test(test_diffusion LABEL unit SOURCES unit/test_diffusion.cpp)
+target_sources(hoidini_test_support PRIVATE support/train_fixture.cpp)
+hoidini_test(test_windows LABEL unit SOURCES unit/test_windows.cpp)
