@@ -65,3 +65,5 @@ target_sources(hoidini_core PRIVATE data/demo_motion.cpp data/sequence.cpp)
 target_sources(hoidini_core PRIVATE diffusion/schedule.cpp diffusion/x0_loss.cpp)
 # Training windows and their augmentations (spec 7.2).
 target_sources(hoidini_core PRIVATE data/windows.cpp)
+# The trainer (spec 6.2, 7): data pipeline, optimisation, validation, checkpoints.
+target_sources(hoidini_core PRIVATE train/training_data.cpp train/trainer.cpp train/presets.cpp)

@@ -1,0 +1,170 @@
+// The trainer on the tiny preset and a tiny dataset of hand-made motions: the loss falls, a resumed
+// run is bit-identical to an uninterrupted one, the model file it writes loads, and a checkpoint
+// refuses data it was not trained on.
+#include <gtest/gtest.h>
+#include <omp.h>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include "diffusion/schedule.h"
+#include "nn/model_file.h"
+#include "object_library.h"
+#include "repr/normalizer.h"
+#include "support/errors.h"
+#include "support/train_fixture.h"
+#include "support/twin.h"
+#include "train/presets.h"
+#include "train/trainer.h"
+
+namespace hoidini::test {
+namespace {
+
+std::string dataset(const std::string& name, uint64_t seed = 1) {
+  const std::string dir = work_dir("trainer") + "/" + name;
+  make_train_dataset(dir, 6, 2, 60, seed);
+  return dir;
+}
+
+train::TrainingData load(const std::string& dir) {
+  return train::TrainingData::load(dir, api::library_object_path);
+}
+
+// The tiny preset with a smaller normaliser fit (the statistics are not what these tests check).
+train::Preset tiny() {
+  train::Preset p = train::training_preset("tiny");
+  p.train.normalizer_windows = 64;
+  return p;
+}
+
+template <class T>
+bool same_bits(const nn::ParamStore<T>& a, const nn::ParamStore<T>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), sizeof(T) * a.size()) == 0;
+}
+
+double mean(const std::vector<double>& v, size_t first, size_t n) {
+  double s = 0;
+  for (size_t i = first; i < first + n; ++i) s += v[i];
+  return s / static_cast<double>(n);
+}
+
+TEST(Trainer, TrainingAndValidationLossesFall) {
+  // One thread: the tiny network's kernels are too small for a second one to pay off, and on a busy
+  // (CI) machine every OpenMP barrier can wait for a descheduled thread (7x slower measured).
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const train::Preset p = tiny();
+  auto tr = train::Trainer::create(load(dataset("falls")), p.model, p.train);
+  ASSERT_TRUE(tr->has_validation());
+  const double baseline = tr->baseline();
+  ASSERT_GT(baseline, 0);
+  const train::Validation before = tr->validate();
+  std::vector<double> losses;
+  for (int i = 0; i < 300; ++i) losses.push_back(tr->step());
+  const train::Validation after = tr->validate();
+  const double first = mean(losses, 0, 10), last = mean(losses, losses.size() - 20, 20);
+  std::printf("train loss %.4f -> %.4f, val %.4f -> %.4f (EMA %.4f), baseline %.4f, %.1f s\n", first, last,
+              before.live, after.live, after.ema, baseline, tr->seconds());
+  EXPECT_LT(last, 0.6 * first);
+  EXPECT_LT(after.live, 0.7 * before.live);
+  EXPECT_LT(after.ema, before.ema);  // the EMA follows (beta 0.999 over 300 steps)
+  omp_set_num_threads(threads);
+}
+
+TEST(Trainer, ResumeIsBitIdenticalToAnUninterruptedRun) {
+  const train::Preset p = tiny();
+  const std::string dir = dataset("resume");
+  const std::string ckpt = work_dir("trainer") + "/resume.ckpt.safetensors";
+  auto whole = train::Trainer::create(load(dir), p.model, p.train);
+  std::vector<double> a, b;
+  for (int i = 0; i < 12; ++i) a.push_back(whole->step());
+  {
+    auto first = train::Trainer::create(load(dir), p.model, p.train);
+    for (int i = 0; i < 5; ++i) b.push_back(first->step());
+    first->validate();
+    first->save_checkpoint(ckpt);
+  }
+  auto resumed = train::Trainer::resume(ckpt, load(dir));
+  EXPECT_EQ(resumed->steps_done(), 5);
+  for (int i = 0; i < 7; ++i) b.push_back(resumed->step());
+  EXPECT_EQ(a, b);
+  EXPECT_TRUE(same_bits(whole->params(), resumed->params()));  // BatchNorm running statistics included
+  EXPECT_TRUE(same_bits(whole->ema_params(), resumed->ema_params()));
+  EXPECT_EQ(whole->normalizer().mean(), resumed->normalizer().mean());
+  EXPECT_EQ(whole->normalizer().stddev(), resumed->normalizer().stddev());
+  const train::Validation va = whole->validate(), vb = resumed->validate();
+  EXPECT_EQ(va.live, vb.live);
+  EXPECT_EQ(va.ema, vb.ema);
+  // The training really moved the weights (so the comparison above could fail).
+  auto fresh = train::Trainer::create(load(dir), p.model, p.train);
+  EXPECT_FALSE(same_bits(fresh->params(), resumed->params()));
+}
+
+TEST(Trainer, CheckpointRefusesOtherDataAndBrokenFiles) {
+  const train::Preset p = tiny();
+  const std::string ckpt = work_dir("trainer") + "/refuse.ckpt.safetensors";
+  auto tr = train::Trainer::create(load(dataset("refuse_a")), p.model, p.train);
+  tr->step();
+  tr->save_checkpoint(ckpt);
+  const std::string other = dataset("refuse_b", 2);
+  EXPECT_TRUE(contains(error_of([&] { train::Trainer::resume(ckpt, load(other)); }), "fingerprint"));
+  const std::string model = work_dir("trainer") + "/refuse.model.safetensors";
+  tr->write_model(model);
+  EXPECT_TRUE(
+      contains(error_of([&] { train::Trainer::resume(model, load(other)); }), "not a training checkpoint"));
+}
+
+TEST(Trainer, RunWritesLogCheckpointAndALoadableModel) {
+  train::Preset p = tiny();
+  p.train.val_windows = 4;
+  const std::string dir = dataset("run"), out = work_dir("trainer") + "/run";
+  std::filesystem::create_directories(out);
+  train::RunOptions ro;
+  ro.steps = 6;
+  ro.val_every = 3;
+  ro.checkpoint_every = 4;
+  ro.checkpoint = out + "/checkpoint.safetensors";
+  ro.log = out + "/log.csv";
+  ro.model = out + "/model.safetensors";
+  int calls = 0;
+  ro.on_step = [&](const train::Progress& pr) {
+    ++calls;
+    EXPECT_EQ(pr.step, calls);
+    EXPECT_EQ(pr.total, 6);
+  };
+  for (const std::string& f : {ro.log, ro.model}) std::filesystem::remove(f);
+  // Stopped after step 4 (as Ctrl-C does): a checkpoint, no model.
+  train::RunOptions first = ro;
+  first.should_stop = [&] { return calls == 3; };  // checked before on_step counts the step
+  auto tr = train::Trainer::create(load(dir), p.model, p.train);
+  EXPECT_FALSE(train::run_training(*tr, first));
+  EXPECT_FALSE(std::filesystem::exists(ro.model));
+  // Resumed from that checkpoint, as `hoidini train --resume` does.
+  auto resumed = train::Trainer::resume(ro.checkpoint, load(dir));
+  ASSERT_EQ(resumed->steps_done(), 4);
+  ASSERT_TRUE(train::run_training(*resumed, ro));
+  EXPECT_EQ(calls, 6);
+  std::ifstream log(ro.log);
+  std::string line;
+  std::vector<std::string> rows;
+  while (std::getline(log, line)) rows.push_back(line);
+  ASSERT_EQ(rows.size(), 7u);  // header + steps 1..6, none repeated
+  EXPECT_EQ(rows[0], "step,train_loss,val_loss,val_loss_ema,val_baseline,lr,seconds");
+  for (int i = 1; i <= 6; ++i) EXPECT_EQ(rows[i].substr(0, 2), std::to_string(i) + ",");
+  EXPECT_TRUE(contains(rows[1], ",,,,"));  // no validation at step 1
+  EXPECT_FALSE(contains(rows[3], ",,"));   // validation at step 3 (every field filled)
+  EXPECT_FALSE(contains(rows[6], ",,"));   // and at the end
+  const nn::ModelFile m = nn::read_model(ro.model);
+  EXPECT_EQ(m.config.to_json(), resumed->model_config().to_json());
+  EXPECT_TRUE(same_bits(m.params, resumed->ema_params()));
+  EXPECT_EQ(m.metadata.at("trained_steps"), "6");
+  EXPECT_EQ(m.metadata.at("weights"), "ema");
+  EXPECT_EQ(m.metadata.at("data_fingerprint"), resumed->data().fingerprint());
+  EXPECT_TRUE(m.metadata.count("final_val_loss"));
+  const repr::Normalizer norm = repr::Normalizer::read(m.file);
+  EXPECT_EQ(norm.mean(), resumed->normalizer().mean());
+}
+
+}  // namespace
+}  // namespace hoidini::test
