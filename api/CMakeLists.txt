@@ -6,9 +6,14 @@ add_library(hoidini_api STATIC
   animation_json.cpp
   glb_writer.cpp
   object_library.cpp
-  demo_animation.cpp)
+  demo_animation.cpp
+  progress_bar.cpp
+  train_command.cpp)
 target_include_directories(hoidini_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hoidini_api PUBLIC hoidini_core nlohmann_json::nlohmann_json PRIVATE hoidini_options TinyGLTF::TinyGLTF)
 # The built-in object library in the source tree; HOIDINI_OBJECTS overrides it at run time.
 set_source_files_properties(object_library.cpp PROPERTIES COMPILE_DEFINITIONS
   HOIDINI_OBJECTS_DEFAULT="${PROJECT_SOURCE_DIR}/assets/objects")
+# The training command plots its curves with the source tree's script.
+set_source_files_properties(train_command.cpp PROPERTIES COMPILE_DEFINITIONS
+  HOIDINI_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")

@@ -1,15 +1,18 @@
 // hoidini: the offline command line. Subcommands arrive with their issues (generate, train, eval);
-// for now it inspects model files and makes the scripted demo animation.
+// for now it inspects model files, makes the scripted demo animation and trains models.
 //
 //   hoidini info --model FILE      describe a model file as JSON
 //   hoidini demo-animation ...     reach, grasp, lift and put back a library object (GLB + JSON)
+//   hoidini train ...              train a model on an interaction dataset (api/train_command.h)
 #include <charconv>
 #include <cstdio>
 #include <cstring>
 #include <string>
+#include <vector>
 
 #include "demo_animation.h"
 #include "model_summary.h"
+#include "train_command.h"
 
 namespace {
 
@@ -19,7 +22,12 @@ constexpr const char* kUsage =
     "  info --model FILE   describe a CPHOI model file (config, parameter counts, provenance) as JSON\n"
     "  demo-animation --object NAME --out FILE.glb [--json FILE.json] [--frames N] [--hand left|right]\n"
     "                      the built-in body reaches for a library object on the table, grasps it, lifts\n"
-    "                      it 21 cm, puts it back and returns to rest; prints the motion's metrics as JSON\n";
+    "                      it 21 cm, puts it back and returns to rest; prints the motion's metrics as JSON\n"
+    "  train --data DIR --out DIR [--preset tiny|embedded] [--steps N] [--batch B] [--seed S] [--lr X]\n"
+    "        [--val-every N] [--checkpoint-every N] [--no-plot] [--resume]\n"
+    "                      train a model on a dataset (docs/training.md); DIR gets checkpoint, log.csv,\n"
+    "                      curves.png and model.safetensors; Ctrl-C stops with a checkpoint, --resume\n"
+    "                      continues it\n";
 
 int info(int argc, char** argv) {
   std::string model;
@@ -83,6 +91,17 @@ int demo_animation(int argc, char** argv) {
   return 0;
 }
 
+int train(int argc, char** argv) {
+  hoidini::api::TrainRequest req;
+  try {
+    req = hoidini::api::parse_train_args(std::vector<std::string>(argv, argv + argc));
+  } catch (const hoidini::Error& e) {
+    std::fprintf(stderr, "hoidini train: %s\n", e.what());
+    return 2;
+  }
+  return hoidini::api::run_train(req) ? 0 : 130;  // 130: stopped by Ctrl-C, as a shell reports it
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -93,6 +112,7 @@ int main(int argc, char** argv) {
   try {
     if (std::strcmp(argv[1], "info") == 0) return info(argc - 2, argv + 2);
     if (std::strcmp(argv[1], "demo-animation") == 0) return demo_animation(argc - 2, argv + 2);
+    if (std::strcmp(argv[1], "train") == 0) return train(argc - 2, argv + 2);
     std::fprintf(stderr, "hoidini: unknown command '%s'\n%s", argv[1], kUsage);
     return 2;
   } catch (const std::exception& e) {

@@ -1,0 +1,71 @@
+#include "progress_bar.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace hoidini::api {
+
+std::string format_duration(double seconds) {
+  const auto s = static_cast<int64_t>(std::llround(std::max(0.0, seconds)));
+  char buf[32];
+  if (s >= 3600)
+    std::snprintf(buf, sizeof buf, "%lld:%02lld:%02lld", static_cast<long long>(s / 3600),
+                  static_cast<long long>(s / 60 % 60), static_cast<long long>(s % 60));
+  else
+    std::snprintf(buf, sizeof buf, "%lld:%02lld", static_cast<long long>(s / 60),
+                  static_cast<long long>(s % 60));
+  return buf;
+}
+
+ProgressBar::ProgressBar(std::string label, int64_t total, std::string unit, std::FILE* out)
+    : label_(std::move(label)),
+      unit_(std::move(unit)),
+      total_(std::max<int64_t>(total, 1)),
+      out_(out),
+      tty_(isatty(fileno(out)) != 0) {}
+
+void ProgressBar::update(int64_t done, double seconds_per_item, const std::string& note) {
+  done_ = done;
+  per_item_ = seconds_per_item;
+  note_ = note;
+  const auto now = std::chrono::steady_clock::now();
+  const double since = std::chrono::duration<double>(now - last_).count();
+  if (drawn_ && since < (tty_ ? 0.2 : 30.0) && done < total_) return;
+  last_ = now;
+  draw();
+}
+
+void ProgressBar::print(const std::string& line) {
+  if (open_) std::fputc('\n', out_);
+  open_ = false;
+  std::fprintf(out_, "%s\n", line.c_str());
+  std::fflush(out_);
+  drawn_ = false;
+}
+
+void ProgressBar::finish() {
+  if (shown_ != done_) draw();
+  if (open_) std::fputc('\n', out_);
+  open_ = false;
+  std::fflush(out_);
+}
+
+void ProgressBar::draw() {
+  constexpr int kWidth = 30;
+  const double frac = std::clamp(static_cast<double>(done_) / static_cast<double>(total_), 0.0, 1.0);
+  const int filled = static_cast<int>(frac * kWidth);
+  const std::string bar = std::string(filled, '#') + std::string(kWidth - filled, '.');
+  char line[256];
+  std::snprintf(line, sizeof line, "%s [%s] %lld/%lld %3.0f%% %.2f s/%s ETA %s", label_.c_str(), bar.c_str(),
+                static_cast<long long>(done_), static_cast<long long>(total_), 100 * frac, per_item_,
+                unit_.c_str(), format_duration(per_item_ * static_cast<double>(total_ - done_)).c_str());
+  std::fprintf(out_, tty_ ? "\r\033[K%s %s" : "%s %s\n", line, note_.c_str());
+  std::fflush(out_);
+  drawn_ = true;
+  open_ = tty_;
+  shown_ = done_;
+}
+
+}  // namespace hoidini::api

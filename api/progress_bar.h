@@ -1,0 +1,41 @@
+// A one-line progress bar with rate and ETA for long commands, on stderr. On a terminal it redraws
+// in place (at most 5 times a second); otherwise (a log file) it prints a line every 30 seconds, so
+// logs stay short.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <cstdio>
+#include <string>
+
+namespace hoidini::api {
+
+class ProgressBar {
+ public:
+  // unit names one item in the rate ("s/step").
+  ProgressBar(std::string label, int64_t total, std::string unit = "item", std::FILE* out = stderr);
+  // done of total finished; seconds_per_item estimates the ETA; note is shown after the figures.
+  void update(int64_t done, double seconds_per_item, const std::string& note = "");
+  // A notice on its own line (the bar is redrawn below it by the next update).
+  void print(const std::string& line);
+  // Ends the bar's line, drawing the last state if it was not shown yet.
+  void finish();
+
+ private:
+  void draw();
+
+  std::string label_, unit_, note_;
+  int64_t total_, done_ = 0;
+  double per_item_ = 0;
+  std::FILE* out_;
+  bool tty_;
+  std::chrono::steady_clock::time_point last_{};
+  bool drawn_ = false;
+  bool open_ = false;   // a terminal line without its newline yet
+  int64_t shown_ = -1;  // done_ at the last draw
+};
+
+// "1:02:03" or "2:03".
+std::string format_duration(double seconds);
+
+}  // namespace hoidini::api
