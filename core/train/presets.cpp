@@ -59,7 +59,7 @@ Preset embedded() {
   c.compact_text.ff = 256;
   c.compact_text.max_len = 32;
   p.train.batch = 32;
-  p.steps = 20000;
+  p.steps = 6000;  // about 2-3 h at the measured 1.3-2 s per step (docs/training.md)
   p.val_every = 500;
   p.checkpoint_every = 500;
   return p;
