@@ -2,7 +2,7 @@
 // AdamW, an EMA of the weights, a fixed validation set, resumable checkpoints and the released model.
 //
 // One step: B windows drawn uniformly over the train split's windows, each plane-augmented (p 0.5),
-// encoded, normalised, with the root transform of its first frame, a fresh point cloud (512
+// encoded, normalised, with the root transform of its first frame, a fresh point cloud (n_points
 // area-weighted samples, rotated/jittered with p 0.3 each) and its prompt (text zeroed with
 // p = cond_mask_prob); t ~ U{0..T-1} and noise on the predicted frames only (the prefix stays clean);
 // forward with a tape, loss = mean over the batch of the per-sample MSE over pred_len x 721; full
