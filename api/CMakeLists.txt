@@ -6,7 +6,9 @@ add_library(hoidini_api STATIC
   animation_json.cpp
   glb_writer.cpp
   object_library.cpp
-  demo_animation.cpp)
+  demo_animation.cpp
+  progress_bar.cpp
+  train_command.cpp)
 target_include_directories(hoidini_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hoidini_api PUBLIC hoidini_core nlohmann_json::nlohmann_json PRIVATE hoidini_options TinyGLTF::TinyGLTF)
 # The built-in object library in the source tree; HOIDINI_OBJECTS overrides it at run time.
@@ -16,3 +18,6 @@ set_source_files_properties(object_library.cpp PROPERTIES COMPILE_DEFINITIONS
 target_sources(hoidini_api PRIVATE generate.cpp)
 set_source_files_properties(generate.cpp PROPERTIES COMPILE_DEFINITIONS
   "HOIDINI_MODEL_DEFAULT=\"${PROJECT_SOURCE_DIR}/models/embedded.safetensors\";HOIDINI_VERSION=\"${PROJECT_VERSION}\"")
+# The training command plots its curves with the source tree's script.
+set_source_files_properties(train_command.cpp PROPERTIES COMPILE_DEFINITIONS
+  HOIDINI_SCRIPTS_DIR="${PROJECT_SOURCE_DIR}/scripts")

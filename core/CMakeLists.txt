@@ -63,3 +63,7 @@ target_sources(hoidini_core PRIVATE body/pose.cpp body/ik.cpp body/grasp.cpp)
 target_sources(hoidini_core PRIVATE data/demo_motion.cpp data/sequence.cpp)
 # Diffusion: the schedule and x0 objective, DDIM with guidance, the autoregressive rollout, start states.
 target_sources(hoidini_core PRIVATE diffusion/schedule.cpp diffusion/sampler.cpp diffusion/start_state.cpp)
+# Training windows and their augmentations (spec 7.2).
+target_sources(hoidini_core PRIVATE data/windows.cpp)
+# The trainer (spec 6.2, 7): data pipeline, optimisation, validation, checkpoints.
+target_sources(hoidini_core PRIVATE train/training_data.cpp train/trainer.cpp train/presets.cpp)

@@ -1,16 +1,20 @@
-// hoidini: the offline command line. Subcommands arrive with their issues (train, eval next).
+// hoidini: the offline command line; each subcommand parses its options and calls api/ (eval arrives
+// with its issue).
 //
 //   hoidini info --model FILE      describe a model file as JSON
 //   hoidini demo-animation ...     reach, grasp, lift and put back a library object (GLB + JSON)
 //   hoidini generate ...           sample the CPHOI model: prompt + object -> animations (GLB + JSON)
+//   hoidini train ...              train a model on an interaction dataset (api/train_command.h)
 #include <charconv>
 #include <cstdio>
 #include <cstring>
 #include <string>
+#include <vector>
 
 #include "demo_animation.h"
 #include "generate.h"
 #include "model_summary.h"
+#include "train_command.h"
 
 namespace {
 
@@ -23,7 +27,12 @@ constexpr const char* kUsage =
     "                      it 21 cm, puts it back and returns to rest; prints the motion's metrics as JSON\n"
     "  generate --prompt TEXT --object PATH|NAME --out DIR [options]\n"
     "                      sample the CPHOI model (DDIM, classifier-free guidance, autoregressive) and\n"
-    "                      write DIR/sample_<k>.json and .glb; 'hoidini generate --help' lists the options\n";
+    "                      write DIR/sample_<k>.json and .glb; 'hoidini generate --help' lists the options\n"
+    "  train --data DIR --out DIR [--preset tiny|embedded] [--steps N] [--batch B] [--seed S] [--lr X]\n"
+    "        [--val-every N] [--checkpoint-every N] [--no-plot] [--resume]\n"
+    "                      train a model on a dataset (docs/training.md); DIR gets checkpoint, log.csv,\n"
+    "                      curves.png and model.safetensors; Ctrl-C stops with a checkpoint, --resume\n"
+    "                      continues it\n";
 
 constexpr const char* kGenerateUsage =
     "usage: hoidini generate --prompt TEXT --object PATH|NAME --out DIR [options]\n"
@@ -200,6 +209,17 @@ int generate(int argc, char** argv) {
   }
 }
 
+int train(int argc, char** argv) {
+  hoidini::api::TrainRequest req;
+  try {
+    req = hoidini::api::parse_train_args(std::vector<std::string>(argv, argv + argc));
+  } catch (const hoidini::Error& e) {
+    std::fprintf(stderr, "hoidini train: %s\n", e.what());
+    return 2;
+  }
+  return hoidini::api::run_train(req) ? 0 : 130;  // 130: stopped by Ctrl-C, as a shell reports it
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -211,6 +231,7 @@ int main(int argc, char** argv) {
     if (std::strcmp(argv[1], "info") == 0) return info(argc - 2, argv + 2);
     if (std::strcmp(argv[1], "demo-animation") == 0) return demo_animation(argc - 2, argv + 2);
     if (std::strcmp(argv[1], "generate") == 0) return generate(argc - 2, argv + 2);
+    if (std::strcmp(argv[1], "train") == 0) return train(argc - 2, argv + 2);
     std::fprintf(stderr, "hoidini: unknown command '%s'\n%s", argv[1], kUsage);
     return 2;
   } catch (const std::exception& e) {
