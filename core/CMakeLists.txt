@@ -61,3 +61,5 @@ target_sources(hoidini_core PRIVATE eval/metrics.cpp)
 target_sources(hoidini_core PRIVATE body/pose.cpp body/ik.cpp body/grasp.cpp)
 # Motions made by the library (the scripted demo) and the interaction datasets.
 target_sources(hoidini_core PRIVATE data/demo_motion.cpp data/sequence.cpp)
+# PLY vertices in file order (GRAB names its table corners by vertex id).
+target_sources(hoidini_core PRIVATE io/ply_vertices.cpp)
