@@ -64,4 +64,4 @@ target_sources(hoidini_core PRIVATE data/demo_motion.cpp data/sequence.cpp)
 # PLY vertices in file order (GRAB names its table corners by vertex id).
 target_sources(hoidini_core PRIVATE io/ply_vertices.cpp)
 # GRAB sequences (flattened by scripts/grab_flatten.py) with a user's SMPL-X model as interaction sequences.
-target_sources(hoidini_core PRIVATE data/grab_reader.cpp data/grab_prompts.cpp)
+target_sources(hoidini_core PRIVATE data/grab_reader.cpp data/grab_prompts.cpp data/grab_import.cpp)
