@@ -88,3 +88,11 @@ target_compile_definitions(test_demo PRIVATE HOIDINI_CLI="$<TARGET_FILE:hoidini>
                                              HOIDINI_ASSETS_DIR="${CMAKE_SOURCE_DIR}/assets")
 add_dependencies(test_demo hoidini)
 hoidini_test(test_sequence LABEL unit SOURCES unit/test_sequence.cpp)
+# The GRAB reader: twin_grab.py makes GRAB-layout files, scripts/grab_flatten.py flattens them.
+target_sources(hoidini_test_support PRIVATE support/grab_fixture.cpp)
+set_source_files_properties(support/grab_fixture.cpp PROPERTIES COMPILE_DEFINITIONS
+  HOIDINI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+hoidini_test(test_grab_reader LABEL unit SOURCES unit/test_grab_reader.cpp)
+hoidini_test(test_grab_import LABEL integration SOURCES integration/test_grab_import.cpp)
+target_compile_definitions(test_grab_import PRIVATE HOIDINI_CLI="$<TARGET_FILE:hoidini>")
+add_dependencies(test_grab_import hoidini)
