@@ -67,3 +67,7 @@ target_sources(hoidini_core PRIVATE diffusion/schedule.cpp diffusion/sampler.cpp
 target_sources(hoidini_core PRIVATE data/windows.cpp)
 # The trainer (spec 6.2, 7): data pipeline, optimisation, validation, checkpoints.
 target_sources(hoidini_core PRIVATE train/training_data.cpp train/trainer.cpp train/presets.cpp)
+# PLY vertices in file order (GRAB names its table corners by vertex id).
+target_sources(hoidini_core PRIVATE io/ply_vertices.cpp)
+# GRAB sequences (flattened by scripts/grab_flatten.py) with a user's SMPL-X model as interaction sequences.
+target_sources(hoidini_core PRIVATE data/grab_reader.cpp data/grab_prompts.cpp data/grab_import.cpp)
