@@ -6,7 +6,8 @@ add_library(hoidini_api STATIC
   animation_json.cpp
   glb_writer.cpp
   object_library.cpp
-  demo_animation.cpp)
+  demo_animation.cpp
+  synthesize.cpp)
 target_include_directories(hoidini_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hoidini_api PUBLIC hoidini_core nlohmann_json::nlohmann_json PRIVATE hoidini_options TinyGLTF::TinyGLTF)
 # The built-in object library in the source tree; HOIDINI_OBJECTS overrides it at run time.

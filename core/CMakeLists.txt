@@ -60,4 +60,4 @@ target_sources(hoidini_core PRIVATE eval/metrics.cpp)
 # Poses edited by inverse kinematics and grasp closing (the demo, synthetic data, start poses).
 target_sources(hoidini_core PRIVATE body/pose.cpp body/ik.cpp body/grasp.cpp)
 # Motions made by the library (the scripted demo) and the interaction datasets.
-target_sources(hoidini_core PRIVATE data/demo_motion.cpp data/sequence.cpp)
+target_sources(hoidini_core PRIVATE data/reach.cpp data/demo_motion.cpp data/synth_motion.cpp data/synth_labels.cpp data/sequence.cpp)

@@ -88,3 +88,8 @@ target_compile_definitions(test_demo PRIVATE HOIDINI_CLI="$<TARGET_FILE:hoidini>
                                              HOIDINI_ASSETS_DIR="${CMAKE_SOURCE_DIR}/assets")
 add_dependencies(test_demo hoidini)
 hoidini_test(test_sequence LABEL unit SOURCES unit/test_sequence.cpp)
+hoidini_test(test_synth LABEL unit SOURCES unit/test_synth.cpp)
+target_link_libraries(test_synth PRIVATE hoidini_api)
+hoidini_test(test_synthesize_cli LABEL integration SOURCES integration/test_synthesize_cli.cpp)
+target_compile_definitions(test_synthesize_cli PRIVATE HOIDINI_CLI="$<TARGET_FILE:hoidini>")
+add_dependencies(test_synthesize_cli hoidini)

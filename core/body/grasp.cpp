@@ -30,10 +30,6 @@ Vec3 unit_cross(const Vec3& a, const Vec3& b) {
   return normalized(cross(a, b));
 }
 
-Vec3f to_f(const Vec3& p) {
-  return {float(p[0]), float(p[1]), float(p[2])};
-}
-
 double signed_distance(const Scene& object, const ObjectPose& pose, const Vec3& world) {
   return object.signed_distance(to_f(pose.to_object(world)));
 }

@@ -16,8 +16,6 @@ using Eigen::Vector3d;
 using M3 = Eigen::Matrix3d;
 using RowMat = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
 
-constexpr int kSpine1 = 3, kSpine2 = 6, kSpine3 = 9, kNeck = 12;
-
 Vector3d ev(const Vec3& v) {
   return {v[0], v[1], v[2]};
 }

@@ -14,6 +14,9 @@ using Vec3d = std::array<double, 3>;
 inline Vec3d to_d(const float* p) {
   return {p[0], p[1], p[2]};
 }
+inline Vec3f to_f(const Vec3d& a) {
+  return {float(a[0]), float(a[1]), float(a[2])};
+}
 inline Vec3d operator+(const Vec3d& a, const Vec3d& b) {
   return {a[0] + b[0], a[1] + b[1], a[2] + b[2]};
 }
