@@ -8,7 +8,8 @@ add_library(hoidini_api STATIC
   object_library.cpp
   demo_animation.cpp
   progress_bar.cpp
-  train_command.cpp)
+  train_command.cpp
+  synthesize.cpp)
 target_include_directories(hoidini_api PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hoidini_api PUBLIC hoidini_core nlohmann_json::nlohmann_json PRIVATE hoidini_options TinyGLTF::TinyGLTF)
 # The built-in object library in the source tree; HOIDINI_OBJECTS overrides it at run time.

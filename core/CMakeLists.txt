@@ -60,7 +60,9 @@ target_sources(hoidini_core PRIVATE eval/metrics.cpp)
 # Poses edited by inverse kinematics and grasp closing (the demo, synthetic data, start poses).
 target_sources(hoidini_core PRIVATE body/pose.cpp body/ik.cpp body/grasp.cpp)
 # Motions made by the library (the scripted demo) and the interaction datasets.
-target_sources(hoidini_core PRIVATE data/demo_motion.cpp data/sequence.cpp)
+target_sources(hoidini_core PRIVATE data/reach.cpp data/demo_motion.cpp data/sequence.cpp)
+# The synthetic interactions of the embedded profile's training set, labelled like GRAB's.
+target_sources(hoidini_core PRIVATE data/synth_motion.cpp data/synth_labels.cpp)
 # Diffusion: the schedule and x0 objective, DDIM with guidance, the autoregressive rollout, start states.
 target_sources(hoidini_core PRIVATE diffusion/schedule.cpp diffusion/sampler.cpp diffusion/start_state.cpp)
 # Training windows and their augmentations (spec 7.2).

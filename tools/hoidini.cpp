@@ -6,6 +6,7 @@
 //   hoidini generate ...           sample the CPHOI model: prompt + object -> animations (GLB + JSON)
 //   hoidini train ...              train a model on an interaction dataset (api/train_command.h)
 //   hoidini grab-import ...        flattened GRAB sequences + a user's SMPL-X model -> a dataset
+//   hoidini synthesize ...         the synthetic HOI dataset (docs/synthetic_data.md)
 #include <charconv>
 #include <cstdio>
 #include <cstring>
@@ -17,6 +18,7 @@
 #include "demo_animation.h"
 #include "generate.h"
 #include "model_summary.h"
+#include "synthesize.h"
 #include "train_command.h"
 
 namespace {
@@ -40,7 +42,12 @@ constexpr const char* kUsage =
     "              [--subjects s1,s2,...] [--test-subjects s10] [--val-subjects s9] [--skip-intents lift]\n"
     "                      GRAB sequences flattened by scripts/grab_flatten.py (DIR/<subject>/<name>.npz)\n"
     "                      with a user's SMPL-X model (a file or folder, docs/grab.md) as a dataset at\n"
-    "                      20 fps; meshes default to DIR/contact_meshes; lists may be empty ('')\n";
+    "                      20 fps; meshes default to DIR/contact_meshes; lists may be empty ('')\n"
+    "  synthesize --out DIR [--per-pair N] [--seed S] [--objects A,B] [--actions A,B] [--val F] [--test F]\n"
+    "             [--min-frames N] [--glb]\n"
+    "                      the synthetic training set (docs/synthetic_data.md): N sequences per fitting\n"
+    "                      action x object pair; prints its summary and quality gates as JSON, exit 3\n"
+    "                      when a gate fails\n";
 
 constexpr const char* kGenerateUsage =
     "usage: hoidini generate --prompt TEXT --object PATH|NAME --out DIR [options]\n"
@@ -288,6 +295,59 @@ int train(int argc, char** argv) {
   return hoidini::api::run_train(req) ? 0 : 130;  // 130: stopped by Ctrl-C, as a shell reports it
 }
 
+template <class T>
+bool parse_number(const std::string& v, T& out) {
+  const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), out);
+  return ec == std::errc() && end == v.data() + v.size();
+}
+
+int synthesize(int argc, char** argv) {
+  hoidini::api::SynthesizeRequest req;
+  for (int i = 0; i < argc; ++i) {
+    const std::string opt = argv[i];
+    if (opt == "--glb") {
+      req.glb = true;
+      continue;
+    }
+    const bool known = opt == "--out" || opt == "--per-pair" || opt == "--seed" || opt == "--objects" ||
+                       opt == "--actions" || opt == "--val" || opt == "--test" || opt == "--min-frames";
+    if (!known || i + 1 >= argc) {
+      std::fprintf(stderr, "hoidini synthesize: unknown or incomplete option '%s'\n", argv[i]);
+      return 2;
+    }
+    const std::string value = argv[++i];
+    bool ok = true;
+    if (opt == "--out") req.out_dir = value;
+    else if (opt == "--per-pair") ok = parse_number(value, req.per_pair);
+    else if (opt == "--seed") ok = parse_number(value, req.seed);
+    else if (opt == "--objects") req.objects = split_list(value);
+    else if (opt == "--actions") req.actions = split_list(value);
+    else if (opt == "--val") ok = parse_number(value, req.val_fraction);
+    else if (opt == "--test") ok = parse_number(value, req.test_fraction);
+    else ok = parse_number(value, req.min_frames);
+    if (!ok) {
+      std::fprintf(stderr, "hoidini synthesize: %s must be a number, got '%s'\n", opt.c_str(), value.c_str());
+      return 2;
+    }
+  }
+  if (req.out_dir.empty()) {
+    std::fprintf(stderr, "hoidini synthesize: --out DIR is required\n");
+    return 2;
+  }
+  req.progress = [](int64_t done, int64_t total) {
+    std::fprintf(stderr, "\rsynthesize: %lld / %lld sequences", static_cast<long long>(done),
+                 static_cast<long long>(total));
+    if (done == total) std::fprintf(stderr, "\n");
+  };
+  const hoidini::api::SynthesizeResult r = hoidini::api::run_synthesize(req);
+  std::printf("%s\n", r.summary.dump(2).c_str());
+  if (!r.gates_passed) {
+    std::fprintf(stderr, "hoidini synthesize: a quality gate failed (see \"gates\")\n");
+    return 3;
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -301,6 +361,7 @@ int main(int argc, char** argv) {
     if (std::strcmp(argv[1], "generate") == 0) return generate(argc - 2, argv + 2);
     if (std::strcmp(argv[1], "train") == 0) return train(argc - 2, argv + 2);
     if (std::strcmp(argv[1], "grab-import") == 0) return grab_import(argc - 2, argv + 2);
+    if (std::strcmp(argv[1], "synthesize") == 0) return synthesize(argc - 2, argv + 2);
     std::fprintf(stderr, "hoidini: unknown command '%s'\n%s", argv[1], kUsage);
     return 2;
   } catch (const std::exception& e) {
