@@ -5,6 +5,7 @@
 
 #include "body/skeleton.h"
 #include "body/skinning.h"
+#include "data/reach.h"
 #include "repr/features.h"
 
 namespace hoidini::diffusion {
@@ -14,22 +15,12 @@ namespace {
 using body::Mat3;
 using body::Vec3;
 
-constexpr double kDeg = M_PI / 180;
 // The object's spot in the body's frame: the demo's placement on the canonical table (x to the side
 // of the right hand; y = the near edge's 0.35 m + 9 cm).
 constexpr double kObjectSide = 0.17, kObjectAhead = 0.44;
 
 Mat3 yaw_matrix(double yaw) {
   return body::axis_angle_matrix({0, 0, 1}, yaw);
-}
-
-// A right-side rotation turned into the left side's (mirrored through x = 0).
-Mat3 mirrored(const Mat3& r) {
-  Mat3 m = r;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-      if ((i == 0) != (j == 0)) m[3 * i + j] = -m[3 * i + j];
-  return m;
 }
 
 void check_rigid(const float* m, const char* what) {
@@ -77,18 +68,8 @@ body::ObjectPose default_object_pose(const geometry::Mesh& mesh, const geometry:
 }
 
 body::Pose standing_pose(const body::BodyModel& model, const StartPose& start) {
-  // The constants of data/demo_motion.cpp's standing pose, where its motions begin and end.
-  const Mat3 shoulder =
-      body::mul(body::axis_angle_matrix({0, 1, 0}, 72 * kDeg), body::axis_angle_matrix({0, 0, 1}, 6 * kDeg));
-  const Mat3 elbow = body::axis_angle_matrix({0, 0, 1}, 12 * kDeg);
-  const body::HandShape relaxed{{0.25, 0.35, 0.2}, {0.4, 0.2, 0.2}, 0};
-  body::Pose p = body::rest_pose(model);
-  for (body::Side s : {body::Side::Left, body::Side::Right}) {
-    const body::ArmJoints aj = body::arm_joints(s);
-    p.set_rotation(aj.shoulder, s == body::Side::Right ? shoulder : mirrored(shoulder));
-    p.set_rotation(aj.elbow, s == body::Side::Right ? elbow : mirrored(elbow));
-    body::set_hand_shape(model, p, s, relaxed);
-  }
+  // Where the demo's and the synthetic data's motions begin and end, turned and moved to the start.
+  body::Pose p = data::standing_pose(model);
   p.set_rotation(0, body::mul(yaw_matrix(start.yaw), p.rotation(0)));
   p.root = {start.x, start.y, p.root[2]};
   return p;

@@ -59,6 +59,10 @@ Preset embedded() {
   c.compact_text.ff = 256;
   c.compact_text.max_len = 32;
   p.train.batch = 32;
+  // A few thousand steps, not the paper's hundreds of thousands: a larger step, and an average that
+  // forgets the initial weights within the run (0.9999 would still be 55 % initial after 6000 steps).
+  p.train.lr = 2e-4;
+  p.train.ema = 0.999;
   p.steps = 6000;  // about 2-3 h at the measured 1.3-2 s per step (docs/training.md)
   p.val_every = 500;
   p.checkpoint_every = 500;

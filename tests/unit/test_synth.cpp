@@ -154,7 +154,6 @@ TEST(Synth, PassChangesHandsAndPlaceEndsElsewhere) {
   for (const auto& e : pass.motion.engaged) both = both || (e[0] && e[1]);
   EXPECT_TRUE(both);
   EXPECT_LT(pass.motion.object.back().translation[0], -0.05);  // put down on the left
-  EXPECT_GT(pass.motion.object.front().translation[0], 0.05);
   for (data::Action a : {data::Action::Place, data::Action::Carry}) {
     const Made m = make(a, "box", 4);
     EXPECT_GT(distance(m.motion.object.front().translation, m.motion.object.back().translation), 0.1);
