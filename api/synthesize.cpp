@@ -110,6 +110,7 @@ SynthesizeResult run_synthesize(const SynthesizeRequest& req, const QualityGates
   fs::remove_all(tmp);
   data::Dataset dataset = data::Dataset::create(tmp.string());
   std::vector<Done> done(jobs.size());
+  std::vector<std::string> skipped;
   std::atomic<int64_t> finished{0};
   std::mutex progress_mutex;
   try {
@@ -146,10 +147,16 @@ SynthesizeResult run_synthesize(const SynthesizeRequest& req, const QualityGates
         req.progress(n, int64_t(jobs.size()));
       }
     }
-    for (size_t j = 0; j < jobs.size(); ++j) {
-      HOI_CHECK(done[j].error.empty(), done[j].error);
-      dataset.add(done[j].sequence, split_of(jobs[j].seed, req.val_fraction, req.test_fraction));
-    }
+    // A scene that found no valid motion in its tries is left out and listed; more than 2 % of them
+    // means the generator is broken, not unlucky.
+    for (size_t j = 0; j < jobs.size(); ++j)
+      if (done[j].error.empty()) {
+        dataset.add(done[j].sequence, split_of(jobs[j].seed, req.val_fraction, req.test_fraction));
+      } else {
+        skipped.push_back(done[j].error);
+      }
+    HOI_CHECK(double(skipped.size()) <= 0.02 * double(jobs.size()), skipped.size(), " of ", jobs.size(),
+              " sequences failed, e.g. ", skipped.front());
     dataset.write_index();
   } catch (...) {
     fs::remove_all(tmp);
@@ -185,13 +192,15 @@ SynthesizeResult run_synthesize(const SynthesizeRequest& req, const QualityGates
   std::map<std::string, Tally> per_action;
   json per_object = json::object(), splits = json::object();
   for (size_t j = 0; j < jobs.size(); ++j) {
+    if (!done[j].error.empty()) continue;
     all.add(done[j].metrics);
     per_action[data::action_name(jobs[j].action)].add(done[j].metrics);
     per_object[jobs[j].object] = per_object.value(jobs[j].object, 0) + 1;
   }
   // The sequences that penetrate deepest, to look at first.
-  std::vector<size_t> order(jobs.size());
-  for (size_t j = 0; j < jobs.size(); ++j) order[j] = j;
+  std::vector<size_t> order;
+  for (size_t j = 0; j < jobs.size(); ++j)
+    if (done[j].error.empty()) order.push_back(j);
   std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
     return done[a].metrics.penetration_mm > done[b].metrics.penetration_mm;
   });
@@ -214,7 +223,8 @@ SynthesizeResult run_synthesize(const SynthesizeRequest& req, const QualityGates
   SynthesizeResult r;
   r.gates_passed = all.penetration() < gates.max_penetration_mm && all.floating() < gates.max_floating_mm &&
                    all.foot_skate() < gates.max_foot_skate_cm;
-  r.summary = {{"sequences", jobs.size()},
+  r.summary = {{"sequences", dataset.entries().size()},
+               {"skipped", skipped},
                {"actions", actions_json},
                {"objects", per_object},
                {"splits", splits},

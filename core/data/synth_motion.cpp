@@ -333,7 +333,7 @@ SynthMotion attempt(const BodyModel& model, const Mesh& mesh, const Scene& objec
   // Mostly on the hand's side, sometimes in the middle or a little across: the prompt, not only the
   // object's side, must say which hand takes it.
   const double sx = carry ? rng.uniform(-0.04, 0.04) : dir * rng.uniform(-0.04, 0.24);
-  const double sy = near_edge + std::max(radius + 0.03, rng.uniform(0.07, 0.16));
+  const double sy = near_edge + std::max(radius + 0.05, rng.uniform(0.07, 0.16));
   const double yaw = carry ? rng.uniform(-0.3, 0.3) : yaw_away_from_hand(mesh, side, rng.uniform(-0.5, 0.5));
   const Mat3 rot0 = axis_angle_matrix({0, 0, 1}, yaw);
   const Vec3 start_centre = resting_centre(sx, sy, rot0, cl);
