@@ -13,6 +13,7 @@
 #include "geometry/simplify.h"
 #include "geometry/topology.h"
 #include "io/npz.h"
+#include "io/json_file.h"
 #include "nn/check.h"
 
 namespace hoidini::body {
@@ -46,17 +47,6 @@ void expect_shape(const io::NpyArray& a, const std::vector<int64_t>& want, const
   HOI_CHECK(a.shape == want, a.origin, " has shape ", a.shape_str(), "; expected ", want_str);
 }
 
-json read_json(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  HOI_CHECK(in, path, ": cannot open");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  try {
-    return json::parse(ss.str());
-  } catch (const json::parse_error& e) {
-    HOI_FAIL(path, ": invalid JSON (", e.what(), ")");
-  }
-}
 
 // json[key] as vertex ids in [0, num_vertices).
 std::vector<int32_t> read_ids(const json& j, const std::string& path, const std::string& key,
@@ -314,7 +304,7 @@ BodyModel load_smplx(const SmplxPaths& paths, const SmplxOptions& options) {
     }
 
   // Hand vertex ids (MANO order) and the contact anchors on them (spec 2.4).
-  const json hand_json = read_json(paths.hand_ids);
+  const json hand_json = io::read_json_file(paths.hand_ids);
   std::array<std::vector<int32_t>, 2> mano;
   for (int h = 0; h < 2; ++h) {
     const std::string key = h == 0 ? "left_hand" : "right_hand";
@@ -323,7 +313,7 @@ BodyModel load_smplx(const SmplxPaths& paths, const SmplxOptions& options) {
               " ids; expected the ", kManoVertices, " MANO vertices");
     expect_unique(mano[h], paths.hand_ids, key);
   }
-  const json anchor_json = read_json(paths.anchors);
+  const json anchor_json = io::read_json_file(paths.anchors);
   const std::vector<int32_t> anchor_idx =
       read_ids(anchor_json, paths.anchors, "anchor_indices", kManoVertices);
   HOI_CHECK(anchor_idx.size() == kAnchorsPerHand, paths.anchors, ": key 'anchor_indices' has ",
@@ -333,7 +323,7 @@ BodyModel load_smplx(const SmplxPaths& paths, const SmplxOptions& options) {
     for (int k = 0; k < kAnchorsPerHand; ++k) m.anchors[h * kAnchorsPerHand + k] = mano[h][anchor_idx[k]];
 
   // Parts; a body part may be listed under its SMPL-X name only once.
-  const json seg = read_json(paths.segmentation);
+  const json seg = io::read_json_file(paths.segmentation);
   auto part = [&](const std::string& key) { return read_ids(seg, paths.segmentation, key, nv); };
   std::array<std::vector<int32_t>, 2> hand_sets;
   for (int h = 0; h < 2; ++h) {

@@ -17,6 +17,7 @@
 #include "geometry/decimate.h"
 #include "geometry/mesh_io.h"
 #include "geometry/table.h"
+#include "io/json_file.h"
 #include "io/npz.h"
 #include "io/ply_vertices.h"
 #include "nn/arena.h"
@@ -30,17 +31,6 @@ using nlohmann::json;
 
 constexpr int kJ = body::kJoints, kA = body::kAnchors, kAH = body::kAnchorsPerHand;
 
-json read_json(const std::string& path, const char* what) {
-  std::ifstream in(path, std::ios::binary);
-  HOI_CHECK(in, path, ": cannot open the ", what);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  try {
-    return json::parse(ss.str());
-  } catch (const json::parse_error& e) {
-    HOI_FAIL(path, ": invalid JSON (", e.what(), ")");
-  }
-}
 
 // ---- flattened npz access ----
 
@@ -157,13 +147,13 @@ io::NpzFile open_flattened(const std::string& path) {
 GrabBody load_grab_body(const body::SmplxPaths& paths, const body::SmplxOptions& options) {
   GrabBody b;
   b.model = body::load_smplx(paths, options);
-  const json ids = read_json(paths.hand_ids, "hand vertex ids");
+  const json ids = io::read_json_file(paths.hand_ids, "hand vertex ids");
   for (int h = 0; h < 2; ++h) {
     const char* key = h == 0 ? "left_hand" : "right_hand";
     // load_smplx has checked the lists; only their values are taken here.
     b.mano[h] = ids.at(key).get<std::vector<int32_t>>();
   }
-  const json anchors = read_json(paths.anchors, "anchors");
+  const json anchors = io::read_json_file(paths.anchors, "anchors");
   const auto it = anchors.find("closest_anchor_per_vertex");
   HOI_CHECK(it != anchors.end() && it->is_array(), paths.anchors,
             ": key 'closest_anchor_per_vertex' (an array of 778 anchor indices) is missing");

@@ -10,40 +10,18 @@
 #include "data/sequence.h"
 #include "support/errors.h"
 #include "support/motion_fixture.h"
+#include "support/train_fixture.h"
 #include "support/twin.h"
 
 namespace hoidini::test {
 namespace {
 
-data::Sequence sequence_from(const MotionFixture& m, const std::string& id) {
-  const int64_t F = m.frames, J = body::kJoints;
-  data::Sequence s;
-  s.id = id;
-  s.prompt = "A person lifts the mug with the right hand.";
-  s.object = "mug";
-  s.action = "lift";
-  s.hand = "right";
-  std::vector<double> aa(F * J * 3);
-  body::matrix_to_axis_angle<double>(nn::View<double>(aa.data(), {F * J, 3}),
-                                     nn::CView<double>(m.local_rot.data(), {F * J, 3, 3}));
-  auto f = [](const std::vector<double>& v) { return std::vector<float>(v.begin(), v.end()); };
-  s.pose = f(aa);
-  s.trans = f(m.trans);
-  s.joints = f(m.joints);
-  s.object_rot = f(m.object_rot);
-  s.object_trans = f(m.object_trans);
-  s.contacts = f(m.contacts);
-  s.local_points = f(m.local_points);
-  s.table = {-0.5f, 0.35f, 0.75f, 0.5f, 0.35f, 0.75f, 0.5f, 0.95f, 0.75f, -0.5f, 0.95f, 0.75f};
-  return s;
-}
-
 TEST(Dataset, RoundTripIndexAndEncode) {
   const std::string dir = work_dir("dataset") + "/d1";
   std::filesystem::remove_all(dir);
   data::Dataset d = data::Dataset::create(dir);
-  const data::Sequence a = sequence_from(random_motion(40, 1), "seq_a"),
-                       b = sequence_from(random_motion(25, 2), "seq_b");
+  const data::Sequence a = sequence_from_motion(random_motion(40, 1), "seq_a"),
+                       b = sequence_from_motion(random_motion(25, 2), "seq_b");
   d.add(a, "train");
   d.add(b, "val");
   d.write_index();
@@ -66,10 +44,10 @@ TEST(Dataset, RoundTripIndexAndEncode) {
 }
 
 TEST(Dataset, RefusesBrokenSequencesAndIndexes) {
-  data::Sequence s = sequence_from(random_motion(10, 3), "bad");
+  data::Sequence s = sequence_from_motion(random_motion(10, 3), "bad");
   s.joints.pop_back();
   EXPECT_TRUE(contains(error_of([&] { s.validate(); }), "joints has"));
-  s = sequence_from(random_motion(10, 3), "bad");
+  s = sequence_from_motion(random_motion(10, 3), "bad");
   s.trans[4] = NAN;
   EXPECT_TRUE(contains(error_of([&] { s.validate(); }), "trans has a non-finite value"));
   const std::string dir = work_dir("dataset") + "/broken";
