@@ -108,13 +108,14 @@ void NormalizerStats::add(CView<T> frames) {
   count_ += n;
 }
 
-Normalizer NormalizerStats::finish() const {
+Normalizer NormalizerStats::finish(Constant constant) const {
   HOI_CHECK(count_ >= 2, "normaliser statistics need at least 2 frames, got ", count_);
   std::vector<float> mean(kFeatureDim), stddev(kFeatureDim);
   for (int64_t k = 0; k < kFeatureDim; ++k) {
     const double sd = std::sqrt(m2_[k] / static_cast<double>(count_ - 1));
     mean[k] = static_cast<float>(mean_[k]);
-    stddev[k] = static_cast<float>(sd < kNormalizerEps ? 1.0 : sd);
+    const double floor = constant == Constant::Centred ? 1.0 : kNormalizerEps;
+    stddev[k] = static_cast<float>(sd < kNormalizerEps ? floor : sd);
   }
   return Normalizer(std::move(mean), std::move(stddev));
 }

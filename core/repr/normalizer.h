@@ -1,6 +1,7 @@
 // The feature normaliser of spec 4: per-feature z-scores x~ = (x - mean) / std over all 721 values
-// (contacts and local points included). A std below 1e-5 is replaced by 1, so such a feature is only
-// centred; the safe std is what is stored. The model works in normalised space and features are
+// (contacts and local points included). A std below 1e-5 is replaced by 1 (the reference's rule: such
+// a feature is only centred) or, for our own training, by 1e-5 (frozen, NormalizerStats::finish); the
+// safe std is what is stored. The model works in normalised space and features are
 // de-normalised only before decoding.
 //
 // In a model file the statistics are the float32 tensors "normalizer.mean" and "normalizer.std",
@@ -60,8 +61,12 @@ class NormalizerStats {
   template <class T>
   void add(CView<T> frames);
   int64_t count() const { return count_; }
-  // Needs count() >= 2.
-  Normalizer finish() const;
+  // Needs count() >= 2. A feature whose std is below kNormalizerEps is either only centred (std 1,
+  // the reference's rule, kept for its statistics) or frozen (std kNormalizerEps): a model trained on
+  // data where the feature never varies (e.g. the synthetic body never turns) then cannot make it
+  // vary by an error of its own, which std 1 would pass through at full scale (docs/decisions.md).
+  enum class Constant { Centred, Frozen };
+  Normalizer finish(Constant constant = Constant::Centred) const;
 
  private:
   int64_t count_ = 0;

@@ -273,7 +273,7 @@ struct Trainer::State {
       // Added in window order, so the statistics do not depend on the thread count.
       for (const Window& w : chunk) stats.add(nn::CView<float>(w.features.data() + C * D, {P, D}));
     }
-    norm = stats.finish();
+    norm = stats.finish(repr::NormalizerStats::Constant::Frozen);
   }
 
   void prepare_validation() {

@@ -445,6 +445,15 @@ TEST(Normalizer, MeanUnbiasedStdAndEps) {
   EXPECT_EQ(nz.stddev()[5], 1.0f);
   EXPECT_EQ(nz.stddev()[6], 1.0f);
   EXPECT_NEAR(nz.stddev()[7], 2e-5 * std::sqrt(double(n) / (n - 1)), 1e-9);
+  // Frozen: the constant features keep std = eps (so a model's error there is scaled away), the rest
+  // are as above.
+  NormalizerStats stats;
+  stats.add<double>({x.data(), {n, kFeatureDim}});
+  const Normalizer frozen = stats.finish(NormalizerStats::Constant::Frozen);
+  EXPECT_EQ(frozen.stddev()[5], float(kNormalizerEps));
+  EXPECT_EQ(frozen.stddev()[6], float(kNormalizerEps));
+  EXPECT_EQ(frozen.stddev()[7], nz.stddev()[7]);
+  EXPECT_EQ(frozen.mean()[6], nz.mean()[6]);
   for (int k : {0, 100, 720}) {
     double mean = 0, ss = 0;
     for (int64_t r = 0; r < n; ++r) mean += x[r * kFeatureDim + k];

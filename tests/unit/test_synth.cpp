@@ -73,8 +73,9 @@ void check_invariants(const Made& m, const std::string& object) {
     const double above = lowest_z(mesh(object), s.object[f]) - s.table.corners()[0][2];  // flat top
     if (!s.held[f]) {
       EXPECT_NEAR(lowest_z(mesh(object), s.object[f]), s.table.corners()[0][2], 1e-4) << "frame " << f;
-      if (f > 0 && !s.held[f - 1])
+      if (f > 0 && !s.held[f - 1]) {
         EXPECT_LT(distance(s.object[f].translation, s.object[f - 1].translation), 1e-9) << "resting object moved";
+      }
     } else {
       ++held;
       EXPECT_GT(above, -1e-3) << "held object in the table at frame " << f;
