@@ -8,6 +8,9 @@
 //   hoidini grab-import ...        flattened GRAB sequences + a user's SMPL-X model -> a dataset
 //   hoidini synthesize ...         the synthetic HOI dataset (docs/synthetic_data.md)
 #include <charconv>
+#include <chrono>
+#include <functional>
+#include <memory>
 #include <cstdio>
 #include <cstring>
 #include <sstream>
@@ -18,6 +21,7 @@
 #include "demo_animation.h"
 #include "generate.h"
 #include "model_summary.h"
+#include "progress_bar.h"
 #include "synthesize.h"
 #include "train_command.h"
 
@@ -124,6 +128,19 @@ int grab_import(int argc, char** argv) {
               static_cast<long long>(r.imported), static_cast<long long>(r.frames), o.out_dir.c_str(),
               static_cast<long long>(r.skipped));
   return 0;
+}
+
+// A progress bar (api/progress_bar.h) fed by a (done, total) callback; the rate is the mean time per
+// item so far.
+std::function<void(int64_t, int64_t)> bar_progress(const char* label, const char* unit) {
+  auto bar = std::make_shared<std::unique_ptr<hoidini::api::ProgressBar>>();
+  const auto start = std::chrono::steady_clock::now();
+  return [=](int64_t done, int64_t total) {
+    if (!*bar) *bar = std::make_unique<hoidini::api::ProgressBar>(label, total, unit);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    (*bar)->update(done, done > 0 ? seconds / double(done) : 0);
+    if (done == total) (*bar)->finish();
+  };
 }
 
 int info(int argc, char** argv) {
@@ -265,15 +282,7 @@ int generate(int argc, char** argv) {
   }
   if (req.prompt.empty() || req.object.empty() || req.out_dir.empty())
     return bad("--prompt TEXT, --object PATH|NAME and --out DIR are required (see hoidini generate --help)");
-  // A bar on stderr, redrawn after every denoiser step.
-  req.progress = [](int64_t done, int64_t total) {
-    constexpr int kWidth = 30;
-    const int filled = static_cast<int>(kWidth * done / total);
-    std::fprintf(stderr, "\rgenerate [%s%s] %3d%% (%lld/%lld steps)%s", std::string(filled, '#').c_str(),
-                 std::string(kWidth - filled, '.').c_str(), static_cast<int>(100 * done / total),
-                 static_cast<long long>(done), static_cast<long long>(total), done == total ? "\n" : "");
-    std::fflush(stderr);
-  };
+  req.progress = bar_progress("generate", "step");  // after every denoiser step
   try {
     const hoidini::api::GenerateResult r = hoidini::api::run_generate(req);
     std::printf("%s\n", nlohmann::json{{"files", r.files}, {"timings", r.timings}}.dump(2).c_str());
@@ -334,11 +343,7 @@ int synthesize(int argc, char** argv) {
     std::fprintf(stderr, "hoidini synthesize: --out DIR is required\n");
     return 2;
   }
-  req.progress = [](int64_t done, int64_t total) {
-    std::fprintf(stderr, "\rsynthesize: %lld / %lld sequences", static_cast<long long>(done),
-                 static_cast<long long>(total));
-    if (done == total) std::fprintf(stderr, "\n");
-  };
+  req.progress = bar_progress("synthesize", "sequence");
   const hoidini::api::SynthesizeResult r = hoidini::api::run_synthesize(req);
   std::printf("%s\n", r.summary.dump(2).c_str());
   if (!r.gates_passed) {
