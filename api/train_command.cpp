@@ -92,6 +92,8 @@ TrainRequest parse_train_args(const std::vector<std::string>& args) {
       r.data = v;
     } else if (opt == "--out") {
       r.out = v;
+    } else if (opt == "--score") {
+      r.score = v;
     } else if (opt == "--preset") {
       train::training_preset(v);  // names the presets when unknown
       r.preset = v;
@@ -112,6 +114,13 @@ TrainRequest parse_train_args(const std::vector<std::string>& args) {
       HOI_FAIL("unknown option '", opt, "'");
     }
   }
+  if (!r.score.empty()) {
+    HOI_CHECK(!r.data.empty(), "--score MODEL needs --data DIR");
+    HOI_CHECK(r.out.empty() && !r.resume && !r.preset && !r.steps && !r.lr && !r.val_every &&
+                  !r.checkpoint_every,
+              "--score MODEL takes only --data, --seed and --batch");
+    return r;
+  }
   HOI_CHECK(!r.data.empty() && !r.out.empty(), "--data DIR and --out DIR are required");
   HOI_CHECK(!r.resume || (!r.preset && !r.batch && !r.seed && !r.lr),
             "--preset, --batch, --seed and --lr are fixed by the checkpoint; --resume takes none of them");
@@ -125,6 +134,24 @@ std::string resolve_object(const std::string& dataset_dir, const std::string& ob
   HOI_CHECK(fs::is_regular_file(p), "object '", object, "' is neither a library object nor a mesh file (",
             p.string(), ")");
   return p.string();
+}
+
+void run_score(const TrainRequest& req) {
+  train::TrainingData data = train::TrainingData::load(
+      req.data, [&](const std::string& object) { return resolve_object(req.data, object); });
+  const std::string fingerprint = data.fingerprint();
+  train::TrainOptions o;  // validation reads only the seed, the batch and the window count
+  if (req.seed) o.seed = *req.seed;
+  if (req.batch) o.batch = *req.batch;
+  const train::ModelScore s = train::Trainer::score_model(req.score, std::move(data), o);
+  const nlohmann::json j = {{"model", req.score},
+                            {"data", req.data},
+                            {"fingerprint", fingerprint},
+                            {"windows", s.windows},
+                            {"val_x0_mse", s.loss},
+                            {"baseline_repeat_last", s.baseline},
+                            {"ratio", s.loss / s.baseline}};
+  std::printf("%s\n", j.dump(2).c_str());
 }
 
 bool run_train(const TrainRequest& req) {

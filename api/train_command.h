@@ -6,6 +6,8 @@
 //   curves.png              the curves of log.csv (scripts/plot_training.py, when matplotlib is there)
 //   model.safetensors       the EMA model (nn/model_file.h), written when the run reaches its steps
 // Ctrl-C stops after the current step with a checkpoint.
+// `hoidini train --score MODEL --data DIR` instead scores a model file on DIR's val split (the
+// run's validation: x0 loss and the repeat-last baseline) and prints one JSON object.
 #pragma once
 
 #include <cstdint>
@@ -17,6 +19,7 @@ namespace hoidini::api {
 
 struct TrainRequest {
   std::string data, out;
+  std::string score;  // a model file to score instead of training (--score)
   std::optional<std::string> preset;  // default "tiny" for a fresh run
   std::optional<int64_t> steps, batch, val_every, checkpoint_every;
   std::optional<uint64_t> seed;
@@ -35,5 +38,10 @@ std::string resolve_object(const std::string& dataset_dir, const std::string& ob
 // Runs the request; progress on stderr. Returns true when the run reached its steps (false when
 // interrupted). Throws Error with a one-line message.
 bool run_train(const TrainRequest& request);
+
+// Scores request.score on request.data's val split (request.seed and request.batch choose the
+// windows); prints {"model", "data", "fingerprint", "windows", "val_x0_mse", "baseline_repeat_last",
+// "ratio"} on stdout. Throws Error with a one-line message.
+void run_score(const TrainRequest& request);
 
 }  // namespace hoidini::api

@@ -93,6 +93,7 @@ def main():
     p.add_argument("--seeds", type=int, default=5)
     p.add_argument("--frames", type=int, default=215)
     args = p.parse_args()
+    os.makedirs(args.out, exist_ok=True)
     meshes = {}
     rows = []
     for kind, suite in (("drink", DRINK), ("left_hand", LEFT)):

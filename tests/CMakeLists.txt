@@ -101,6 +101,10 @@ target_link_libraries(test_trainer PRIVATE hoidini_api)
 hoidini_test(test_train_cli LABEL integration SOURCES integration/test_train_cli.cpp)
 target_compile_definitions(test_train_cli PRIVATE HOIDINI_CLI="$<TARGET_FILE:hoidini>")
 add_dependencies(test_train_cli hoidini)
+hoidini_test(test_embedded_model LABEL integration SOURCES integration/test_embedded_model.cpp)
+target_compile_definitions(test_embedded_model PRIVATE HOIDINI_CLI="$<TARGET_FILE:hoidini>"
+  HOIDINI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_embedded_model hoidini)
 # The GRAB reader: twin_grab.py makes GRAB-layout files, scripts/grab_flatten.py flattens them.
 target_sources(hoidini_test_support PRIVATE support/grab_fixture.cpp)
 set_source_files_properties(support/grab_fixture.cpp PROPERTIES COMPILE_DEFINITIONS

@@ -42,6 +42,9 @@ constexpr const char* kUsage =
     "                      train a model on a dataset (docs/training.md); DIR gets checkpoint, log.csv,\n"
     "                      curves.png and model.safetensors; Ctrl-C stops with a checkpoint, --resume\n"
     "                      continues it\n"
+    "  train --score MODEL --data DIR [--seed S] [--batch B]\n"
+    "                      a model file's x0 loss on DIR's val split next to the repeat-last baseline,\n"
+    "                      as JSON on stdout (how models/README.md checks the embedded model)\n"
     "  grab-import --grab DIR --smplx MODEL --out DATASET [--meshes DIR] [--prompts CSV]\n"
     "              [--subjects s1,s2,...] [--test-subjects s10] [--val-subjects s9] [--skip-intents lift]\n"
     "                      GRAB sequences flattened by scripts/grab_flatten.py (DIR/<subject>/<name>.npz)\n"
@@ -300,6 +303,15 @@ int train(int argc, char** argv) {
   } catch (const hoidini::Error& e) {
     std::fprintf(stderr, "hoidini train: %s\n", e.what());
     return 2;
+  }
+  if (!req.score.empty()) {
+    try {
+      hoidini::api::run_score(req);
+      return 0;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "hoidini train: %s\n", one_line(e.what()).c_str());
+      return 1;
+    }
   }
   return hoidini::api::run_train(req) ? 0 : 130;  // 130: stopped by Ctrl-C, as a shell reports it
 }

@@ -1,8 +1,9 @@
 // hoidini-bench: the C++ half of scripts/bench-denoiser.
 //
-//   hoidini-bench denoiser --config paper|small --out FILE [--reps N] [--threads N] [--text-len L]
+//   hoidini-bench denoiser --config paper|small|MODEL_FILE --out FILE [--reps N] [--threads N] [--text-len L]
 //
-// Builds a CPHOI network with default-initialised weights and a random condition, times one
+// Builds a CPHOI network with default-initialised weights (or a model file's config and trained
+// weights, e.g. models/embedded.safetensors, to budget its DDIM and DNO) and a random condition, times one
 // classifier-free-guided denoiser call (cond + uncond batched) forward, and forward plus backward
 // to x_t, and writes weights, inputs and our results to FILE so that the PyTorch side can time the
 // same work and check that it computes the same numbers. Prints one JSON object on stdout.
@@ -15,6 +16,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -25,6 +27,7 @@
 #include "nn/gemm.h"
 #include "nn/guided_denoiser.h"
 #include "nn/init.h"
+#include "nn/model_file.h"
 #include "nn/safetensors.h"
 #include "object_library.h"
 #include "peak_flops.h"
@@ -47,7 +50,7 @@ struct Args {
 
 [[noreturn]] void usage(const std::string& why) {
   std::fprintf(stderr,
-               "hoidini-bench: %s\nusage: hoidini-bench denoiser --config paper|small --out FILE [--reps N] "
+               "hoidini-bench: %s\nusage: hoidini-bench denoiser --config paper|small|MODEL_FILE --out FILE [--reps N] "
                "[--threads N] [--text-len L]\n",
                why.c_str());
   std::exit(2);
@@ -78,13 +81,19 @@ Args parse(int argc, char** argv) {
     }
   }
   if (a.out.empty()) usage("--out is required");
-  if (a.config != "paper" && a.config != "small") usage("--config must be paper or small");
+  if (a.config != "paper" && a.config != "small" && !std::filesystem::is_regular_file(a.config))
+    usage("--config must be paper, small or a model file");
   if (a.reps < 1 || a.threads < 1 || a.text_len < 1)
     usage("--reps, --threads and --text-len must be positive");
   return a;
 }
 
 nn::CphoiConfig make_config(const std::string& name) {
+  if (name != "paper" && name != "small") {
+    nn::CphoiConfig c = nn::read_model(name).config;
+    c.dropout = 0.0;
+    return c;
+  }
   nn::CphoiConfig c = nn::CphoiConfig::paper();
   c.dropout = 0.0;
   if (name == "small") {
@@ -173,7 +182,10 @@ int run(const Args& a) {
                 F = cfg.n_feats;
 
   nn::ParamStore<float> params(nn::cphoi_layout(cfg));
-  nn::init_default(params, 1);
+  if (a.config == "paper" || a.config == "small")
+    nn::init_default(params, 1);
+  else
+    params = nn::read_model(a.config).params;
   nn::Cphoi<float> net(cfg, params);
 
   // The condition: 512 surface samples of the library mug (centred, as the encoder sees it), a
@@ -184,7 +196,7 @@ int run(const Args& a) {
   const geometry::SurfaceSamples cloud = geometry::sample_surface(mug, B * N, rng);
   const std::vector<float>& pts = cloud.points;
   const std::vector<float>& nrm = cloud.normals;
-  std::vector<float> tfm(16 * B, 0.f), text(B * L * cfg.text_dim);
+  std::vector<float> tfm(16 * B, 0.f), text(B * L * cfg.text_feature_dim());
   const double yaw = 0.7;
   const float R[16] = {float(std::cos(yaw)),
                        float(-std::sin(yaw)),
@@ -214,7 +226,7 @@ int run(const Args& a) {
   const nn::PointNetGraph graph = nn::build_pointnet_graph<float>(pos, cfg.pointnet, 11);
   nn::CphoiCondition<float> cond{
       CView<float>(tfm.data(), Shape{B, 4, 4}), pos, CView<float>(nrm.data(), Shape{B, N, 3}), &graph, {}};
-  cond.text.tokens = View<float>(text.data(), Shape{B, L, cfg.text_dim});
+  cond.text.tokens = View<float>(text.data(), Shape{B, L, cfg.text_feature_dim()});
   cond.text.pad.assign(B * L, 0);
   cond.text.batch = B;
   cond.text.len = L;

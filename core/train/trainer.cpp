@@ -463,6 +463,21 @@ std::unique_ptr<Trainer> Trainer::resume(const std::string& path, TrainingData d
   return std::unique_ptr<Trainer>(new Trainer(std::move(st)));
 }
 
+ModelScore Trainer::score_model(const std::string& path, TrainingData data, const TrainOptions& o) {
+  o.validate();
+  nn::ModelFile model = nn::read_model(path);
+  auto st = std::make_unique<State>(std::move(data), std::move(model.config), o);
+  st->check_trainable();
+  nn::load_params(model.file, st->params, nn::kNonParameterPrefixes);
+  st->norm = repr::Normalizer::read(model.file);
+  st->finish_setup();
+  HOI_CHECK(!st->val.empty(), st->data.dir(), ": the val split has no window of ", st->cfg.frames(),
+            " frames to score ", path, " on");
+  int64_t windows = 0;
+  for (const Batch& b : st->val) windows += b.size;
+  return {st->evaluate(*st->net), st->baseline, windows};
+}
+
 double Trainer::step() {
   return s_->train_step();
 }

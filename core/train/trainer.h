@@ -50,6 +50,12 @@ struct Validation {
   double live = 0, ema = 0;  // x0 loss of the live and the EMA weights
 };
 
+// A model file's x0 loss on a dataset's validation windows, next to the repeat-last baseline.
+struct ModelScore {
+  double loss = 0, baseline = 0;
+  int64_t windows = 0;
+};
+
 class Trainer {
  public:
   // A fresh run: the vocabulary from the training prompts, PyTorch's default initialisation, the
@@ -58,6 +64,11 @@ class Trainer {
                                          const TrainOptions& options);
   // Continues a checkpoint; the data must have the fingerprint it was trained on.
   static std::unique_ptr<Trainer> resume(const std::string& checkpoint, TrainingData data);
+  // Scores a released model file (its weights and normaliser) on data's val split exactly as
+  // validate() scores a run, with options' seed, batch and val_windows choosing the windows: how a
+  // shipped model is checked against data it was not trained on. Throws Error when data has no
+  // validation window or the model is not one this trainer could have written.
+  static ModelScore score_model(const std::string& model, TrainingData data, const TrainOptions& options);
   ~Trainer();
 
   // One optimisation step; returns the batch's training loss.

@@ -1,11 +1,10 @@
-// The real `hoidini generate` binary with a tiny random-weight model (there is no trained one in the
-// tests): files per sample that pass the Khronos glTF-Validator and follow docs/animation-json.md,
+// The real `hoidini generate` binary with a tiny random-weight model (the shipped one is tested in
+// test_embedded_model.cpp): files per sample that pass the Khronos glTF-Validator and follow docs/animation-json.md,
 // the start state at the head of every sample, the model hash in the provenance, a scene file,
 // byte-identical reruns, and one-line errors with a non-zero exit that leave no sample file.
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -75,11 +74,7 @@ TEST(Generate, WritesValidSamplesStartingAtTheStartState) {
   ASSERT_EQ(v.code, 0) << v.out;
   EXPECT_EQ(json::parse(v.out)["errors"], 0) << v.out;
 
-  // FNV-1a 64 of the model file, computed here.
-  uint64_t h = 0xcbf29ce484222325ull;
-  for (unsigned char c : read_all(model_path())) h = (h ^ c) * 0x100000001b3ull;
-  char hex[17];
-  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+  const std::string hex = fnv1a64_of_file(model_path());
 
   json s[2];
   for (int k = 0; k < 2; ++k) {

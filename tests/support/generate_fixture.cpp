@@ -1,5 +1,9 @@
 #include "support/generate_fixture.h"
 
+#include <cstdio>
+#include <fstream>
+#include <iterator>
+
 #include "nn/init.h"
 #include "nn/model_file.h"
 #include "repr/features.h"
@@ -29,6 +33,16 @@ void write_tiny_model(const std::string& path, uint64_t seed, const nn::CphoiCon
   repr::Normalizer(std::vector<float>(repr::kFeatureDim, 0.f), std::vector<float>(repr::kFeatureDim, 1.f))
       .write_to(w);
   nn::write_model(path, cfg, params, {{"purpose", "test fixture (random weights)"}}, std::move(w));
+}
+
+std::string fnv1a64_of_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  uint64_t h = 0xcbf29ce484222325ull;
+  for (auto it = std::istreambuf_iterator<char>(in); it != std::istreambuf_iterator<char>(); ++it)
+    h = (h ^ static_cast<unsigned char>(*it)) * 0x100000001b3ull;
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+  return hex;
 }
 
 }  // namespace hoidini::test

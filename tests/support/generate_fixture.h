@@ -14,5 +14,8 @@ nn::CphoiConfig tiny_generate_config();
 // init_default(seed) parameters, config, vocabulary and normaliser, written with nn::write_model.
 void write_tiny_model(const std::string& path, uint64_t seed,
                       const nn::CphoiConfig& cfg = tiny_generate_config());
+// FNV-1a 64 of a file's bytes as 16 hex digits (what a sample's provenance names its model by),
+// computed independently of the binary.
+std::string fnv1a64_of_file(const std::string& path);
 
 }  // namespace hoidini::test
