@@ -64,7 +64,9 @@ target_sources(hoidini_core PRIVATE data/reach.cpp data/demo_motion.cpp data/seq
 # The synthetic interactions of the embedded profile's training set, labelled like GRAB's.
 target_sources(hoidini_core PRIVATE data/synth_motion.cpp data/synth_labels.cpp)
 # Diffusion: the schedule and x0 objective, DDIM with guidance, the autoregressive rollout, start states.
-target_sources(hoidini_core PRIVATE diffusion/schedule.cpp diffusion/sampler.cpp diffusion/start_state.cpp)
+target_sources(hoidini_core PRIVATE diffusion/schedule.cpp diffusion/sampler.cpp diffusion/start_state.cpp
+  diffusion/chain_grad.cpp)
+target_sources(hoidini_core PRIVATE dno/decorrelation.cpp dno/optimizer.cpp)
 # Training windows and their augmentations (spec 7.2).
 target_sources(hoidini_core PRIVATE data/windows.cpp)
 # The trainer (spec 6.2, 7): data pipeline, optimisation, validation, checkpoints.

@@ -1,0 +1,134 @@
+// The DNO optimiser (dno/optimizer.h) on small synthetic tasks: the learning-rate schedule of spec
+// 9.3, the decorrelation regulariser's scale, a task loss that falls, samples independent of their
+// batch, identical reruns, the loss stop and cancellation within one iteration.
+#include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "diffusion/sampler.h"
+#include "dno/decorrelation.h"
+#include "dno/optimizer.h"
+
+namespace hoidini::test {
+namespace {
+
+using nn::CView;
+using nn::View;
+
+TEST(Dno, LearningRateFollowsTheSpecExamples) {
+  // Spec 9.3: N = 350, W = 20, lr = 0.9.
+  const std::pair<int64_t, double> expect[] = {{0, 0.0},    {10, 0.449}, {20, 0.893},
+                                               {100, 0.731}, {175, 0.45}, {250, 0.169}};
+  for (const auto& [step, lr] : expect) EXPECT_NEAR(0.9 * dno::lr_factor(step, 350, 20), lr, 1e-3) << step;
+  EXPECT_LT(0.9 * dno::lr_factor(349, 350, 20), 1e-4);
+}
+
+TEST(Dno, DecorrelationPenalisesSmoothNoiseNotWhiteNoise) {
+  const int64_t L = 128, C = 64;
+  std::vector<float> flat(L * C, 1.f), white(L * C);
+  nn::Rng rng(3), pad(4);
+  for (auto& v : white) v = static_cast<float>(rng.normal());
+  // Constant in time: every level's mean product is 1, seven levels (128 ... 2).
+  EXPECT_NEAR(dno::decorrelation<float>(CView<float>(flat.data(), {L, C}), pad), 7.0, 1e-9);
+  EXPECT_LT(dno::decorrelation<float>(CView<float>(white.data(), {L, C}), pad), 1e-3);
+}
+
+// Per-sample squared distance to a target, as a stand-in for the chain + losses.
+struct Quadratic {
+  std::vector<float> target;  // [B, P, F]
+  int calls = 0;
+  void operator()(CView<float> z, std::vector<double>& losses, View<float> grad) {
+    ++calls;
+    const int64_t B = z.shape[0], per = z.numel() / B;
+    for (int64_t b = 0; b < B; ++b) {
+      double l = 0;
+      for (int64_t k = b * per; k < (b + 1) * per; ++k) {
+        const double d = double(z.data[k]) - target[k];
+        l += d * d;
+        grad.data[k] = static_cast<float>(2 * d);
+      }
+      losses.push_back(l);
+    }
+  }
+};
+
+struct Problem {
+  std::vector<float> z0;
+  Quadratic task;
+  nn::Shape shape;
+  Problem(int64_t B, uint64_t seed) : shape{B, 16, 8} {
+    nn::Rng rng(seed);
+    z0.resize(shape.numel());
+    task.target.resize(shape.numel());
+    for (int64_t i = 0; i < shape.numel(); ++i) {
+      z0[i] = static_cast<float>(rng.normal());
+      task.target[i] = static_cast<float>(rng.normal());
+    }
+  }
+  dno::DnoResult<float> run(const dno::DnoOptions& o, const dno::DnoHooks& h = {}) {
+    return dno::optimize<float>(CView<float>(z0.data(), shape), std::ref(task), o, h);
+  }
+};
+
+dno::DnoOptions small_options() {
+  dno::DnoOptions o;
+  o.steps = 150;
+  o.lr = 0.05;
+  o.warmup = 10;
+  o.seed = 7;
+  return o;
+}
+
+TEST(Dno, TaskLossFallsAndSamplesDoNotDependOnTheirBatch) {
+  Problem two(2, 1);
+  std::vector<double> first, last;
+  const auto r2 = two.run(small_options(), {[&](const dno::DnoStep& s) {
+                            if (s.step == 1) first = s.task;
+                            last = s.task;
+                          },
+                                            {}});
+  EXPECT_EQ(r2.steps_run, 150);
+  for (int b = 0; b < 2; ++b) EXPECT_LT(last[b], 0.05 * first[b]) << b;
+
+  // The same two samples with a third appended: bit-identical results for the first two.
+  Problem three(3, 1);
+  std::copy(two.z0.begin(), two.z0.end(), three.z0.begin());
+  std::copy(two.task.target.begin(), two.task.target.end(), three.task.target.begin());
+  const auto r3 = three.run(small_options());
+  EXPECT_EQ(std::memcmp(r3.z.data(), r2.z.data(), sizeof(float) * r2.z.size()), 0);
+  // And a rerun is identical.
+  Problem again(2, 1);
+  EXPECT_EQ(again.run(small_options()).z, r2.z);
+}
+
+TEST(Dno, LossStopEndsBeforeTheUpdate) {
+  Problem p(2, 2);
+  dno::DnoOptions o = small_options();
+  o.loss_stop = 1e9;
+  const auto r = p.run(o);
+  EXPECT_EQ(r.steps_run, 0);
+  EXPECT_EQ(r.z, p.z0);
+  EXPECT_EQ(p.task.calls, 1);
+}
+
+TEST(Dno, CancelReturnsWithinOneIteration) {
+  Problem p(1, 3);
+  int steps = 0;
+  const dno::DnoHooks hooks{[&](const dno::DnoStep&) { ++steps; }, [&] { return steps >= 3; }};
+  EXPECT_THROW(p.run(small_options(), hooks), diffusion::Cancelled);
+  EXPECT_EQ(steps, 3);
+  EXPECT_EQ(p.task.calls, 3);
+}
+
+TEST(Dno, BadOptionsAreRefused) {
+  Problem p(1, 4);
+  dno::DnoOptions o = small_options();
+  o.steps = 0;
+  EXPECT_THROW(p.run(o), Error);
+  o = small_options();
+  o.lr = -1;
+  EXPECT_THROW(p.run(o), Error);
+}
+
+}  // namespace
+}  // namespace hoidini::test
