@@ -6,7 +6,9 @@
 // weights, e.g. models/embedded.safetensors, to budget its DDIM and DNO) and a random condition, times one
 // classifier-free-guided denoiser call (cond + uncond batched) forward, and forward plus backward
 // to x_t, and writes weights, inputs and our results to FILE so that the PyTorch side can time the
-// same work and check that it computes the same numbers. Prints one JSON object on stdout.
+// same work and check that it computes the same numbers. Also times one DNO step's network work:
+// the whole DDIM chain forward and backward to z, with stored or recomputed activations. Prints one
+// JSON object on stdout.
 #include <omp.h>
 #include <sys/resource.h>
 
@@ -25,6 +27,7 @@
 #include "geometry/sampling.h"
 #include "nn/cphoi.h"
 #include "nn/gemm.h"
+#include "diffusion/chain_grad.h"
 #include "nn/guided_denoiser.h"
 #include "nn/init.h"
 #include "nn/model_file.h"
@@ -250,6 +253,21 @@ int run(const Args& a) {
   };
   const Stats fb = time_ms(a.reps, fwd_bwd);
   const Stats fw = time_ms(a.reps, [&] { den.forward(x0v, xtv, pv, t, arena, nullptr); });
+  // One DNO step's network work: the whole T-step chain forward and its backward to z, in both
+  // activation modes, with the arena it needs above the job's.
+  const diffusion::Schedule schedule = diffusion::Schedule::cosine(cfg.diffusion_steps);
+  nlohmann::json chain_json;
+  for (const auto mode : {diffusion::ChainActivations::Store, diffusion::ChainActivations::Recompute}) {
+    Arena chain_arena;
+    diffusion::DdimChain<float> chain(den, pv, schedule, mode, chain_arena);
+    std::vector<float> out(B * P * F), d_z(B * P * F);
+    const Stats st = time_ms(std::max(1, a.reps / 5), [&] {
+      chain.forward(View<float>(out.data(), Shape{B, P, F}), xtv);
+      chain.backward(View<float>(d_z.data(), Shape{B, P, F}), cv);
+    });
+    chain_json[mode == diffusion::ChainActivations::Store ? "store" : "recompute"] = {
+        {"forward_backward_ms", st.median}, {"arena_high_water_mb", static_cast<double>(chain_arena.high_water()) / (1 << 20)}};
+  }
   fwd_bwd();  // leaves the results of one call in x0 and d_xt
   rusage ru{};
   getrusage(RUSAGE_SELF, &ru);  // before the file is written: the writer holds a copy of the weights
@@ -289,6 +307,8 @@ int run(const Args& a) {
                             {"forward_min_ms", fw.min},
                             {"forward_backward_ms", fb.median},
                             {"forward_backward_min_ms", fb.min},
+                            {"chain_steps", cfg.diffusion_steps},
+                            {"chain", chain_json},
                             {"gflop_forward", fl.fwd / 1e9},
                             {"gflop_backward", fl.bwd / 1e9},
                             {"gflops_forward_backward", (fl.fwd + fl.bwd) / (fb.median * 1e6)},
