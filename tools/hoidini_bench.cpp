@@ -23,11 +23,11 @@
 #include <string>
 #include <vector>
 
+#include "diffusion/chain_grad.h"
 #include "geometry/mesh_io.h"
 #include "geometry/sampling.h"
 #include "nn/cphoi.h"
 #include "nn/gemm.h"
-#include "diffusion/chain_grad.h"
 #include "nn/guided_denoiser.h"
 #include "nn/init.h"
 #include "nn/model_file.h"
@@ -91,11 +91,17 @@ Args parse(int argc, char** argv) {
   return a;
 }
 
-nn::CphoiConfig make_config(const std::string& name) {
+// The network under test: a named config with default-initialised weights, or a model file's
+// config and trained weights (read once).
+struct Network {
+  nn::CphoiConfig cfg;
+  nn::ParamStore<float> params;
+};
+Network make_network(const std::string& name) {
   if (name != "paper" && name != "small") {
-    nn::CphoiConfig c = nn::read_model(name).config;
-    c.dropout = 0.0;
-    return c;
+    nn::ModelFile m = nn::read_model(name);
+    m.config.dropout = 0.0;
+    return {std::move(m.config), std::move(m.params)};
   }
   nn::CphoiConfig c = nn::CphoiConfig::paper();
   c.dropout = 0.0;
@@ -107,7 +113,9 @@ nn::CphoiConfig make_config(const std::string& name) {
     c.n_points = 128;
     c.pointnet.out_dim = 128;
   }
-  return c;
+  nn::ParamStore<float> params(nn::cphoi_layout(c));
+  nn::init_default(params, 1);
+  return {std::move(c), std::move(params)};
 }
 
 // GEMM FLOPs of one call over R rows (forward) and of its backward to x_t.
@@ -180,15 +188,11 @@ nlohmann::json gemm_rates(const nn::CphoiConfig& c, int reps) {
 int run(const Args& a) {
   omp_set_num_threads(a.threads);
   Eigen::setNbThreads(a.threads);
-  const nn::CphoiConfig cfg = make_config(a.config);
+  Network network = make_network(a.config);
+  const nn::CphoiConfig& cfg = network.cfg;
+  nn::ParamStore<float>& params = network.params;
   const int64_t B = 1, N = cfg.n_points, L = a.text_len, P = cfg.pred_len, C = cfg.context_len,
                 F = cfg.n_feats;
-
-  nn::ParamStore<float> params(nn::cphoi_layout(cfg));
-  if (a.config == "paper" || a.config == "small")
-    nn::init_default(params, 1);
-  else
-    params = nn::read_model(a.config).params;
   nn::Cphoi<float> net(cfg, params);
 
   // The condition: 512 surface samples of the library mug (centred, as the encoder sees it), a
@@ -253,8 +257,11 @@ int run(const Args& a) {
   };
   const Stats fb = time_ms(a.reps, fwd_bwd);
   const Stats fw = time_ms(a.reps, [&] { den.forward(x0v, xtv, pv, t, arena, nullptr); });
+  fwd_bwd();  // leaves the results of one call in x0 and d_xt
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);  // before the file is written: the writer holds a copy of the weights
   // One DNO step's network work: the whole T-step chain forward and its backward to z, in both
-  // activation modes, with the arena it needs above the job's.
+  // activation modes, with the arena it needs; after peak_rss_mb, which stays one call's figure.
   const diffusion::Schedule schedule = diffusion::Schedule::cosine(cfg.diffusion_steps);
   nlohmann::json chain_json;
   for (const auto mode : {diffusion::ChainActivations::Store, diffusion::ChainActivations::Recompute}) {
@@ -268,9 +275,6 @@ int run(const Args& a) {
     chain_json[mode == diffusion::ChainActivations::Store ? "store" : "recompute"] = {
         {"forward_backward_ms", st.median}, {"arena_high_water_mb", static_cast<double>(chain_arena.high_water()) / (1 << 20)}};
   }
-  fwd_bwd();  // leaves the results of one call in x0 and d_xt
-  rusage ru{};
-  getrusage(RUSAGE_SELF, &ru);  // before the file is written: the writer holds a copy of the weights
 
   // Weights, inputs and results for the PyTorch side.
   nn::SafeTensorsWriter w;

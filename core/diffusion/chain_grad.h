@@ -37,8 +37,6 @@ class DdimChain {
   // d_z [B, P, F] from d_out [B, P, F], the gradient of the loss at the last forward's output.
   void backward(View<T> d_z, CView<T> d_out);
 
-  ChainActivations mode() const { return mode_; }
-
  private:
   void release();
 

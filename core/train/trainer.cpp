@@ -307,6 +307,12 @@ struct Trainer::State {
     baseline = base / static_cast<double>(K);
   }
 
+  int64_t validation_windows() const {
+    int64_t n = 0;
+    for (const Batch& b : val) n += b.size;
+    return n;
+  }
+
   // Sum over the batch of the per-sample MSE of "every predicted frame = the last prefix frame".
   double repeat_last_loss(const Batch& b) const {
     const int64_t C = cfg.context_len, P = cfg.pred_len, D = cfg.n_feats;
@@ -473,9 +479,7 @@ ModelScore Trainer::score_model(const std::string& path, TrainingData data, cons
   st->finish_setup();
   HOI_CHECK(!st->val.empty(), st->data.dir(), ": the val split has no window of ", st->cfg.frames(),
             " frames to score ", path, " on");
-  int64_t windows = 0;
-  for (const Batch& b : st->val) windows += b.size;
-  return {st->evaluate(*st->net), st->baseline, windows};
+  return {st->evaluate(*st->net), st->baseline, st->validation_windows()};
 }
 
 double Trainer::step() {
@@ -488,9 +492,7 @@ bool Trainer::has_validation() const {
   return !s_->val.empty();
 }
 int64_t Trainer::validation_windows() const {
-  int64_t n = 0;
-  for (const auto& b : s_->val) n += b.size;
-  return n;
+  return s_->validation_windows();
 }
 Validation Trainer::validate() {
   s_->last_val = Validation{s_->evaluate(*s_->net), s_->evaluate(*s_->ema_net)};
