@@ -17,6 +17,8 @@
 #include "body/kinematics.h"
 #include "body/rotations.h"
 #include "diffusion/sampler.h"
+#include "dno/pipeline.h"
+#include "eval/sample_metrics.h"
 #include "geometry/mesh_io.h"
 #include "geometry/sampling.h"
 #include "glb_writer.h"
@@ -37,7 +39,7 @@ using Clock = std::chrono::steady_clock;
 constexpr double kDeg = M_PI / 180;
 constexpr float kContactOn = 0.5f;  // a decoded contact value above this is a contact
 // Keys of the seeded streams derived from the request's seed.
-constexpr uint64_t kCloudKey = 0x636c6f7564ull, kGraphKey = 0x6670735f7374ull;
+constexpr uint64_t kCloudKey = 0x636c6f7564ull, kGraphKey = 0x6670735f7374ull, kLossPointsKey = 0x6c6f7373ull;
 
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
@@ -177,6 +179,104 @@ void check_out_dir(const std::string& dir) {
   const fs::path parent = p.has_parent_path() ? p.parent_path() : fs::path(".");
   HOI_CHECK(fs::is_directory(parent), dir, ": cannot create (no directory ", parent.string(), ")");
   HOI_CHECK(access(parent.c_str(), W_OK) == 0, dir, ": cannot create (", parent.string(), " not writable)");
+}
+
+// The DNO work of one segment in progress units (DNO or guidance steps); plain sampling's T
+// denoiser steps per segment are counted besides.
+int64_t work_per_segment(dno::Mode mode, const std::array<int64_t, 2>& steps, int64_t T) {
+  switch (mode) {
+    case dno::Mode::InferenceOnly:
+      return 0;
+    case dno::Mode::SinglePhase:
+      return steps[0];
+    case dno::Mode::ClassifierGuidance:
+      return T + 1;  // the unguided reference, then the T guided steps
+    case dno::Mode::Phase2Only:
+      return steps[1];
+    case dno::Mode::Hoidini:
+    case dno::Mode::NnContacts:
+      break;
+  }
+  return steps[0] + steps[1];
+}
+
+json dno_options_json(const dno::DnoOptions& o) {
+  return {{"steps", o.steps},
+          {"lr", o.lr},
+          {"warmup", o.warmup},
+          {"perturb_scale", o.perturb_scale},
+          {"diff_penalty", o.diff_penalty},
+          {"decorrelate", o.decorrelate}};
+}
+
+json dno_json(dno::Mode mode, const dno::PipelineOptions& o, int64_t segments) {
+  json j = {{"mode", dno::mode_name(mode)}, {"segments", segments}};
+  const bool phase1 = mode == dno::Mode::Hoidini || mode == dno::Mode::NnContacts || mode == dno::Mode::SinglePhase;
+  const bool phase2 = mode == dno::Mode::Hoidini || mode == dno::Mode::NnContacts || mode == dno::Mode::Phase2Only;
+  if (phase1) j["phase1"] = dno_options_json(o.phase1);
+  if (phase2) j["phase2"] = dno_options_json(o.phase2);
+  if (mode == dno::Mode::ClassifierGuidance) j["cg_scale"] = o.guidance_step;
+  if (mode != dno::Mode::InferenceOnly) {
+    const std::array<double, dno::kTerms> w = o.weights.by_term();
+    json weights = json::object();
+    for (int t = 0; t < dno::kTerms; ++t) weights[dno::term_name(t)] = w[t];
+    j["weights"] = weights;
+  }
+  return j;
+}
+
+json metrics_json(const eval::Metrics& m) {
+  return {{"penetration_mm", m.penetration_mm},
+          {"penetration_frames", m.penetration_frames},
+          {"floating_mm", m.floating_mm},
+          {"floating_frames", m.floating_frames},
+          {"contact_distance_mm", m.contact_distance_mm},
+          {"active_anchors", m.active_anchors},
+          {"goal_error_cm", m.goal_error_cm},
+          {"goal_frames", m.goal_frames},
+          {"foot_skate_cm", m.foot_skate_cm},
+          {"jitter", m.jitter}};
+}
+
+// Sample k's goals for the goal error: the requested goals when there are any (goals[1..]; the first
+// holds the start pose before the reach), else the default goals on the generated frames (>= C).
+std::vector<losses::GoalPose> metric_goals(const std::vector<losses::GoalPose>& goals, int64_t k, int64_t C,
+                                           bool requested) {
+  std::vector<losses::GoalPose> out;
+  for (size_t i = requested ? 1 : 0; i < goals.size(); ++i) {
+    const losses::GoalPose& g = goals[i];
+    losses::GoalPose s;
+    for (int64_t f : g.frames)
+      if (f >= C) s.frames.push_back(f);
+    s.location_only = g.location_only;
+    s.trans.assign(g.trans.begin() + 3 * k, g.trans.begin() + 3 * k + 3);
+    if (!g.location_only) s.rot.assign(g.rot.begin() + 9 * k, g.rot.begin() + 9 * k + 9);
+    if (!s.frames.empty()) out.push_back(std::move(s));
+  }
+  return out;
+}
+
+// losses.csv: one row per DNO (or guidance) step and sample, the terms unweighted.
+std::string losses_csv(const std::vector<dno::PipelineProgress>& log) {
+  std::string csv = "phase,segment,step,sample,lr,loss";
+  for (int t = 0; t < dno::kTerms; ++t) csv += std::string(",") + dno::term_name(t);
+  csv += ",diff,decorrelation\n";
+  char buf[64];
+  const auto num = [&](double v) {
+    std::snprintf(buf, sizeof buf, ",%.9g", v);
+    csv += buf;
+  };
+  for (const dno::PipelineProgress& p : log)
+    for (size_t b = 0; b < p.loss.size(); ++b) {
+      csv += p.phase + "," + std::to_string(p.segment) + "," + std::to_string(p.step) + "," + std::to_string(b);
+      num(p.lr);
+      num(p.loss[b]);
+      for (int t = 0; t < dno::kTerms; ++t) num(p.terms[b * dno::kTerms + t]);
+      num(p.diff.empty() ? 0.0 : p.diff[b]);
+      num(p.decorrelation.empty() ? 0.0 : p.decorrelation[b]);
+      csv += "\n";
+    }
+  return csv;
 }
 
 bool looks_like_path(const std::string& object) {
@@ -323,6 +423,15 @@ GenerateResult run_generate(const GenerateRequest& req) {
   for (const GoalSpec& g : req.goals)
     HOI_CHECK(g.frame >= 0 && g.frame < req.frames, "--goal frame ", g.frame,
               " is outside the output's frames [0, ", req.frames, ")");
+  const dno::Mode mode = dno::parse_mode(req.mode);
+  if (req.dno_steps)
+    for (int64_t n : *req.dno_steps)
+      HOI_CHECK(n >= 1 && n <= kMaxDnoSteps, "--dno-steps: each count must be in [1, ", kMaxDnoSteps, "], got ", n);
+  if (req.dno_lr)
+    for (double lr : *req.dno_lr)
+      HOI_CHECK(std::isfinite(lr) && lr > 0 && lr <= 10, "--dno-lr: each rate must be in (0, 10], got ", lr);
+  HOI_CHECK(std::isfinite(req.cg_scale) && req.cg_scale >= 0 && req.cg_scale <= 100,
+            "--cg-scale must be in [0, 100], got ", req.cg_scale);
 
   const std::string model_path = req.model.empty() ? default_model_path() : req.model;
   HOI_CHECK(fs::is_regular_file(model_path), "no model file at ", model_path,
@@ -338,6 +447,12 @@ GenerateResult run_generate(const GenerateRequest& req) {
                 D = repr::kFeatureDim;
   HOI_CHECK(req.frames > C, "--frames ", req.frames, " leaves no frame to generate after the model's ", C,
             "-frame prefix (use at least ", C + 1, ")");
+  for (const GoalSpec& g : req.goals)
+    HOI_CHECK(g.frame >= C, "--goal frame ", g.frame, " lies in the model's ", C,
+              "-frame start, which is given, not generated (use a frame of at least ", C, ")");
+  const bool embedded = cfg.text_encoder == "compact";
+  const int64_t default_steps = embedded ? dno::kEmbeddedDnoSteps : dno::kPaperDnoSteps;
+  const std::array<int64_t, 2> dno_steps = req.dno_steps ? *req.dno_steps : std::array{default_steps, default_steps};
   const uint64_t model_bytes = fs::file_size(model_path);
   const uint64_t model_hash = fnv1a64_file(model_path);
 
@@ -382,21 +497,56 @@ GenerateResult run_generate(const GenerateRequest& req) {
                        nn::RunMode{}, job_arena, false);
   const double t_condition = seconds_since(t_cond);
 
-  // Sampling.
+  // Sampling and noise optimisation.
   const Clock::time_point t_samp = Clock::now();
   const diffusion::Schedule schedule = diffusion::Schedule::cosine(cfg.diffusion_steps);
   diffusion::CphoiSegmentModel<float> seg_model(net, mem, req.guidance, call_arena);
-  diffusion::RolloutOptions opt;
-  opt.n_frames = req.frames;
-  opt.seed = req.seed;
-  const int64_t segments = diffusion::rollout_segments(req.frames, C, P);
+  const dno::LossScene loss_scene(body, mesh, scene.table, nn::splitmix64(req.seed ^ kLossPointsKey));
+  dno::PipelineOptions popt;
+  popt.mode = mode;
+  popt.phase1 = dno::phase1_options(dno_steps[0]);
+  popt.phase2 = dno::phase2_options(dno_steps[1]);
+  popt.guidance_step = req.cg_scale;
+  const std::array<double, 2> lr =
+      req.dno_lr ? *req.dno_lr : (embedded ? dno::kEmbeddedDnoLr : std::array{dno::kPaperDnoLr, dno::kPaperDnoLr});
+  popt.phase1.lr = lr[0];
+  popt.phase2.lr = lr[1];
+  const int64_t segments = diffusion::rollout_segments(req.frames, C, P), T = cfg.diffusion_steps;
+  const int64_t total = segments * (T + work_per_segment(mode, dno_steps, T));
+  dno::PipelineHooks hooks;
+  hooks.cancelled = req.cancelled;
+  int64_t done = 0;
   if (req.progress)
-    opt.hooks.progress = [&](int64_t segment, int64_t step, int64_t total) {
-      req.progress(segment * total + step, segments * total);
+    hooks.progress = [&](const dno::PipelineProgress& p) {
+      std::string note = p.phase + " seg " + std::to_string(p.segment + 1) + "/" + std::to_string(p.segments) +
+                         " step " + std::to_string(p.step) + "/" + std::to_string(p.steps);
+      if (!p.loss.empty()) {
+        double mean = 0;
+        for (double l : p.loss) mean += l / double(p.loss.size());
+        char buf[32];
+        std::snprintf(buf, sizeof buf, " loss %.4g", mean);
+        note += buf;
+      }
+      req.progress(++done, total, note);
     };
-  const diffusion::Rollout<float> out =
-      diffusion::rollout<float>(seg_model, schedule, normalizer, nn::CView<float>(prefix.data(), {K, C, D}),
-                                nn::CView<float>(decode_tfm.data(), {K, 4, 4}), opt);
+  std::vector<dno::GoalTarget> goal_targets;
+  for (const GoalSpec& g : req.goals) {
+    dno::GoalTarget t{g.frame, g.translation, std::nullopt};
+    if (g.quaternion) {
+      const body::Mat3 r = quaternion_matrix(*g.quaternion);
+      t.rotation.emplace();
+      std::copy(r.data(), r.data() + 9, t.rotation->begin());
+    }
+    goal_targets.push_back(t);
+  }
+  dno::PipelineResult out;
+  try {
+    out = dno::run_pipeline(seg_model, schedule, normalizer, loss_scene, nn::CView<float>(prefix.data(), {K, C, D}),
+                            nn::CView<float>(decode_tfm.data(), {K, 4, 4}), req.frames, req.seed, goal_targets, popt,
+                            hooks);
+  } catch (const diffusion::Cancelled&) {
+    HOI_FAIL("generation cancelled; nothing was written");
+  }
   const double t_sampling = seconds_since(t_samp);
 
   // Decoding and export, all in memory before anything is written.
@@ -413,6 +563,10 @@ GenerateResult run_generate(const GenerateRequest& req) {
                         {"samples", req.samples},
                         {"seed", req.seed},
                         {"guidance", req.guidance},
+                        {"mode", req.mode},
+                        {"dno_steps", req.dno_steps ? json(*req.dno_steps) : json(nullptr)},
+                        {"dno_lr", req.dno_lr ? json(*req.dno_lr) : json(nullptr)},
+                        {"cg_scale", req.cg_scale},
                         {"table_height", req.table_height ? json(*req.table_height) : json(nullptr)},
                         {"goals", goals}};
   json provenance = {{"command", "generate"},
@@ -433,34 +587,65 @@ GenerateResult run_generate(const GenerateRequest& req) {
                        {"context_len", C},
                        {"pred_len", P}}},
                      {"threads", omp_get_max_threads()},
-                     {"goals_applied", false},
-                     {"note", "inference only: goals are recorded, not yet optimised for (DNO)"}};
+                     {"dno", dno_json(mode, popt, segments)},
+                     {"goals_applied", mode != dno::Mode::InferenceOnly}};
   const geometry::Table& table = scene.table;
+  const geometry::Scene object_scene(mesh);
   std::vector<std::pair<std::string, std::string>> files;  // name, bytes
-  for (int64_t k = 0; k < K; ++k) {
-    const Animation anim = decode_sample(body, normalizer, out.features.data() + k * req.frames * D,
-                                         req.frames, start.decode_tfm, req.object);
+  json run_metrics = json::array();
+  // One output of sample k: its animation, metrics and files under `name`.
+  const auto add_output = [&](const diffusion::Rollout<float>& r, int64_t k, const std::string& name,
+                              const dno::ContactPlan* plan) {
+    const float* features = r.features.data() + k * req.frames * D;
+    const Animation anim = decode_sample(body, normalizer, features, req.frames, start.decode_tfm, req.object);
+    eval::SampleMetricsInput in;
+    in.body = &body;
+    in.object = &object_scene;
+    in.object_template = &loss_scene.object_template;
+    in.table = &table;
+    in.normalizer = &normalizer;
+    in.features = {features, {req.frames, D}};
+    in.decode_tfm = {start.decode_tfm.data(), {4, 4}};
+    if (plan) {
+      const int64_t F = plan->frames, A = body::kAnchors;
+      in.target_contacts = {plan->contacts.data() + k * F * A, {F, A}};
+      in.target_local_points = {plan->local_points.data() + k * F * A * 3, {F, A, 3}};
+      in.target_rot = {plan->object_rot.data() + k * F * 9, {F, 3, 3}};
+      in.target_trans = {plan->object_trans.data() + k * F * 3, {F, 3}};
+    }
+    in.goals = metric_goals(out.goals, k, C, !req.goals.empty());
+    const json metrics = metrics_json(eval::sample_metrics(in));
     json prov = provenance;
     prov["sample"] = k;
     json tfms = json::array();
     for (int64_t s = 0; s < segments; ++s)
-      tfms.push_back(std::vector<float>(out.root_tfms.begin() + (k * segments + s) * 16,
-                                        out.root_tfms.begin() + (k * segments + s + 1) * 16));
+      tfms.push_back(std::vector<float>(r.root_tfms.begin() + (k * segments + s) * 16,
+                                        r.root_tfms.begin() + (k * segments + s + 1) * 16));
     prov["root_transforms"] = tfms;
     const std::vector<uint8_t> glb = encode_glb(body, anim, &mesh, {StaticMesh{"table", table.mesh()}});
-    const std::string name = "sample_" + std::to_string(k);
-    files.emplace_back(name + ".json",
-                       animation_to_json(anim, "builtin", json::object(), prov).dump() + "\n");
+    files.emplace_back(name + ".json", animation_to_json(anim, "builtin", metrics, prov).dump() + "\n");
     files.emplace_back(name + ".glb", std::string(glb.begin(), glb.end()));
+    run_metrics.push_back({{"output", name}, {"metrics", metrics}});
+  };
+  const dno::ContactPlan* plan = out.plan ? &*out.plan : nullptr;
+  for (int64_t k = 0; k < K; ++k) {
+    const std::string name = "sample_" + std::to_string(k);
+    add_output(out.final, k, name, plan);
+    if (req.keep_phases && mode != dno::Mode::InferenceOnly) {
+      add_output(out.phase0, k, name + "_phase0", nullptr);
+      if (out.phase1) add_output(*out.phase1, k, name + "_phase1", nullptr);
+    }
   }
+  files.emplace_back("losses.csv", losses_csv(out.log));
   const double t_export = seconds_since(t_exp);
   GenerateResult result;
-  result.timings = {{"load_s", t_load},
-                    {"condition_s", t_condition},
-                    {"sampling_s", t_sampling},
-                    {"export_s", t_export},
-                    {"total_s", seconds_since(t_start)}};
+  json phases = json::object();
+  for (const auto& [phase, sec] : out.seconds) phases[phase + "_s"] = sec;
+  result.timings = {{"load_s", t_load},  {"condition_s", t_condition}, {"sampling_s", t_sampling},
+                    {"phases", phases},  {"export_s", t_export},       {"total_s", seconds_since(t_start)}};
+  result.metrics = run_metrics;
   json run = provenance;
+  run["metrics"] = run_metrics;
   run["timings"] = result.timings;
   files.emplace_back("run.json", run.dump(2) + "\n");
 

@@ -1,11 +1,9 @@
-// `hoidini generate`: text + object -> interaction samples (docs/generate.md), inference only: the
-// CPHOI model sampled autoregressively with DDIM and classifier-free guidance from the canonical
-// scene's start (or a --scene file's), decoded and written as sample_<k>.json (docs/animation-json.md)
-// and sample_<k>.glb per sample, plus run.json (the run's timings: the only file that differs between
-// identical runs).
-//
-// Goals are parsed, checked against the frame range and recorded in the provenance; the noise
-// optimisation that steers towards them (DNO) arrives with the next issue.
+// `hoidini generate`: text + object -> interaction samples (docs/generate.md): the CPHOI model
+// sampled autoregressively with DDIM and classifier-free guidance from the canonical scene's start
+// (or a --scene file's), steered by the two-phase noise optimisation or one of its baselines
+// (core/dno/pipeline.h, --mode), decoded and written as sample_<k>.json (docs/animation-json.md,
+// with the sample's metrics) and sample_<k>.glb per sample, losses.csv (every DNO step's loss terms)
+// and run.json (the run's metrics and timings: the only file that differs between identical runs).
 #pragma once
 
 #include <array>
@@ -30,7 +28,7 @@ struct GoalSpec {
 // "FRAME:X,Y,Z[:QX,QY,QZ,QW]"; the quaternion is normalised. Throws Error on a malformed value.
 GoalSpec parse_goal(const std::string& text);
 
-inline constexpr int64_t kMaxFrames = 4000, kMaxSamples = 16;
+inline constexpr int64_t kMaxFrames = 4000, kMaxSamples = 16, kMaxDnoSteps = 5000;
 inline constexpr double kMinTableHeight = 0.3, kMaxTableHeight = 1.5;
 
 struct GenerateRequest {
@@ -44,9 +42,20 @@ struct GenerateRequest {
   std::optional<double> table_height;  // overrides the scene's
   std::vector<GoalSpec> goals;
   double guidance = 3.0;  // classifier-free guidance scale (spec 5.9)
+  std::string mode = "hoidini";  // dno::parse_mode
+  // DNO steps of phase 1 and phase 2; unset: the profile's (dno::kEmbeddedDnoSteps for the compact-text
+  // embedded profile, else kPaperDnoSteps). single_phase runs phase 1's count.
+  std::optional<std::array<int64_t, 2>> dno_steps;
+  // Peak learning rates of phase 1 and phase 2; unset: the profile's (dno::kPaperDnoLr,
+  // dno::kEmbeddedDnoLr). single_phase runs phase 1's.
+  std::optional<std::array<double, 2>> dno_lr;
+  double cg_scale = 2.0;     // classifier_guidance: x0_hat's step length (dno::PipelineOptions)
+  bool keep_phases = false;  // also write sample_<k>_phase0 (and _phase1) .json/.glb
   std::string out_dir;
-  // Called after every denoiser step: done of total steps over all segments.
-  std::function<void(int64_t done, int64_t total)> progress;
+  // Called after every step (denoiser steps of plain sampling, DNO or guidance steps otherwise):
+  // done of total, and a note naming the phase, segment, step and loss.
+  std::function<void(int64_t done, int64_t total, const std::string& note)> progress;
+  std::function<bool()> cancelled;  // checked before every step; true stops the job (Error, nothing written)
 };
 
 // $HOIDINI_MODEL when set, else the source tree's models/embedded.safetensors (compiled in).
@@ -64,6 +73,7 @@ uint64_t fnv1a64_file(const std::string& path);
 struct GenerateResult {
   std::vector<std::string> files;  // written, in order
   nlohmann::json timings;          // seconds per stage
+  nlohmann::json metrics;          // per output: {output, metrics}
 };
 
 // Checks the request, loads everything, samples, and only then writes DIR (created when missing;

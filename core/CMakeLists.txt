@@ -56,7 +56,7 @@ target_sources(hoidini_core PRIVATE
   losses/contact.cpp
   losses/penetration.cpp
   losses/motion_losses.cpp)
-target_sources(hoidini_core PRIVATE eval/metrics.cpp)
+target_sources(hoidini_core PRIVATE eval/metrics.cpp eval/sample_metrics.cpp)
 # Poses edited by inverse kinematics and grasp closing (the demo, synthetic data, start poses).
 target_sources(hoidini_core PRIVATE body/pose.cpp body/ik.cpp body/grasp.cpp)
 # Motions made by the library (the scripted demo) and the interaction datasets.
@@ -66,7 +66,8 @@ target_sources(hoidini_core PRIVATE data/synth_motion.cpp data/synth_labels.cpp)
 # Diffusion: the schedule and x0 objective, DDIM with guidance, the autoregressive rollout, start states.
 target_sources(hoidini_core PRIVATE diffusion/schedule.cpp diffusion/sampler.cpp diffusion/start_state.cpp
   diffusion/chain_grad.cpp)
-target_sources(hoidini_core PRIVATE dno/decorrelation.cpp dno/optimizer.cpp)
+# DNO (spec 9-11): the optimiser, the segment objective, the two-phase pipeline and its baselines.
+target_sources(hoidini_core PRIVATE dno/decorrelation.cpp dno/optimizer.cpp dno/objective.cpp dno/pipeline.cpp)
 # Training windows and their augmentations (spec 7.2).
 target_sources(hoidini_core PRIVATE data/windows.cpp)
 # The trainer (spec 6.2, 7): data pipeline, optimisation, validation, checkpoints.

@@ -69,8 +69,16 @@ constexpr const char* kGenerateUsage =
     "  --table-height H       the table top's height in metres (default 0.75, or the scene's)\n"
     "  --guidance S           classifier-free guidance scale (default 3)\n"
     "  --goal FRAME:X,Y,Z[:QX,QY,QZ,QW]\n"
-    "                         an object goal pose at an output frame (repeatable); inference only for now:\n"
-    "                         goals are checked and recorded in the provenance, not yet optimised for (DNO)\n"
+    "                         an object goal pose (mesh frame) at a generated output frame (repeatable);\n"
+    "                         replaces the default goal (the object put back where it was)\n"
+    "  --mode M               hoidini (default), inference_only, phase2_only, single_phase, nn_contacts,\n"
+    "                         classifier_guidance (docs/dno.md)\n"
+    "  --dno-steps P1,P2      DNO steps of phase 1 and phase 2 (default 200,200 for the embedded model,\n"
+    "                         350,350 for the paper's)\n"
+    "  --dno-lr L1,L2         DNO's peak learning rates of phase 1 and phase 2 (default 0.3,0.3 for the\n"
+    "                         embedded model, 0.9,0.9 for the paper's)\n"
+    "  --cg-scale S           classifier_guidance: step length of x0_hat per sampling step (default 2)\n"
+    "  --keep-phases          also write sample_<k>_phase0 and sample_<k>_phase1 (.json, .glb)\n"
     "The same binary, thread count, seed and inputs give byte-identical sample files.\n";
 
 std::vector<std::string> split_list(const std::string& s) {
@@ -133,17 +141,21 @@ int grab_import(int argc, char** argv) {
   return 0;
 }
 
-// A progress bar (api/progress_bar.h) fed by a (done, total) callback; the rate is the mean time per
-// item so far.
-std::function<void(int64_t, int64_t)> bar_progress(const char* label, const char* unit) {
+// A progress bar (api/progress_bar.h) fed by a (done, total, note) callback; the rate is the mean
+// time per item so far, the note (generate: phase, segment, step, loss) follows the figures.
+std::function<void(int64_t, int64_t, const std::string&)> noted_progress(const char* label, const char* unit) {
   auto bar = std::make_shared<std::unique_ptr<hoidini::api::ProgressBar>>();
   const auto start = std::chrono::steady_clock::now();
-  return [=](int64_t done, int64_t total) {
+  return [=](int64_t done, int64_t total, const std::string& note) {
     if (!*bar) *bar = std::make_unique<hoidini::api::ProgressBar>(label, total, unit);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    (*bar)->update(done, done > 0 ? seconds / double(done) : 0);
+    (*bar)->update(done, done > 0 ? seconds / double(done) : 0, note);
     if (done == total) (*bar)->finish();
   };
+}
+
+std::function<void(int64_t, int64_t)> bar_progress(const char* label, const char* unit) {
+  return [f = noted_progress(label, unit)](int64_t done, int64_t total) { f(done, total, ""); };
 }
 
 int info(int argc, char** argv) {
@@ -237,9 +249,13 @@ int generate(int argc, char** argv) {
       std::printf("%s", kGenerateUsage);
       return 0;
     }
-    static const char* const kOptions[] = {"--prompt",       "--object",  "--model",   "--scene",
-                                           "--frames",       "--samples", "--seed",    "--out",
-                                           "--table-height", "--goal",    "--guidance"};
+    if (opt == "--keep-phases") {
+      req.keep_phases = true;
+      continue;
+    }
+    static const char* const kOptions[] = {"--prompt",       "--object", "--model",    "--scene",  "--frames",
+                                           "--samples",      "--seed",   "--out",      "--mode",   "--dno-steps",
+                                           "--table-height", "--goal",   "--guidance", "--cg-scale", "--dno-lr"};
     bool known = false;
     for (const char* o : kOptions) known = known || opt == o;
     if (!known) return bad("unknown option '" + opt + "' (see hoidini generate --help)");
@@ -275,6 +291,25 @@ int generate(int argc, char** argv) {
     } else if (opt == "--guidance") {
       if (!parse_double(v, x)) return bad("--guidance must be a number, got '" + v + "'");
       req.guidance = x;
+    } else if (opt == "--cg-scale") {
+      if (!parse_double(v, x)) return bad("--cg-scale must be a number, got '" + v + "'");
+      req.cg_scale = x;
+    } else if (opt == "--dno-lr") {
+      const std::vector<std::string> parts = split_list(v);
+      double l1 = 0, l2 = 0;
+      if (parts.size() != 2 || v.find(",,") != std::string::npos || !parse_double(parts[0], l1) ||
+          !parse_double(parts[1], l2))
+        return bad("--dno-lr must be two numbers L1,L2, got '" + v + "'");
+      req.dno_lr = std::array<double, 2>{l1, l2};
+    } else if (opt == "--mode") {
+      req.mode = v;
+    } else if (opt == "--dno-steps") {
+      const std::vector<std::string> parts = split_list(v);
+      int64_t p1 = 0, p2 = 0;
+      if (parts.size() != 2 || v.find(",,") != std::string::npos || !parse_int(parts[0], p1) ||
+          !parse_int(parts[1], p2))
+        return bad("--dno-steps must be two integers P1,P2, got '" + v + "'");
+      req.dno_steps = std::array<int64_t, 2>{p1, p2};
     } else {
       try {
         req.goals.push_back(hoidini::api::parse_goal(v));
@@ -285,7 +320,7 @@ int generate(int argc, char** argv) {
   }
   if (req.prompt.empty() || req.object.empty() || req.out_dir.empty())
     return bad("--prompt TEXT, --object PATH|NAME and --out DIR are required (see hoidini generate --help)");
-  req.progress = bar_progress("generate", "step");  // after every denoiser step
+  req.progress = noted_progress("generate", "step");  // after every denoiser, DNO or guidance step
   try {
     const hoidini::api::GenerateResult r = hoidini::api::run_generate(req);
     std::printf("%s\n", nlohmann::json{{"files", r.files}, {"timings", r.timings}}.dump(2).c_str());

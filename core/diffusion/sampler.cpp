@@ -121,7 +121,8 @@ void segment_noise(View<T> z, uint64_t seed, int64_t segment) {
 
 template <class T>
 Rollout<T> rollout(SegmentModel<T>& model, const Schedule& schedule, const repr::Normalizer& normalizer,
-                   CView<T> prefix, CView<T> decode_tfm, const RolloutOptions& options) {
+                   CView<T> prefix, CView<T> decode_tfm, const RolloutOptions& options,
+                   const SegmentSampler<T>& sampler) {
   const int64_t B = model.batch(), C = model.context_len(), P = model.pred_len(), F = model.features();
   HOI_CHECK(F == repr::kFeatureDim, "rollout: the model has ", F, " features, the representation ",
             repr::kFeatureDim);
@@ -152,9 +153,13 @@ Rollout<T> rollout(SegmentModel<T>& model, const Schedule& schedule, const repr:
     model.set_root_transforms(CView<T>(tfms.data(), {B, 4, 4}));
     segment_noise<T>(View<T>(z.data(), {B, P, F}), options.seed, k);
     const CView<T> win(window.data(), {B, C, F});
-    const Denoise<T> denoise = [&](View<T> x0v, CView<T> x_t, int64_t t) { model.denoise(x0v, x_t, win, t); };
-    ddim_sample<T>(View<T>(x0.data(), {B, P, F}), CView<T>(z.data(), {B, P, F}), schedule, denoise,
-                   options.hooks, k);
+    const View<T> x0v(x0.data(), {B, P, F});
+    if (sampler) {
+      sampler(x0v, {k, len, CView<T>(z.data(), {B, P, F}), win, CView<T>(buf.data(), {B, capacity, F})});
+    } else {
+      const Denoise<T> denoise = [&](View<T> x, CView<T> x_t, int64_t t) { model.denoise(x, x_t, win, t); };
+      ddim_sample<T>(x0v, CView<T>(z.data(), {B, P, F}), schedule, denoise, options.hooks, k);
+    }
     for (int64_t b = 0; b < B; ++b)
       std::copy_n(x0.begin() + b * P * F, P * F, buf.begin() + (b * capacity + len) * F);
     len += P;
@@ -174,7 +179,7 @@ Rollout<T> rollout(SegmentModel<T>& model, const Schedule& schedule, const repr:
   template class CphoiSegmentModel<T>;                                                                    \
   template void segment_noise<T>(View<T>, uint64_t, int64_t);                                             \
   template Rollout<T> rollout<T>(SegmentModel<T>&, const Schedule&, const repr::Normalizer&, CView<T>,    \
-                                 CView<T>, const RolloutOptions&);
+                                 CView<T>, const RolloutOptions&, const SegmentSampler<T>&);
 HOI_INSTANTIATE(float)
 HOI_INSTANTIATE(double)
 #undef HOI_INSTANTIATE

@@ -97,6 +97,10 @@ class CphoiSegmentModel final : public SegmentModel<T> {
   int64_t features() const override { return net_.config().n_feats; }
   void set_root_transforms(CView<T> tfm) override;
   void denoise(View<T> x0, CView<T> x_t, CView<T> prefix, int64_t t) override;
+  // What a differentiating sampler (chain_grad.h) needs: the guided denoiser with the current root
+  // transforms, and the arena its calls use.
+  const nn::GuidedDenoiser<T>& guided() const { return den_; }
+  nn::Arena& arena() const { return arena_; }
 
  private:
   const nn::Cphoi<T>& net_;
@@ -121,6 +125,22 @@ struct RolloutOptions {
   SampleHooks hooks;
 };
 
+// What a segment's sampler is given. `history` holds every sample's buffer [B, capacity, F]
+// (normalised) with frames [0, start) filled: the prefix and the earlier segments' outputs.
+template <class T>
+struct SegmentInput {
+  int64_t segment = 0;
+  int64_t start = 0;  // the absolute index of the segment's first frame (the prefix counts)
+  CView<T> noise;     // z [B, P, F], segment_noise of the rollout's seed
+  CView<T> window;    // the segment's prefix [B, C, F]: frames [start - C, start)
+  CView<T> history;   // [B, capacity, F]
+};
+// Writes the segment's sample out [B, P, F]; called after the root transforms of the segment are set.
+// An empty sampler is plain DDIM (ddim_sample with the model's denoiser); DNO and classifier
+// guidance (core/dno) are samplers too.
+template <class T>
+using SegmentSampler = std::function<void(View<T> out, const SegmentInput<T>& in)>;
+
 template <class T>
 struct Rollout {
   int64_t batch = 0, frames = 0, segments = 0;
@@ -132,6 +152,7 @@ struct Rollout {
 // its first prefix frame (spec 3.4 tfms[start]); the normaliser de-normalises before decoding.
 template <class T>
 Rollout<T> rollout(SegmentModel<T>& model, const Schedule& schedule, const repr::Normalizer& normalizer,
-                   CView<T> prefix, CView<T> decode_tfm, const RolloutOptions& options);
+                   CView<T> prefix, CView<T> decode_tfm, const RolloutOptions& options,
+                   const SegmentSampler<T>& sampler = {});
 
 }  // namespace hoidini::diffusion

@@ -21,20 +21,7 @@ namespace {
 using nlohmann::json;
 namespace fs = std::filesystem;
 
-std::string read_all(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
-
-// An empty work directory of the running test (ctest runs the tests of this file in parallel).
-std::string fresh_dir(const std::string& name) {
-  const std::string dir =
-      work_dir("generate_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name())) +
-      "/" + name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+std::string fresh_dir(const std::string& name) { return test::fresh_dir("generate", name); }
 
 // The tiny model, written once per test.
 const std::string& model_path() {
@@ -49,16 +36,10 @@ const std::string& model_path() {
 CommandResult generate(const std::string& args, const std::string& env = "") {
   return run_command(env + " " + std::string(HOIDINI_CLI) + " generate " + args);
 }
+// The tiny model; plain sampling unless the test asks for a mode (DNO is tested in test_dno_modes).
 std::string with_model(const std::string& args) {
-  return "--model " + model_path() + " " + args;
-}
-
-std::vector<std::string> files_in(const std::string& dir) {
-  std::vector<std::string> out;
-  if (fs::is_directory(dir))
-    for (const auto& e : fs::directory_iterator(dir)) out.push_back(e.path().filename().string());
-  std::sort(out.begin(), out.end());
-  return out;
+  const bool mode = args.find("--mode") != std::string::npos || args.find("--dno-steps") != std::string::npos;
+  return "--model " + model_path() + (mode ? " " : " --mode inference_only ") + args;
 }
 
 TEST(Generate, WritesValidSamplesStartingAtTheStartState) {
@@ -67,7 +48,7 @@ TEST(Generate, WritesValidSamplesStartingAtTheStartState) {
       "--prompt 'a person lifts the mug' --object mug --frames 120 --samples 2 --seed 3 --out " + dir));
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("100%"), std::string::npos) << "progress bar: " << r.out;
-  EXPECT_EQ(files_in(dir), (std::vector<std::string>{"run.json", "sample_0.glb", "sample_0.json",
+  EXPECT_EQ(files_in(dir), (std::vector<std::string>{"losses.csv", "run.json", "sample_0.glb", "sample_0.json",
                                                      "sample_1.glb", "sample_1.json"}));
 
   const CommandResult v = run_node("validate_glb.mjs", dir + "/sample_0.glb");
@@ -94,6 +75,11 @@ TEST(Generate, WritesValidSamplesStartingAtTheStartState) {
     EXPECT_EQ(p["request"]["prompt"], "a person lifts the mug");
     EXPECT_EQ(p["sampler"]["segments"], 2) << "120 frames = 15 + 2 segments of 100, cut";
     EXPECT_EQ(p["root_transforms"].size(), 2u);
+    EXPECT_EQ(p["dno"]["mode"], "inference_only");
+    EXPECT_EQ(p["goals_applied"], false);
+    for (const char* m : {"penetration_mm", "floating_mm", "contact_distance_mm", "goal_error_cm", "foot_skate_cm",
+                          "jitter"})
+      EXPECT_TRUE(j["metrics"][m].is_number()) << m;
     // The 15-frame start: the body standing still above the origin, the object resting on the
     // canonical table (top at 0.75 m), before the model's frames.
     const auto& rt = j["root_translation"];
@@ -111,14 +97,16 @@ TEST(Generate, WritesValidSamplesStartingAtTheStartState) {
 
 TEST(Generate, SameInputsGiveIdenticalFiles) {
   const std::string a = fresh_dir("a"), b = fresh_dir("b"), c = fresh_dir("c");
+  // With both DNO phases (a few steps: the noise optimisation must be deterministic too).
   const std::string args =
-      with_model("--prompt 'the person drinks from a cup' --object mug --seed 11 --out ");
+      with_model("--prompt 'the person drinks from a cup' --object mug --dno-steps 3,3 --seed 11 --out ");
   ASSERT_EQ(generate(args + a).code, 0);
   ASSERT_EQ(generate(args + b).code, 0);
-  ASSERT_EQ(
-      generate(with_model("--prompt 'the person drinks from a cup' --object mug --seed 12 --out " + c)).code,
-      0);
-  for (const char* f : {"sample_0.json", "sample_0.glb"}) {
+  ASSERT_EQ(generate(with_model("--prompt 'the person drinks from a cup' --object mug --dno-steps 3,3 --seed 12 --out " +
+                                c))
+                .code,
+            0);
+  for (const char* f : {"sample_0.json", "sample_0.glb", "losses.csv"}) {
     EXPECT_EQ(read_all(a + "/" + f), read_all(b + "/" + f)) << f;
     EXPECT_NE(read_all(a + "/" + f), read_all(c + "/" + f)) << f << ": another seed";
   }
@@ -177,6 +165,12 @@ TEST(Generate, BadRequestsFailWithOneLineAndNoFiles) {
   expect_refused(with_model(p + "--object mug --goal 40:0.1,0.2"), "--goal '40:0.1,0.2'");
   expect_refused(with_model(p + "--object mug --goal 40:0.1,0.2,0.9:0,0,0,0"), "the quaternion is zero");
   expect_refused(with_model(p + "--object mug --goal 500:0.1,0.2,0.9"), "outside the output's frames");
+  expect_refused(with_model(p + "--object mug --goal 5:0.1,0.2,0.9"), "lies in the model's 15-frame start");
+  expect_refused(with_model(p + "--object mug --mode fastest"), "unknown mode 'fastest' (expected one of hoidini,");
+  expect_refused(with_model(p + "--object mug --dno-steps 10"), "--dno-steps must be two integers");
+  expect_refused(with_model(p + "--object mug --dno-steps 0,10"), "--dno-steps: each count must be in [1, 5000]");
+  expect_refused(with_model(p + "--object mug --dno-lr 0.3,-1"), "--dno-lr: each rate must be in (0, 10]");
+  expect_refused(with_model(p + "--object mug --cg-scale x"), "--cg-scale must be a number");
   expect_refused(with_model(p + "--object mug --table-height 3"), "table height");
   expect_refused(with_model(p + "--object mug --scene /nonexistent/scene.json"), "/nonexistent/scene.json");
   expect_refused(with_model(p + "--object mug --bogus 1"), "unknown option '--bogus'");

@@ -1,6 +1,10 @@
 #include "support/generate_fixture.h"
 
+#include <gtest/gtest.h>
+
+#include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 
@@ -9,6 +13,7 @@
 #include "repr/features.h"
 #include "repr/normalizer.h"
 #include "support/cphoi_fixture.h"
+#include "support/twin.h"
 
 namespace hoidini::test {
 
@@ -43,6 +48,29 @@ std::string fnv1a64_of_file(const std::string& path) {
   char hex[17];
   std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
   return hex;
+}
+
+std::string read_all(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+std::string fresh_dir(const std::string& prefix, const std::string& name) {
+  namespace fs = std::filesystem;
+  const std::string dir =
+      work_dir(prefix + "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name()) + "/" + name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+std::vector<std::string> files_in(const std::string& dir) {
+  namespace fs = std::filesystem;
+  std::vector<std::string> out;
+  if (fs::is_directory(dir))
+    for (const auto& e : fs::directory_iterator(dir)) out.push_back(e.path().filename().string());
+  std::sort(out.begin(), out.end());
+  return out;
 }
 
 }  // namespace hoidini::test

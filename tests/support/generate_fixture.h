@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "nn/cphoi_config.h"
 
@@ -17,5 +18,13 @@ void write_tiny_model(const std::string& path, uint64_t seed,
 // FNV-1a 64 of a file's bytes as 16 hex digits (what a sample's provenance names its model by),
 // computed independently of the binary.
 std::string fnv1a64_of_file(const std::string& path);
+
+// A file's bytes ("" when missing).
+std::string read_all(const std::string& path);
+// An empty directory `name` of the running test (ctest runs a file's tests in parallel, each in
+// its own directory): <work dir>/<prefix>_<test name>/<name>.
+std::string fresh_dir(const std::string& prefix, const std::string& name);
+// The file names in a directory, sorted (empty when it does not exist).
+std::vector<std::string> files_in(const std::string& dir);
 
 }  // namespace hoidini::test

@@ -1,0 +1,338 @@
+#include "dno/objective.h"
+
+#include <algorithm>
+#include <limits>
+#include <numeric>
+
+#include "body/kinematics.h"
+#include "geometry/decimate.h"
+#include "losses/common.h"
+#include "losses/contact.h"
+#include "losses/motion_losses.h"
+#include "losses/scene_losses.h"
+#include "nn/rng.h"
+#include "repr/features.h"
+
+namespace hoidini::dno {
+
+namespace {
+
+using body::kAnchors;
+using body::kJoints;
+constexpr int64_t D = repr::kFeatureDim;
+
+std::vector<float> sample_vertices(const geometry::Mesh& m, uint64_t seed) {
+  const int64_t V = m.num_vertices(), n = std::min(V, kObjectLossPoints);
+  std::vector<int64_t> ids(V);
+  std::iota(ids.begin(), ids.end(), 0);
+  nn::Rng rng(seed);
+  for (int64_t i = 0; i < n; ++i) std::swap(ids[i], ids[i + rng.uniform_int(V - i)]);  // partial Fisher-Yates
+  std::vector<float> out(n * 3);
+  for (int64_t i = 0; i < n; ++i) std::copy_n(m.vertex(ids[i]), 3, out.begin() + 3 * i);
+  return out;
+}
+
+geometry::Mesh object_template(const geometry::Mesh& m) {
+  HOI_CHECK(m.num_faces() > 0, "DNO losses: the object mesh has no faces");
+  return m.num_faces() > kObjectTemplateFaces ? geometry::decimate(m, kObjectTemplateFaces).mesh : m;
+}
+
+// Frames [first, first + n) of every sample of src [B, L, per] -> dst [B, n, per]; with `add`, the
+// reverse: dst's frames are added into src's.
+template <class T>
+void copy_frames(T* dst, const T* src, int64_t B, int64_t L, int64_t first, int64_t n, int64_t per) {
+  for (int64_t b = 0; b < B; ++b) std::copy_n(src + (b * L + first) * per, n * per, dst + b * n * per);
+}
+template <class T>
+void add_frames(T* dst, const T* src, int64_t B, int64_t L, int64_t first, int64_t n, int64_t per) {
+  for (int64_t b = 0; b < B; ++b) {
+    T* d = dst + (b * L + first) * per;
+    const T* s = src + b * n * per;
+    for (int64_t i = 0; i < n * per; ++i) d[i] += s[i];
+  }
+}
+
+// The plan's frames [first, first + n) of every sample (its last frame repeated past its end, spec
+// 10.1) -> rot [B, n, 9], trans [B, n, 3], contacts [B, n, 60], local points [B, n, 180].
+template <class T>
+void plan_frames(const ContactPlan& p, int64_t first, int64_t n, T* rot, T* trans, T* contacts, T* local) {
+  for (int64_t b = 0; b < p.batch; ++b)
+    for (int64_t i = 0; i < n; ++i) {
+      const int64_t f = b * p.frames + std::min(first + i, p.frames - 1), o = b * n + i;
+      std::copy_n(p.object_rot.data() + f * 9, 9, rot + o * 9);
+      std::copy_n(p.object_trans.data() + f * 3, 3, trans + o * 3);
+      std::copy_n(p.contacts.data() + f * kAnchors, kAnchors, contacts + o * kAnchors);
+      std::copy_n(p.local_points.data() + f * kAnchors * 3, kAnchors * 3, local + o * kAnchors * 3);
+    }
+}
+
+// The world motion of normalised features [L, 721] (decode's fields that are not empty).
+template <class T>
+void decode_normalised(const repr::Motion<T>& out, CView<T> features, CView<T> tfm, const repr::Normalizer& norm,
+                       View<T> raw, nn::Arena& scratch) {
+  norm.denormalize<T>(raw, features);
+  repr::decode<T>(out, CView<T>(raw), tfm, scratch);
+}
+
+}  // namespace
+
+const char* term_name(int term) {
+  static const char* const names[kTerms] = {"object_table", "goal",       "static", "contact",   "penetration",
+                                            "body_table",   "side_table", "jitter", "foot_skate"};
+  HOI_CHECK(term >= 0 && term < kTerms, "DNO: no loss term ", term);
+  return names[term];
+}
+
+std::array<double, kTerms> LossWeights::by_term() const {
+  return {object_table, goal, keep_static, contact, penetration, body_table, side_table, jitter, foot_skate};
+}
+
+LossScene::LossScene(const body::BodyModel& b, const geometry::Mesh& object, const geometry::Table& t, uint64_t seed,
+                     double frames_per_second)
+    : body(b),
+      layout(losses::body_loss_vertices(b)),
+      skin(b, layout.ids),
+      table(t),
+      object_points(sample_vertices(object, seed)),
+      object_template(dno::object_template(object)),
+      penetration(layout, object_template),
+      fps(frames_per_second) {}
+
+ContactPlan plan_from_features(CView<float> features, CView<float> decode_tfm, const repr::Normalizer& normalizer) {
+  HOI_CHECK(features.shape.rank == 3 && features.shape[2] == D, "contact plan: features must be [B, F, 721], got ",
+            features.shape.str());
+  const int64_t B = features.shape[0], F = features.shape[1];
+  nn::check_shape(decode_tfm.shape, nn::Shape{B, 4, 4}, "contact plan decode transforms");
+  ContactPlan p;
+  p.batch = B, p.frames = F;
+  p.object_rot.resize(B * F * 9);
+  p.object_trans.resize(B * F * 3);
+  p.contacts.resize(B * F * kAnchors);
+  p.local_points.resize(B * F * kAnchors * 3);
+  nn::Arena scratch(size_t{1} << 20);
+  std::vector<float> raw(F * D);
+  for (int64_t b = 0; b < B; ++b) {
+    const repr::Motion<float> m{{}, {}, {}, {p.object_rot.data() + b * F * 9, {F, 3, 3}},
+                                {p.object_trans.data() + b * F * 3, {F, 3}},
+                                {p.contacts.data() + b * F * kAnchors, {F, kAnchors}},
+                                {p.local_points.data() + b * F * kAnchors * 3, {F, kAnchors, 3}}};
+    decode_normalised<float>(m, CView<float>(features.data + b * F * D, {F, D}),
+                             CView<float>(decode_tfm.data + b * 16, {4, 4}), normalizer, View<float>(raw.data(), {F, D}),
+                             scratch);
+  }
+  return p;
+}
+
+void nearest_neighbour_contacts(ContactPlan& plan, CView<float> features, CView<float> decode_tfm,
+                                const repr::Normalizer& normalizer, const LossScene& scene) {
+  const int64_t B = plan.batch, F = plan.frames;
+  nn::check_shape(features.shape, nn::Shape{B, F, D}, "nearest-neighbour contacts features");
+  const body::BodyModel& body = scene.body;
+  const body::SkinSet anchors(body, std::vector<int32_t>(body.anchors.begin(), body.anchors.end()));
+  const geometry::Mesh& tmpl = scene.object_template;
+  nn::Arena scratch(size_t{1} << 20);
+  std::vector<float> raw(F * D), lrot(F * kJoints * 9), trans(F * 3), grot(F * kJoints * 9), joints(F * kJoints * 3),
+      verts(F * kAnchors * 3);
+  for (int64_t b = 0; b < B; ++b) {
+    const repr::Motion<float> m{{lrot.data(), {F, kJoints, 3, 3}}, {trans.data(), {F, 3}}, {}, {}, {}, {}, {}};
+    decode_normalised<float>(m, CView<float>(features.data + b * F * D, {F, D}),
+                             CView<float>(decode_tfm.data + b * 16, {4, 4}), normalizer, View<float>(raw.data(), {F, D}),
+                             scratch);
+    body::forward_kinematics<float>(View<float>(grot.data(), {F, kJoints, 3, 3}), View<float>(joints.data(), {F, kJoints, 3}),
+                                    CView<float>(lrot.data(), {F, kJoints, 3, 3}), CView<float>(trans.data(), {F, 3}),
+                                    CView<float>(body.rest_joints.data(), {kJoints, 3}));
+    body::skin_forward<float>(View<float>(verts.data(), {F, kAnchors, 3}), {}, anchors,
+                              CView<float>(grot.data(), {F, kJoints, 3, 3}), CView<float>(joints.data(), {F, kJoints, 3}),
+                              body.has_pose_dirs() ? CView<float>(lrot.data(), {F, kJoints, 3, 3}) : CView<float>(),
+                              scratch);
+    for (int64_t f = 0; f < F; ++f) {
+      const float* r = plan.object_rot.data() + (b * F + f) * 9;
+      const float* t = plan.object_trans.data() + (b * F + f) * 3;
+      for (int a = 0; a < kAnchors; ++a) {
+        // The anchor in the object's rest frame: R^T (x - t).
+        const float* x = verts.data() + (f * kAnchors + a) * 3;
+        const double d[3] = {double(x[0]) - t[0], double(x[1]) - t[1], double(x[2]) - t[2]};
+        double p[3];
+        for (int c = 0; c < 3; ++c) p[c] = r[c] * d[0] + r[3 + c] * d[1] + r[6 + c] * d[2];
+        int64_t best = 0;
+        double best_d = std::numeric_limits<double>::infinity();
+        for (int64_t v = 0; v < tmpl.num_vertices(); ++v) {
+          const float* q = tmpl.vertex(v);
+          const double e = (p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]);
+          if (e < best_d) best_d = e, best = v;
+        }
+        std::copy_n(tmpl.vertex(best), 3, plan.local_points.begin() + ((b * F + f) * kAnchors + a) * 3);
+      }
+    }
+  }
+}
+
+template <class T>
+SegmentObjective<T>::SegmentObjective(const LossScene& scene, const repr::Normalizer& normalizer,
+                                      CView<float> decode_tfm, Objective objective, const LossWeights& weights,
+                                      const std::vector<losses::GoalPose>& goals, const ContactPlan* plan)
+    : scene_(scene),
+      normalizer_(normalizer),
+      decode_tfm_(decode_tfm),
+      objective_(objective),
+      weights_(weights.by_term()),
+      goals_(goals),
+      plan_(plan),
+      scratch_(size_t{8} << 20) {
+  HOI_CHECK(objective != Objective::Human || plan, "DNO: the human-centric objective needs a contact plan");
+}
+
+template <class T>
+void SegmentObjective<T>::operator()(CView<T> x, const diffusion::SegmentInput<T>& in, std::vector<double>& losses_out,
+                                     std::vector<double>& terms, View<T> d_x) {
+  HOI_CHECK(x.shape.rank == 3 && x.shape[2] == D, "DNO objective: x must be [B, P, 721], got ", x.shape.str());
+  const int64_t B = x.shape[0], P = x.shape[1], S = in.start, L = S + P, cap = in.history.shape[1];
+  HOI_CHECK(S >= 1 && in.history.shape[0] == B && cap >= S, "DNO objective: history ", in.history.shape.str(),
+            " does not hold ", S, " frames of ", B, " samples");
+  nn::check_shape(d_x.shape, x.shape, "DNO objective gradient");
+  nn::check_shape(decode_tfm_.shape, nn::Shape{B, 4, 4}, "DNO objective decode transforms");
+  if (plan_ && objective_ == Objective::Human)
+    HOI_CHECK(plan_->batch == B, "DNO objective: the contact plan has ", plan_->batch, " samples, not ", B);
+  const bool object = objective_ != Objective::Human, human = objective_ != Objective::Object;
+  nn::ArenaScope scope(scratch_);
+  nn::Arena& a = scratch_;
+  const int64_t J = kJoints, A = kAnchors;
+
+  // Decode every sample's whole buffer into batched arrays [B, L, ...].
+  View<T> full = a.alloc<T>({L, D}), raw = a.alloc<T>({L, D});
+  View<T> lrot = a.alloc<T>({B, L, J, 9}), trans = a.alloc<T>({B, L, 3}), orot = a.alloc<T>({B, L, 3, 3}),
+          otrans = a.alloc<T>({B, L, 3}), contacts = a.alloc<T>({B, L, A}), local = a.alloc<T>({B, L, A, 3});
+  std::vector<T> tfm(16);
+  for (int64_t b = 0; b < B; ++b) {
+    std::copy_n(in.history.data + b * cap * D, S * D, full.data);
+    std::copy_n(x.data + b * P * D, P * D, full.data + S * D);
+    for (int i = 0; i < 16; ++i) tfm[i] = T(decode_tfm_.data[b * 16 + i]);
+    const repr::Motion<T> m{{lrot.data + b * L * J * 9, {L, J, 3, 3}}, {trans.data + b * L * 3, {L, 3}}, {},
+                            {orot.data + b * L * 9, {L, 3, 3}},          {otrans.data + b * L * 3, {L, 3}},
+                            {contacts.data + b * L * A, {L, A}},         {local.data + b * L * A * 3, {L, A, 3}}};
+    decode_normalised<T>(m, CView<T>(full), CView<T>(tfm.data(), {4, 4}), normalizer_, raw, a);
+  }
+  View<T> d_lrot = a.zeros<T>(lrot.shape), d_trans = a.zeros<T>(trans.shape), d_orot = a.zeros<T>(orot.shape),
+          d_otrans = a.zeros<T>(otrans.shape);
+  View<T> value = a.alloc<T>({B});
+  losses_out.assign(B, 0.0);
+  terms.assign(B * kTerms, 0.0);
+  auto record = [&](int term) {
+    for (int64_t b = 0; b < B; ++b) {
+      terms[b * kTerms + term] += double(value[b]);
+      losses_out[b] += weights_[term] * double(value[b]);
+    }
+  };
+  auto w = [&](int term) { return T(weights_[term]); };
+
+  if (object) {
+    // The object's points over the segment's frames.
+    const int64_t N = static_cast<int64_t>(scene_.object_points.size() / 3);
+    View<T> rest = a.alloc<T>({N, 3});
+    std::copy(scene_.object_points.begin(), scene_.object_points.end(), rest.data);
+    View<T> r_seg = a.alloc<T>({B, P, 3, 3}), t_seg = a.alloc<T>({B, P, 3}), pts = a.alloc<T>({B, P, N, 3});
+    copy_frames(r_seg.data, orot.data, B, L, S, P, 9);
+    copy_frames(t_seg.data, otrans.data, B, L, S, P, 3);
+    losses::pose_points<T>(pts, r_seg, t_seg, rest);
+    View<T> d_pts = a.zeros<T>(pts.shape), d_r = a.zeros<T>(r_seg.shape), d_t = a.zeros<T>(t_seg.shape);
+    losses::object_above_table<T>(value, d_pts, pts, scene_.table, 0, w(kObjectTable));
+    record(kObjectTable);
+    losses::pose_points_backward<T>(d_r, d_t, d_pts, rest);
+    add_frames(d_orot.data, d_r.data, B, L, S, P, 9);
+    add_frames(d_otrans.data, d_t.data, B, L, S, P, 3);
+    for (const losses::GoalPose& g : goals_) {
+      losses::goal_loss<T>(value, d_orot, d_otrans, orot, otrans, g, S, w(kGoal));
+      record(kGoal);
+    }
+    losses::object_static<T>(value, d_orot, d_otrans, orot, otrans, contacts, w(kStatic));
+    record(kStatic);
+  }
+
+  if (human) {
+    // FK over the segment plus its previous frame; the vertex terms on the segment's frames.
+    const int64_t W = P + 1, n = scene_.skin.size();
+    const CView<float> rest_joints(scene_.body.rest_joints.data(), {J, 3});
+    View<T> lrot_w = a.alloc<T>({B * W, J, 3, 3}), trans_w = a.alloc<T>({B * W, 3});
+    copy_frames(lrot_w.data, lrot.data, B, L, S - 1, W, J * 9);
+    copy_frames(trans_w.data, trans.data, B, L, S - 1, W, 3);
+    View<T> grot_w = a.alloc<T>({B * W, J, 3, 3}), joints_w = a.alloc<T>({B * W, J, 3});
+    body::forward_kinematics<T>(grot_w, joints_w, lrot_w, trans_w, rest_joints);
+    View<T> grot_s = a.alloc<T>({B * P, J, 3, 3}), joints_s = a.alloc<T>({B * P, J, 3});
+    copy_frames(grot_s.data, grot_w.data, B, W, 1, P, J * 9);
+    copy_frames(joints_s.data, joints_w.data, B, W, 1, P, J * 3);
+    View<T> lrot_s;
+    if (scene_.body.has_pose_dirs()) {
+      lrot_s = a.alloc<T>({B * P, J, 3, 3});
+      copy_frames(lrot_s.data, lrot_w.data, B, W, 1, P, J * 9);
+    }
+    View<T> verts = a.alloc<T>({B * P, n, 3});
+    body::skin_forward<T>(verts, {}, scene_.skin, grot_s, joints_s, lrot_s, a);
+    const View<T> v4 = verts.reshape({B, P, n, 3});
+
+    // The targets: the plan's (phase 2) or the sample's own, constants either way.
+    View<T> tr = a.alloc<T>({B, P, 3, 3}), tt = a.alloc<T>({B, P, 3}), tc = a.alloc<T>({B, P, A}),
+            tl = a.alloc<T>({B, P, A, 3}), targets = a.alloc<T>({B, P, A, 3});
+    if (objective_ == Objective::Human) {
+      plan_frames(*plan_, S, P, tr.data, tt.data, tc.data, tl.data);
+    } else {
+      copy_frames(tr.data, orot.data, B, L, S, P, 9);
+      copy_frames(tt.data, otrans.data, B, L, S, P, 3);
+      copy_frames(tc.data, contacts.data, B, L, S, P, A);
+      copy_frames(tl.data, local.data, B, L, S, P, A * 3);
+    }
+    losses::contact_targets<T>(targets, tl, tr, tt, scene_.object_template.vertex_view());
+
+    View<T> d_verts = a.zeros<T>(v4.shape), d_joints_w = a.zeros<T>(joints_w.shape);
+    const View<T> dj4 = d_joints_w.reshape({B, W, J, 3});
+    const CView<T> j4 = CView<T>(joints_w).reshape({B, W, J, 3});
+    losses::contact_loss<T>(value, d_verts, v4, scene_.layout, targets, tc, w(kContact));
+    record(kContact);
+    scene_.penetration(value, d_verts, CView<T>(v4), CView<T>(tr), CView<T>(tt), w(kPenetration));
+    record(kPenetration);
+    losses::body_above_table<T>(value, d_verts, v4, scene_.layout, scene_.table, w(kBodyTable));
+    record(kBodyTable);
+    losses::torso_side_table<T>(value, d_verts, v4, scene_.layout, scene_.table, w(kSideTable));
+    record(kSideTable);
+    losses::joint_jitter<T>(value, dj4, j4, scene_.fps, w(kJitter));
+    record(kJitter);
+    losses::foot_skate<T>(value, dj4, j4, w(kFootSkate));
+    record(kFootSkate);
+
+    // Back through skinning and FK to the window's rotations and translations.
+    View<T> d_grot_s = a.alloc<T>(grot_s.shape), d_joints_s = a.alloc<T>(joints_s.shape), d_lrot_s;
+    if (!lrot_s.empty()) d_lrot_s = a.alloc<T>(lrot_s.shape);
+    body::skin_backward<T>(d_grot_s, d_joints_s, d_lrot_s, d_verts.reshape({B * P, n, 3}), scene_.skin, grot_s, lrot_s,
+                           {}, a);
+    View<T> d_grot_w = a.zeros<T>(grot_w.shape), d_lrot_w = a.zeros<T>(lrot_w.shape),
+            d_trans_w = a.alloc<T>(trans_w.shape);
+    add_frames(d_grot_w.data, d_grot_s.data, B, W, 1, P, J * 9);
+    add_frames(d_joints_w.data, d_joints_s.data, B, W, 1, P, J * 3);
+    if (!d_lrot_s.empty()) add_frames(d_lrot_w.data, d_lrot_s.data, B, W, 1, P, J * 9);
+    body::forward_kinematics_backward<T>(d_lrot_w, d_trans_w, d_grot_w, d_joints_w, lrot_w, grot_w, rest_joints,
+                                         /*accumulate=*/true);
+    add_frames(d_lrot.data, d_lrot_w.data, B, L, S - 1, W, J * 9);
+    add_frames(d_trans.data, d_trans_w.data, B, L, S - 1, W, 3);
+  }
+
+  // Back through decoding and de-normalisation; only the segment's own rows are variables.
+  View<T> d_full = a.alloc<T>({L, D});
+  for (int64_t b = 0; b < B; ++b) {
+    std::copy_n(in.history.data + b * cap * D, S * D, full.data);
+    std::copy_n(x.data + b * P * D, P * D, full.data + S * D);
+    normalizer_.denormalize<T>(raw, CView<T>(full));
+    for (int i = 0; i < 16; ++i) tfm[i] = T(decode_tfm_.data[b * 16 + i]);
+    const repr::Motion<const T> dg{{d_lrot.data + b * L * J * 9, {L, J, 3, 3}}, {d_trans.data + b * L * 3, {L, 3}},
+                                   {},
+                                   {d_orot.data + b * L * 9, {L, 3, 3}},
+                                   {d_otrans.data + b * L * 3, {L, 3}},
+                                   {},
+                                   {}};
+    repr::decode_backward<T>(d_full, dg, CView<T>(raw), CView<T>(tfm.data(), {4, 4}), a);
+    normalizer_.denormalize_backward<T>(View<T>(d_x.data + b * P * D, {P, D}), CView<T>(d_full.data + S * D, {P, D}));
+  }
+}
+
+template class SegmentObjective<float>;
+template class SegmentObjective<double>;
+
+}  // namespace hoidini::dno

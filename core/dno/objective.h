@@ -1,0 +1,128 @@
+// The task loss of one autoregressive segment (spec 10.3, 11): the segment's sample is appended to
+// the buffer so far, the whole buffer is de-normalised and decoded (the root integration is
+// cumulative, so earlier frames matter), and the phase's weighted loss terms are computed on the
+// segment's frames; the gradient goes back through decode and de-normalisation to the segment's
+// features (earlier frames are constants).
+//
+// Three objectives:
+//   Object  phase 1: object above the table, goal poses, keep the object static without contact;
+//   Human   phase 2: contact with the targets of a fixed ContactPlan (phase 1's contact pairs,
+//           snapped to the object template and posed by phase 1's object), hand penetration against
+//           that posed object and between the hands, arms above and torso beside the table, joint
+//           jitter and foot skate on the segment plus its previous frame (FK, not the features);
+//   Both    single phase and classifier guidance: both lists, the targets rebuilt at every call from
+//           the sample's own contact pairs and object pose, held constant (spec 10.4).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "body/body_model.h"
+#include "body/skinning.h"
+#include "diffusion/sampler.h"
+#include "geometry/mesh.h"
+#include "geometry/table.h"
+#include "losses/body_vertices.h"
+#include "losses/object_losses.h"
+#include "losses/penetration.h"
+#include "nn/arena.h"
+#include "repr/normalizer.h"
+
+namespace hoidini::dno {
+
+using nn::CView;
+using nn::View;
+
+// The loss terms, in the order of every log (docs/dno.md, losses.csv).
+enum Term : int {
+  kObjectTable,  // phase 1 AboveTableLoss
+  kGoal,         // phase 1 goal poses (Similar6DoF / Specific6DoF), summed over the goals
+  kStatic,       // phase 1 KeepObjectStaticLoss
+  kContact,      // phase 2 HandsContactLoss
+  kPenetration,  // phase 2 HandIntersectionLoss
+  kBodyTable,    // phase 2 HoiAboveTableLoss
+  kSideTable,    // phase 2 HoiSideTableLoss
+  kJitter,       // phase 2 JointsJitterLoss
+  kFootSkate,    // phase 2 FootSkateLoss
+  kTerms
+};
+const char* term_name(int term);
+
+// The weights of spec 11.1 (phase 1) and 11.2 (phase 2), the reference's values.
+struct LossWeights {
+  double object_table = 1.2, goal = 0.5, keep_static = 0.9;
+  double contact = 0.95, penetration = 0.05, body_table = 0.2, side_table = 0.2, jitter = 8e-5, foot_skate = 0.5;
+  std::array<double, kTerms> by_term() const;
+};
+
+inline constexpr int64_t kObjectLossPoints = 1000;   // spec 10.3: vertices sampled for phase 1
+inline constexpr int64_t kObjectTemplateFaces = 3000;  // spec 12.6: snapping and penetration
+
+// What the losses know of the job's scene, built once: the body's loss subset, the table, the object's
+// phase-1 points and its closed template.
+struct LossScene {
+  // The object mesh in its rest (mesh) frame; `seed` picks the phase-1 vertices. Throws Error when the
+  // mesh has no faces.
+  LossScene(const body::BodyModel& body, const geometry::Mesh& object, const geometry::Table& table, uint64_t seed,
+            double fps = 20);
+  const body::BodyModel& body;
+  losses::BodyLossVertices layout;
+  body::SkinSet skin;  // layout.ids
+  geometry::Table table;
+  std::vector<float> object_points;  // [n, 3], n = min(1000, vertices), sampled without replacement
+  geometry::Mesh object_template;    // the mesh decimated to 3000 faces (closed meshes stay closed)
+  losses::HandPenetration penetration;
+  double fps;
+};
+
+// What phase 2 realises, per sample and absolute frame: phase 1's object pose and contact pairs.
+struct ContactPlan {
+  int64_t batch = 0, frames = 0;
+  std::vector<float> object_rot;    // [B, frames, 3, 3]
+  std::vector<float> object_trans;  // [B, frames, 3]
+  std::vector<float> contacts;      // [B, frames, 60]
+  std::vector<float> local_points;  // [B, frames, 60, 3] object rest frame
+};
+
+// The plan of normalised features [B, frames, 721] decoded with decode_tfm [B, 4, 4].
+ContactPlan plan_from_features(CView<float> features, CView<float> decode_tfm, const repr::Normalizer& normalizer);
+
+// The nearest-neighbour baseline (spec 10.4, with the fix of spec 16.3): every local point becomes the
+// template vertex nearest to the anchor of the body of `features` (the phase-1 result), taken into the
+// object's rest frame with the plan's own pose (rotation and translation in their places). Contact
+// values stay. Runs once, after phase 1.
+void nearest_neighbour_contacts(ContactPlan& plan, CView<float> features, CView<float> decode_tfm,
+                                const repr::Normalizer& normalizer, const LossScene& scene);
+
+enum class Objective { Object, Human, Both };
+
+template <class T>
+class SegmentObjective {
+ public:
+  // scene, normalizer, decode_tfm [B, 4, 4], goals and plan outlive the objective; plan is required
+  // for Human and ignored otherwise; goals are batched over the B samples (object_losses.h).
+  SegmentObjective(const LossScene& scene, const repr::Normalizer& normalizer, CView<float> decode_tfm,
+                   Objective objective, const LossWeights& weights, const std::vector<losses::GoalPose>& goals,
+                   const ContactPlan* plan);
+
+  // x [B, P, 721], the segment's sample (normalised) following frames [0, in.start) of in.history.
+  // losses [B] gets each sample's weighted sum, terms [B * kTerms] the unweighted terms, and d_x
+  // [B, P, 721] the gradient of the sum of losses (written).
+  void operator()(CView<T> x, const diffusion::SegmentInput<T>& in, std::vector<double>& losses,
+                  std::vector<double>& terms, View<T> d_x);
+
+ private:
+  const LossScene& scene_;
+  const repr::Normalizer& normalizer_;
+  CView<float> decode_tfm_;
+  Objective objective_;
+  std::array<double, kTerms> weights_;
+  const std::vector<losses::GoalPose>& goals_;
+  const ContactPlan* plan_;
+  nn::Arena scratch_;
+  std::vector<T> buf_;  // every per-call array, carved by operator() (no allocation after the first call)
+};
+
+}  // namespace hoidini::dno

@@ -1,0 +1,280 @@
+#include "dno/pipeline.h"
+
+#include <chrono>
+#include <cmath>
+
+#include "nn/rng.h"
+#include "repr/features.h"
+
+namespace hoidini::dno {
+
+namespace {
+
+constexpr int64_t D = repr::kFeatureDim;
+using Clock = std::chrono::steady_clock;
+
+struct ModeName {
+  Mode mode;
+  const char* name;
+};
+constexpr ModeName kModeNames[] = {{Mode::Hoidini, "hoidini"},
+                                   {Mode::InferenceOnly, "inference_only"},
+                                   {Mode::Phase2Only, "phase2_only"},
+                                   {Mode::SinglePhase, "single_phase"},
+                                   {Mode::NnContacts, "nn_contacts"},
+                                   {Mode::ClassifierGuidance, "classifier_guidance"}};
+
+// A stream key per phase name (FNV-1a), so each phase's perturbation and padding draws differ.
+uint64_t phase_key(const std::string& phase) {
+  uint64_t h = 0xcbf29ce484222325ull;
+  for (unsigned char c : phase) h = (h ^ c) * 0x100000001b3ull;
+  return h;
+}
+
+// Runs the rollouts of one job with the samplers of its modes.
+class Pipeline {
+ public:
+  Pipeline(diffusion::CphoiSegmentModel<float>& model, const diffusion::Schedule& schedule,
+           const repr::Normalizer& normalizer, const LossScene& scene, CView<float> prefix, CView<float> decode_tfm,
+           int64_t n_frames, uint64_t seed, const PipelineOptions& options, const PipelineHooks& hooks,
+           PipelineResult& result)
+      : model_(model),
+        schedule_(schedule),
+        normalizer_(normalizer),
+        scene_(scene),
+        prefix_(prefix),
+        decode_tfm_(decode_tfm),
+        seed_(seed),
+        options_(options),
+        hooks_(hooks),
+        result_(result) {
+    rollout_.n_frames = n_frames;
+    rollout_.seed = seed;
+    rollout_.hooks.cancelled = hooks.cancelled;
+    // Plain sampling reports its denoiser steps (not logged: there is no loss).
+    if (hooks.progress)
+      rollout_.hooks.progress = [this](int64_t segment, int64_t step, int64_t total) {
+        hooks_.progress({"phase0", segment, segments(), step, total, 0.0, {}, {}, {}, {}});
+      };
+  }
+
+  // A rollout with a sampler (plain DDIM when empty), timed under `name`.
+  diffusion::Rollout<float> run(const std::string& name, const diffusion::SegmentSampler<float>& sampler = {}) {
+    const Clock::time_point t0 = Clock::now();
+    diffusion::Rollout<float> r =
+        diffusion::rollout<float>(model_, schedule_, normalizer_, prefix_, decode_tfm_, rollout_, sampler);
+    result_.seconds.emplace_back(name, std::chrono::duration<double>(Clock::now() - t0).count());
+    return r;
+  }
+
+  // DNO of every segment towards `objective`.
+  diffusion::SegmentSampler<float> dno(const std::string& phase, SegmentObjective<float>& objective,
+                                       const DnoOptions& options) {
+    return [this, phase, &objective, options](View<float> out, const diffusion::SegmentInput<float>& in) {
+      diffusion::DdimChain<float> chain(model_.guided(), in.window, schedule_, options_.activations, model_.arena());
+      const int64_t n = in.noise.numel();
+      std::vector<float> x(n), d_x(n);
+      std::vector<double> terms;
+      const Task<float> task = [&](CView<float> z, std::vector<double>& losses, View<float> grad) {
+        chain.forward(View<float>(x.data(), in.noise.shape), z);
+        objective(CView<float>(x.data(), in.noise.shape), in, losses, terms, View<float>(d_x.data(), in.noise.shape));
+        chain.backward(grad, CView<float>(d_x.data(), in.noise.shape));
+      };
+      DnoOptions o = options;
+      o.seed = nn::splitmix64(seed_ ^ nn::splitmix64(phase_key(phase))) + uint64_t(in.segment);
+      DnoHooks h;
+      h.cancelled = hooks_.cancelled;
+      h.progress = [&](const DnoStep& s) {
+        report({phase, in.segment, segments(), s.step, s.steps, s.lr, s.task, terms, s.diff, s.decorrelation});
+      };
+      const DnoResult<float> r = optimize<float>(in.noise, task, o, h);
+      chain.forward(out, CView<float>(r.z.data(), in.noise.shape));
+    };
+  }
+
+  // Classifier guidance: after each denoiser call x0_hat steps down the normalised gradient. Logged:
+  // step 0, the loss of plain sampling from the same noise and history (the reference), then the
+  // loss of every shifted x0_hat (the last is the sample's).
+  diffusion::SegmentSampler<float> guidance(SegmentObjective<float>& objective) {
+    return [this, &objective](View<float> out, const diffusion::SegmentInput<float>& in) {
+      const int64_t B = in.noise.shape[0], n = in.noise.numel(), per = n / B, T = schedule_.steps();
+      std::vector<float> d_x(n);
+      std::vector<double> losses, terms;
+      const View<float> d_xv(d_x.data(), in.noise.shape);
+      diffusion::SampleHooks sh;
+      sh.cancelled = hooks_.cancelled;
+      const diffusion::Denoise<float> plain = [&](View<float> x0, CView<float> x_t, int64_t t) {
+        model_.denoise(x0, x_t, in.window, t);
+      };
+      diffusion::ddim_sample<float>(out, in.noise, schedule_, plain, sh, in.segment);
+      objective(CView<float>(out), in, losses, terms, d_xv);
+      report({"guidance", in.segment, segments(), 0, T, 0.0, losses, terms, {}, {}});
+      int64_t step = 0;
+      const diffusion::Denoise<float> guided = [&](View<float> x0, CView<float> x_t, int64_t t) {
+        model_.denoise(x0, x_t, in.window, t);
+        const double step_length = options_.guidance_step / double(options_.guidance_iterations);
+        for (int64_t it = 0; it < options_.guidance_iterations; ++it) {
+          objective(CView<float>(x0), in, losses, terms, d_xv);
+          for (int64_t b = 0; b < B; ++b) {
+            const float* g = d_x.data() + b * per;
+            double norm = 0;
+            for (int64_t i = 0; i < per; ++i) norm += double(g[i]) * g[i];
+            norm = std::sqrt(norm);
+            if (norm > 0)
+              for (int64_t i = 0; i < per; ++i) x0.data[b * per + i] -= float(step_length * g[i] / norm);
+          }
+        }
+        objective(CView<float>(x0), in, losses, terms, d_xv);
+        report({"guidance", in.segment, segments(), ++step, T, 0.0, losses, terms, {}, {}});
+      };
+      diffusion::ddim_sample<float>(out, in.noise, schedule_, guided, sh, in.segment);
+    };
+  }
+
+  int64_t segments() const {
+    return diffusion::rollout_segments(rollout_.n_frames, model_.context_len(), model_.pred_len());
+  }
+
+ private:
+  void report(PipelineProgress p) {
+    if (hooks_.progress) hooks_.progress(p);
+    result_.log.push_back(std::move(p));
+  }
+
+  diffusion::CphoiSegmentModel<float>& model_;
+  const diffusion::Schedule& schedule_;
+  const repr::Normalizer& normalizer_;
+  const LossScene& scene_;
+  CView<float> prefix_, decode_tfm_;
+  uint64_t seed_;
+  const PipelineOptions& options_;
+  const PipelineHooks& hooks_;
+  PipelineResult& result_;
+  diffusion::RolloutOptions rollout_;
+};
+
+// Body features from `human`, object and contact features from `object` (the same frames).
+diffusion::Rollout<float> merge(diffusion::Rollout<float> human, const diffusion::Rollout<float>& object) {
+  const int64_t rows = human.batch * human.frames;
+  for (int64_t r = 0; r < rows; ++r)
+    std::copy_n(object.features.begin() + r * D + repr::kContactPart.begin, D - repr::kContactPart.begin,
+                human.features.begin() + r * D + repr::kContactPart.begin);
+  return human;
+}
+
+// The plan's local points written into the features (normalised): the nearest-neighbour baseline's
+// output shows the contact points phase 2 was given, not phase 1's predictions.
+void write_local_points(diffusion::Rollout<float>& r, const ContactPlan& plan, const repr::Normalizer& normalizer) {
+  const int64_t n = repr::kLocalPoints.size, first = repr::kLocalPoints.begin;
+  const std::vector<float>&mean = normalizer.mean(), &sd = normalizer.stddev();
+  for (int64_t row = 0; row < r.batch * r.frames; ++row)
+    for (int64_t i = 0; i < n; ++i)
+      r.features[row * D + first + i] = (plan.local_points[row * n + i] - mean[first + i]) / sd[first + i];
+}
+
+}  // namespace
+
+const char* mode_name(Mode mode) {
+  for (const ModeName& m : kModeNames)
+    if (m.mode == mode) return m.name;
+  HOI_FAIL("DNO: unknown mode");
+}
+
+Mode parse_mode(const std::string& name) {
+  std::string list;
+  for (const ModeName& m : kModeNames) {
+    if (name == m.name) return m.mode;
+    list += (list.empty() ? "" : ", ") + std::string(m.name);
+  }
+  HOI_FAIL("unknown mode '", name, "' (expected one of ", list, ")");
+}
+
+DnoOptions phase1_options(int64_t steps) {
+  DnoOptions o;
+  o.steps = steps;
+  return o;  // the DnoOptions defaults are phase 1's
+}
+
+DnoOptions phase2_options(int64_t steps) {
+  DnoOptions o;
+  o.steps = steps;
+  o.perturb_scale = 1e-5;
+  o.decorrelate = 10;
+  return o;
+}
+
+std::vector<losses::GoalPose> job_goals(CView<float> prefix, CView<float> decode_tfm,
+                                        const repr::Normalizer& normalizer, int64_t n_frames,
+                                        const std::vector<GoalTarget>& requested) {
+  const ContactPlan start = plan_from_features(prefix, decode_tfm, normalizer);
+  HOI_CHECK(start.frames >= 2, "DNO goals: the prefix needs 2 frames, has ", start.frames);
+  const int64_t B = start.batch;
+  std::vector<losses::GoalPose> goals = losses::return_to_start_goals<float>(
+      CView<float>(start.object_rot.data(), {B, start.frames, 3, 3}),
+      CView<float>(start.object_trans.data(), {B, start.frames, 3}), n_frames);
+  goals.resize(1);
+  for (const GoalTarget& r : requested) {
+    HOI_CHECK(r.frame >= 0 && r.frame < n_frames, "goal frame ", r.frame, " is outside [0, ", n_frames, ")");
+    losses::GoalPose g;
+    g.frames = {r.frame};
+    g.location_only = !r.rotation;
+    for (int64_t b = 0; b < B; ++b) {
+      g.trans.insert(g.trans.end(), r.translation.begin(), r.translation.end());
+      if (r.rotation) g.rot.insert(g.rot.end(), r.rotation->begin(), r.rotation->end());
+    }
+    goals.push_back(std::move(g));
+  }
+  return goals;
+}
+
+PipelineResult run_pipeline(diffusion::CphoiSegmentModel<float>& model, const diffusion::Schedule& schedule,
+                            const repr::Normalizer& normalizer, const LossScene& scene, CView<float> prefix,
+                            CView<float> decode_tfm, int64_t n_frames, uint64_t seed,
+                            const std::vector<GoalTarget>& goals, const PipelineOptions& options,
+                            const PipelineHooks& hooks) {
+  options.phase1.validate();
+  options.phase2.validate();
+  HOI_CHECK(std::isfinite(options.guidance_step) && options.guidance_step >= 0,
+            "classifier guidance: the step must be a finite non-negative number");
+  PipelineResult result;
+  result.goals = job_goals(prefix, decode_tfm, normalizer, n_frames, goals);
+  Pipeline p(model, schedule, normalizer, scene, prefix, decode_tfm, n_frames, seed, options, hooks, result);
+  result.phase0 = p.run("phase0");
+  const std::vector<losses::GoalPose>& g = result.goals;
+  const int64_t B = result.phase0.batch;
+  const CView<float> tfm = decode_tfm;
+  switch (options.mode) {
+    case Mode::InferenceOnly:
+      result.final = result.phase0;
+      return result;
+    case Mode::SinglePhase: {
+      SegmentObjective<float> both(scene, normalizer, tfm, Objective::Both, options.weights, g, nullptr);
+      result.final = p.run("single", p.dno("single", both, options.phase1));
+      return result;
+    }
+    case Mode::ClassifierGuidance: {
+      SegmentObjective<float> both(scene, normalizer, tfm, Objective::Both, options.weights, g, nullptr);
+      result.final = p.run("guidance", p.guidance(both));
+      return result;
+    }
+    case Mode::Hoidini:
+    case Mode::Phase2Only:
+    case Mode::NnContacts:
+      break;
+  }
+  if (options.mode == Mode::Phase2Only) {
+    result.phase1 = result.phase0;
+  } else {
+    SegmentObjective<float> object(scene, normalizer, tfm, Objective::Object, options.weights, g, nullptr);
+    result.phase1 = p.run("phase1", p.dno("phase1", object, options.phase1));
+  }
+  const CView<float> phase1(result.phase1->features.data(), {B, n_frames, D});
+  result.plan = plan_from_features(phase1, tfm, normalizer);
+  if (options.mode == Mode::NnContacts) nearest_neighbour_contacts(*result.plan, phase1, tfm, normalizer, scene);
+  SegmentObjective<float> human(scene, normalizer, tfm, Objective::Human, options.weights, g, &*result.plan);
+  result.final = merge(p.run("phase2", p.dno("phase2", human, options.phase2)), *result.phase1);
+  if (options.mode == Mode::NnContacts) write_local_points(result.final, *result.plan, normalizer);
+  return result;
+}
+
+}  // namespace hoidini::dno

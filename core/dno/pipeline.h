@@ -1,0 +1,109 @@
+// The two-phase generation of spec 10 and the paper's baselines, over the autoregressive rollout:
+//
+//   phase 0  plain DDIM sampling from the seeded noise (the "inference only" output);
+//   phase 1  DNO per segment with the object-centric losses (Objective::Object);
+//   plan     phase 1's contact pairs and object trajectory, fixed (objective.h ContactPlan);
+//   phase 2  DNO per segment with the human-centric losses towards the plan, restarted from the
+//            same seeded noise (spec 10.2);
+//   merge    body features from phase 2, object and contact features from phase 1.
+//
+// Modes (docs/dno.md): hoidini (the above), inference_only (phase 0), phase2_only (phase 1 is phase
+// 0), single_phase (one DNO pass, both loss lists, own targets), nn_contacts (the plan's local
+// points replaced by the nearest template vertices to phase 1's anchors, spec 16.3 fixed) and
+// classifier_guidance (at each of the model's own T DDIM steps x0_hat steps down the normalised
+// gradient of both loss lists; spec 16.4's 500-step schedule is not used).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "diffusion/chain_grad.h"
+#include "diffusion/sampler.h"
+#include "dno/objective.h"
+#include "dno/optimizer.h"
+
+namespace hoidini::dno {
+
+enum class Mode { Hoidini, InferenceOnly, Phase2Only, SinglePhase, NnContacts, ClassifierGuidance };
+inline constexpr std::array<Mode, 6> kModes = {Mode::Hoidini,     Mode::InferenceOnly, Mode::Phase2Only,
+                                               Mode::SinglePhase, Mode::NnContacts,    Mode::ClassifierGuidance};
+const char* mode_name(Mode mode);
+// Throws Error naming the valid modes.
+Mode parse_mode(const std::string& name);
+
+// Spec 9.3: phase 1 (perturbation 1e-6, decorrelation 1000) and phase 2 (1e-5, 10).
+DnoOptions phase1_options(int64_t steps);
+DnoOptions phase2_options(int64_t steps);
+// DNO steps per phase: the paper profile's 350; the embedded profile's, chosen for the 5-minute budget
+// of one default job on 2 cores (docs/dno.md).
+inline constexpr int64_t kPaperDnoSteps = 350, kEmbeddedDnoSteps = 200;
+// Peak learning rates: the paper's 0.9; the embedded model's phase 1 at 0.9 tends to leave the object
+// on the table (no contact, no static loss), 0.3 keeps the interaction (docs/dno.md).
+inline constexpr double kPaperDnoLr = 0.9;
+inline constexpr std::array<double, 2> kEmbeddedDnoLr = {0.3, 0.3};
+
+// A requested object pose at one absolute frame (the mesh frame's), for every sample.
+struct GoalTarget {
+  int64_t frame = 0;
+  std::array<double, 3> translation{};
+  std::optional<std::array<double, 9>> rotation;  // column convention; unset: location only
+};
+
+// The goals of a job (spec 11.1): the object's own frame-1 pose over frames [0, 28) (it stays where
+// it is until the reach), then the requested poses. The reference also asks for the frame-1 pose
+// over the last 22 frames (put back); we do not by default: in a short job (115 frames) the
+// optimiser then meets it by never lifting the object (measured, docs/dno.md). A request can ask for
+// it. prefix [B, C, 721] normalised, decode_tfm [B, 4, 4].
+std::vector<losses::GoalPose> job_goals(CView<float> prefix, CView<float> decode_tfm,
+                                        const repr::Normalizer& normalizer, int64_t n_frames,
+                                        const std::vector<GoalTarget>& requested);
+
+struct PipelineOptions {
+  Mode mode = Mode::Hoidini;
+  DnoOptions phase1 = phase1_options(kPaperDnoSteps), phase2 = phase2_options(kPaperDnoSteps);
+  LossWeights weights;
+  // Classifier guidance: per sampling step x0_hat takes `guidance_iterations` normalised gradient
+  // steps of guidance_step / guidance_iterations each (feature units of the normalised space).
+  double guidance_step = 2.0;
+  int64_t guidance_iterations = 8;
+  diffusion::ChainActivations activations = diffusion::ChainActivations::Store;
+};
+
+// One optimisation (or guidance) step of one segment, for every sample.
+struct PipelineProgress {
+  std::string phase;  // "phase1", "phase2", "single", "guidance"
+  int64_t segment = 0, segments = 0, step = 0, steps = 0;
+  double lr = 0;                // 0 for guidance
+  std::vector<double> loss;     // [B] weighted task loss
+  std::vector<double> terms;    // [B * kTerms] unweighted
+  std::vector<double> diff, decorrelation;  // [B] (DNO only)
+};
+
+struct PipelineHooks {
+  std::function<void(const PipelineProgress&)> progress;
+  std::function<bool()> cancelled;  // checked before every denoiser call and DNO step
+};
+
+struct PipelineResult {
+  diffusion::Rollout<float> final;
+  diffusion::Rollout<float> phase0;
+  std::optional<diffusion::Rollout<float>> phase1;  // modes with a plan
+  std::optional<ContactPlan> plan;                  // what phase 2 realised (modes with a plan)
+  std::vector<losses::GoalPose> goals;
+  std::vector<PipelineProgress> log;  // every step, in order
+  std::vector<std::pair<std::string, double>> seconds;  // per phase
+};
+
+// model's memory holds the job's condition (text, object); prefix [B, C, 721] and decode_tfm
+// [B, 4, 4] as diffusion::rollout takes them. Same inputs, options and threads: identical results.
+PipelineResult run_pipeline(diffusion::CphoiSegmentModel<float>& model, const diffusion::Schedule& schedule,
+                            const repr::Normalizer& normalizer, const LossScene& scene, CView<float> prefix,
+                            CView<float> decode_tfm, int64_t n_frames, uint64_t seed,
+                            const std::vector<GoalTarget>& goals, const PipelineOptions& options,
+                            const PipelineHooks& hooks = {});
+
+}  // namespace hoidini::dno

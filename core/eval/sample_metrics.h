@@ -1,0 +1,36 @@
+// The metrics (metrics.h) of one generated sample given as normalised features: decoded with its
+// processor transform, the body posed by forward kinematics and skinned whole, the contact targets
+// built as phase 2 builds them (losses::contact_targets on the object template).
+#pragma once
+
+#include <vector>
+
+#include "body/body_model.h"
+#include "eval/metrics.h"
+#include "geometry/mesh.h"
+#include "geometry/scene.h"
+#include "geometry/table.h"
+#include "losses/object_losses.h"
+#include "repr/normalizer.h"
+
+namespace hoidini::eval {
+
+struct SampleMetricsInput {
+  const body::BodyModel* body = nullptr;
+  const geometry::Scene* object = nullptr;          // the rest-frame mesh
+  const geometry::Mesh* object_template = nullptr;  // the targets' snapping mesh (dno::LossScene's)
+  const geometry::Table* table = nullptr;
+  const repr::Normalizer* normalizer = nullptr;
+  nn::CView<float> features;    // [F, 721] normalised
+  nn::CView<float> decode_tfm;  // [4, 4]
+  // The contact pairs and object pose the targets come from, [F, 60], [F, 60, 3], [F, 3, 3], [F, 3]
+  // (phase 2's plan); empty: the sample's own.
+  nn::CView<float> target_contacts, target_local_points, target_rot, target_trans;
+  std::vector<losses::GoalPose> goals;  // one sample's; frames outside [0, F) are skipped
+  nn::CView<float> reference_contacts;  // [F, 60] optional
+  double fps = 20;
+};
+
+Metrics sample_metrics(const SampleMetricsInput& in);
+
+}  // namespace hoidini::eval

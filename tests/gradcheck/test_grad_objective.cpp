@@ -1,0 +1,136 @@
+// The segment objective of DNO (dno/objective.h), in double, against finite differences: the
+// gradient of the weighted phase-1 and phase-2 terms with respect to the segment's features runs
+// through de-normalisation, decoding of the whole buffer (earlier frames included), forward
+// kinematics, skinning of the loss subset and every term. The scene is set up so that each term it
+// can reach is active (asserted), so a term whose gradient is dropped or mis-wired fails the check.
+#include <gtest/gtest.h>
+
+#include "body/builtin_body.h"
+#include "diffusion/start_state.h"
+#include "dno/objective.h"
+#include "dno/pipeline.h"
+#include "repr/features.h"
+#include "support/gradcheck.h"
+#include "support/meshes.h"
+
+namespace hoidini::test {
+namespace {
+
+using nn::CView;
+using nn::View;
+constexpr int64_t D = repr::kFeatureDim, C = 3, P = 4, A = body::kAnchors;
+
+struct ObjectiveSetup {
+  body::BodyModel body = body::load_builtin_body();
+  geometry::Mesh box = box_mesh({0.04f, 0.03f, 0.05f});
+  repr::Normalizer identity{std::vector<float>(D, 0.f), std::vector<float>(D, 1.f)};
+  diffusion::StartState start;
+  std::vector<double> history, x;
+  std::vector<float> tfm;
+
+  explicit ObjectiveSetup(const geometry::Table& table) {
+    diffusion::SceneSpec scene;
+    scene.table = table;
+    start = diffusion::canonical_start(body, box, scene, identity, C);
+    tfm.assign(start.decode_tfm.begin(), start.decode_tfm.end());
+    history.assign((C + P) * D, 0.0);
+    std::copy(start.features.begin(), start.features.end(), history.begin());
+    // The segment: the last start frame with noise everywhere, the object pushed 1 cm into the table,
+    // no contact in its first two frames and contact of the left hand's anchors in the last two.
+    nn::Rng rng(3);
+    x.resize(P * D);
+    for (int64_t f = 0; f < P; ++f)
+      for (int64_t i = 0; i < D; ++i) {
+        double v = start.features[(C - 1) * D + i] + 0.02 * rng.normal();
+        if (i == repr::kObjectTrans.begin + 2) v -= 0.01 * (f + 1);
+        if (i >= repr::kContacts.begin && i < repr::kContacts.end())
+          v = (f >= 2 && i - repr::kContacts.begin < A / 2 ? 0.9 : 0.1) + 0.01 * rng.normal();
+        x[f * D + i] = v;
+      }
+  }
+  diffusion::SegmentInput<double> input() const {
+    return {0, C, {}, {}, CView<double>(history.data(), {1, C + P, D})};
+  }
+  CView<float> decode_tfm() const { return {tfm.data(), {1, 4, 4}}; }
+};
+
+// The loss and its gradient at x, with the terms of the last evaluation.
+struct Evaluation {
+  dno::SegmentObjective<double>& objective;
+  const diffusion::SegmentInput<double> in;
+  std::vector<double> losses, terms, grad;
+  double operator()(const std::vector<double>& x) {
+    grad.assign(x.size(), 0.0);
+    objective(CView<double>(x.data(), {1, P, D}), in, losses, terms, View<double>(grad.data(), {1, P, D}));
+    return losses[0];
+  }
+};
+
+GradCheckOptions options() {
+  GradCheckOptions o;
+  o.step = 1e-6;
+  o.atol = 1e-7;
+  o.rtol = 1e-4;
+  o.sampled_indices = 96;
+  o.directions = 4;
+  return o;
+}
+
+TEST(GradObjective, ObjectCentricTermsThroughDecoding) {
+  ObjectiveSetup s(geometry::Table::canonical());
+  const dno::LossScene scene(s.body, s.box, geometry::Table::canonical(), 1);
+  // The default goals of a 7-frame job (the start pose over every frame) plus a requested pose.
+  dno::GoalTarget goal{5, {0.2, 0.5, 0.9}, std::array<double, 9>{0, -1, 0, 1, 0, 0, 0, 0, 1}};
+  const std::vector<losses::GoalPose> goals = dno::job_goals(
+      CView<float>(s.start.features.data(), {1, C, D}), s.decode_tfm(), s.identity, C + P, {goal});
+  dno::SegmentObjective<double> objective(scene, s.identity, s.decode_tfm(), dno::Objective::Object, {}, goals,
+                                          nullptr);
+  Evaluation eval{objective, s.input(), {}, {}, {}};
+  eval(s.x);
+  for (int t : {dno::kObjectTable, dno::kGoal, dno::kStatic}) EXPECT_GT(eval.terms[t], 0) << dno::term_name(t);
+  for (int t = dno::kContact; t < dno::kTerms; ++t) EXPECT_EQ(eval.terms[t], 0) << dno::term_name(t);
+  const std::vector<double> grad = eval.grad;
+  std::vector<double> x = s.x;
+  EXPECT_EQ(check_gradients([&] { return eval(x); }, {{"x", View<double>(x.data(), {P, D}), CView<double>(grad.data(), {P, D})}},
+                            options()),
+            "");
+}
+
+TEST(GradObjective, HumanCentricTermsThroughKinematicsAndSkinning) {
+  // A table over the standing body's hands (arms below its top) next to the object's.
+  const geometry::Table low = geometry::Table::rectangle({0.0, 0.1, 0.95}, 1.2, 0.6, 0.0);
+  ObjectiveSetup s(geometry::Table::canonical());
+  // Legs as in the start (no noise on their rotations, the root's height or its tilt), so that the
+  // feet stay planted while the root's velocity slides them: foot skate.
+  for (int64_t f = 0; f < P; ++f) {
+    for (int64_t j : {0, 1, 2, 4, 5, 7, 8, 10, 11})
+      for (int k = 0; k < 6; ++k) {
+        const int64_t i = repr::kPoses.begin + 6 * j + k;
+        s.x[f * D + i] = s.start.features[(C - 1) * D + i];
+      }
+    s.x[f * D + repr::kRootHeight.begin] = s.start.features[(C - 1) * D + repr::kRootHeight.begin];
+  }
+  const dno::LossScene scene(s.body, s.box, low, 1);
+  // The plan: the buffer itself with the left hand's anchors in contact at a box corner region.
+  std::vector<float> features(s.history.begin(), s.history.end());
+  for (int64_t f = 0; f < P; ++f)
+    for (int64_t i = 0; i < D; ++i) features[(C + f) * D + i] = float(s.x[f * D + i]);
+  for (int64_t f = 0; f < C + P; ++f)
+    for (int a = 0; a < A; ++a) features[f * D + repr::kContacts.begin + a] = a < A / 2 ? 0.9f : 0.1f;
+  dno::ContactPlan plan = dno::plan_from_features(CView<float>(features.data(), {1, C + P, D}), s.decode_tfm(), s.identity);
+  const std::vector<losses::GoalPose> goals;
+  dno::SegmentObjective<double> objective(scene, s.identity, s.decode_tfm(), dno::Objective::Human, {}, goals, &plan);
+  Evaluation eval{objective, s.input(), {}, {}, {}};
+  eval(s.x);
+  for (int t : {dno::kContact, dno::kBodyTable, dno::kJitter, dno::kFootSkate})
+    EXPECT_GT(eval.terms[t], 0) << dno::term_name(t);
+  for (int t : {dno::kObjectTable, dno::kGoal, dno::kStatic}) EXPECT_EQ(eval.terms[t], 0) << dno::term_name(t);
+  const std::vector<double> grad = eval.grad;
+  std::vector<double> x = s.x;
+  EXPECT_EQ(check_gradients([&] { return eval(x); }, {{"x", View<double>(x.data(), {P, D}), CView<double>(grad.data(), {P, D})}},
+                            options()),
+            "");
+}
+
+}  // namespace
+}  // namespace hoidini::test

@@ -1,0 +1,198 @@
+// The generation modes of `hoidini generate --mode` (core/dno/pipeline.h) on the shipped embedded
+// model, each with a check of what makes it that mode, at a few DNO steps:
+//   inference_only       its sample is phase 0's, byte for byte;
+//   hoidini              body from phase 2, object and contacts from phase 1 (the merge), and the
+//                        phases optimise their own loss lists (losses.csv);
+//   phase2_only          its object is phase 0's;
+//   single_phase         one pass with both loss lists;
+//   nn_contacts          its contact points are the template vertices nearest to the phase-1 body's
+//                        anchors, in the object's rest frame of the phase-1 pose (spec 16.3 fixed);
+//   classifier_guidance  lowers the loss against plain sampling.
+// Determinism with DNO is checked in test_generate.cpp.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "body/builtin_body.h"
+#include "body/pose.h"
+#include "body/rotations.h"
+#include "body/skinning.h"
+#include "dno/objective.h"
+#include "geometry/mesh_io.h"
+#include "support/commands.h"
+#include "support/generate_fixture.h"
+
+namespace hoidini::test {
+namespace {
+
+using nlohmann::json;
+constexpr int64_t A = body::kAnchors;
+
+std::string run_mode(const std::string& name, const std::string& args) {
+  const std::string dir = fresh_dir("dno_modes", name);
+  const CommandResult r = run_command(std::string(HOIDINI_CLI) +
+                                      " generate --prompt 'a person picks up the mug and drinks from it' --object mug "
+                                      "--seed 4 --out " +
+                                      dir + " " + args);
+  EXPECT_EQ(r.code, 0) << r.out;
+  return dir;
+}
+
+json read_json(const std::string& path) { return json::parse(read_all(path)); }
+
+// losses.csv as rows of named columns.
+std::vector<std::map<std::string, std::string>> read_csv(const std::string& path) {
+  std::istringstream in(read_all(path));
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> header;
+  std::stringstream hs(line);
+  for (std::string c; std::getline(hs, c, ',');) header.push_back(c);
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    std::stringstream ls(line);
+    std::map<std::string, std::string> row;
+    size_t i = 0;
+    for (std::string c; std::getline(ls, c, ',') && i < header.size();) row[header[i++]] = c;
+    EXPECT_EQ(i, header.size()) << line;
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+double num(const std::map<std::string, std::string>& row, const std::string& col) { return std::stod(row.at(col)); }
+
+TEST(DnoModes, InferenceOnlyIsPhaseZeroByteForByte) {
+  const std::string plain = run_mode("plain", "--mode inference_only");
+  const std::string full = run_mode("full", "--mode hoidini --dno-steps 2,2 --keep-phases");
+  EXPECT_EQ(read_all(plain + "/sample_0.glb"), read_all(full + "/sample_0_phase0.glb"));
+  EXPECT_NE(read_all(plain + "/sample_0.glb"), read_all(full + "/sample_0.glb")) << "DNO changed nothing";
+  EXPECT_EQ(read_csv(plain + "/losses.csv").size(), 0u) << "no optimisation, no rows";
+  EXPECT_EQ(read_json(plain + "/sample_0.json")["provenance"]["goals_applied"], false);
+}
+
+TEST(DnoModes, HoidiniMergesPhaseTwosBodyWithPhaseOnesObject) {
+  const std::string dir = run_mode("hoidini", "--dno-steps 4,5 --keep-phases");
+  const json fin = read_json(dir + "/sample_0.json"), p1 = read_json(dir + "/sample_0_phase1.json"),
+             p0 = read_json(dir + "/sample_0_phase0.json");
+  EXPECT_EQ(fin["object"], p1["object"]);
+  EXPECT_EQ(fin["contacts"], p1["contacts"]);
+  EXPECT_NE(fin["root_translation"], p1["root_translation"]) << "the body is phase 2's";
+  EXPECT_NE(p1["object"], p0["object"]) << "phase 1 optimised the object";
+  const auto rows = read_csv(dir + "/losses.csv");
+  ASSERT_EQ(rows.size(), 9u) << "4 phase-1 and 5 phase-2 steps, one sample";
+  for (const auto& r : rows) {
+    const bool phase1 = r.at("phase") == "phase1";
+    EXPECT_TRUE(phase1 || r.at("phase") == "phase2");
+    EXPECT_EQ(num(r, "segment"), 0);
+    const double object_terms = num(r, "goal") + num(r, "static") + num(r, "object_table");
+    const double human_terms = num(r, "contact") + num(r, "jitter");
+    EXPECT_EQ(phase1 ? human_terms : object_terms, 0) << r.at("phase") << " step " << r.at("step");
+    EXPECT_GT(phase1 ? object_terms : human_terms, 0) << r.at("phase") << " step " << r.at("step");
+  }
+  const json& dno = fin["provenance"]["dno"];
+  EXPECT_EQ(dno["mode"], "hoidini");
+  EXPECT_EQ(dno["phase1"]["steps"], 4);
+  EXPECT_EQ(dno["phase2"]["steps"], 5);
+  EXPECT_EQ(dno["phase2"]["perturb_scale"], 1e-5);
+  EXPECT_EQ(dno["phase2"]["decorrelate"], 10);
+}
+
+TEST(DnoModes, Phase2OnlyKeepsPhaseZerosObject) {
+  const std::string dir = run_mode("phase2_only", "--mode phase2_only --dno-steps 1,4 --keep-phases");
+  const json fin = read_json(dir + "/sample_0.json"), p0 = read_json(dir + "/sample_0_phase0.json");
+  EXPECT_EQ(fin["object"], p0["object"]);
+  EXPECT_NE(fin["root_translation"], p0["root_translation"]);
+  for (const auto& r : read_csv(dir + "/losses.csv")) EXPECT_EQ(r.at("phase"), "phase2");
+}
+
+TEST(DnoModes, SinglePhaseOptimisesBothListsAtOnce) {
+  const std::string dir = run_mode("single", "--mode single_phase --dno-steps 4,1");
+  const auto rows = read_csv(dir + "/losses.csv");
+  ASSERT_EQ(rows.size(), 4u);
+  for (const auto& r : rows) {
+    EXPECT_EQ(r.at("phase"), "single");
+    EXPECT_GT(num(r, "goal") + num(r, "static"), 0);
+    EXPECT_GT(num(r, "jitter"), 0);
+  }
+  const json dno = read_json(dir + "/sample_0.json")["provenance"]["dno"];
+  EXPECT_TRUE(dno.contains("phase1"));
+  EXPECT_FALSE(dno.contains("phase2"));
+}
+
+// The quaternion (x, y, z, w) of an animation JSON as a matrix.
+body::Mat3 matrix_of(const json& q) {
+  const double wxyz[4] = {q[3].get<double>(), q[0].get<double>(), q[1].get<double>(), q[2].get<double>()};
+  body::Mat3 r;
+  body::quaternion_to_matrix<double>(r.data(), wxyz);
+  return r;
+}
+
+TEST(DnoModes, NearestNeighbourContactsAreTheTemplateVerticesNearestToPhaseOnesAnchors) {
+  const std::string dir = run_mode("nn", "--mode nn_contacts --dno-steps 3,2 --keep-phases");
+  const json fin = read_json(dir + "/sample_0.json"), p1 = read_json(dir + "/sample_0_phase1.json");
+  const body::BodyModel model = body::load_builtin_body();
+  // The template as the losses build it: the library mug decimated to 3000 faces.
+  const geometry::Mesh mug = geometry::load_mesh(std::string(HOIDINI_SOURCE_DIR) + "/assets/objects/mug.ply").mesh;
+  const dno::LossScene scene(model, mug, geometry::Table::canonical(), 0);
+  const geometry::Mesh& tmpl = scene.object_template;
+  const body::SkinSet anchors(model, std::vector<int32_t>(model.anchors.begin(), model.anchors.end()));
+  const int64_t F = p1["frames"].get<int64_t>();
+  int64_t checked = 0;
+  for (int64_t f = 15; f < F; f += 7) {
+    body::Pose pose;
+    for (int j = 0; j < body::kJoints; ++j) pose.set_rotation(j, matrix_of(p1["joint_rotations"]["quaternion"][f][j]));
+    const json& rt = p1["root_translation"][f];
+    pose.root = {rt[0].get<double>(), rt[1].get<double>(), rt[2].get<double>()};
+    const std::vector<body::Vec3> x = body::skin_vertices(anchors, body::world_pose(model, pose));
+    const body::Mat3 r = matrix_of(p1["object"]["quaternion"][f]);
+    const json& t = p1["object"]["translation"][f];
+    for (int a = 0; a < A; ++a) {
+      // The anchor in the object's rest frame, R^T (x - t), and its nearest template vertex.
+      const double d[3] = {x[a][0] - t[0].get<double>(), x[a][1] - t[1].get<double>(), x[a][2] - t[2].get<double>()};
+      double p[3];
+      for (int c = 0; c < 3; ++c) p[c] = r[c] * d[0] + r[3 + c] * d[1] + r[6 + c] * d[2];
+      double best = std::numeric_limits<double>::infinity();
+      for (int64_t v = 0; v < tmpl.num_vertices(); ++v) {
+        const float* q = tmpl.vertex(v);
+        best = std::min(best, std::hypot(p[0] - q[0], p[1] - q[1], p[2] - q[2]));
+      }
+      const json& got = fin["contacts"]["object_points"][f][a];
+      const double g[3] = {got[0].get<double>(), got[1].get<double>(), got[2].get<double>()};
+      double on_template = std::numeric_limits<double>::infinity();
+      for (int64_t v = 0; v < tmpl.num_vertices(); ++v) {
+        const float* q = tmpl.vertex(v);
+        on_template = std::min(on_template, std::hypot(g[0] - q[0], g[1] - q[1], g[2] - q[2]));
+      }
+      EXPECT_LT(on_template, 1e-5) << "frame " << f << " anchor " << a << ": not a template vertex";
+      EXPECT_LT(std::hypot(g[0] - p[0], g[1] - p[1], g[2] - p[2]), best + 1e-4) << "frame " << f << " anchor " << a;
+      ++checked;
+    }
+  }
+  EXPECT_GT(checked, 0);
+  // The contact values stay phase 1's.
+  EXPECT_EQ(fin["contacts"]["on"], p1["contacts"]["on"]);
+}
+
+TEST(DnoModes, ClassifierGuidanceLowersTheLossAgainstPlainSampling) {
+  const std::string dir = run_mode("cg", "--mode classifier_guidance --frames 215");
+  const auto rows = read_csv(dir + "/losses.csv");
+  ASSERT_EQ(rows.size(), 18u) << "per segment: plain sampling's loss, then the model's T = 8 guided steps";
+  // Per segment, from the same noise and history: the guided sample (the last step) against plain
+  // sampling (step 0), on the same loss lists.
+  for (int seg = 0; seg < 2; ++seg) {
+    const auto& plain = rows[seg * 9];
+    const auto& guided = rows[seg * 9 + 8];
+    ASSERT_EQ(num(plain, "step"), 0);
+    ASSERT_EQ(num(guided, "step"), 8);
+    EXPECT_EQ(num(plain, "segment"), seg);
+    EXPECT_LT(num(guided, "loss"), 0.9 * num(plain, "loss")) << "segment " << seg;
+  }
+  EXPECT_EQ(read_json(dir + "/sample_0.json")["provenance"]["dno"]["cg_scale"], 2.0);
+}
+
+}  // namespace
+}  // namespace hoidini::test
