@@ -1,5 +1,7 @@
 #include "generate.h"
 
+#include "generation.h"
+
 #include <omp.h>
 #include <unistd.h>
 
@@ -20,7 +22,6 @@
 #include "dno/pipeline.h"
 #include "eval/sample_metrics.h"
 #include "geometry/mesh_io.h"
-#include "geometry/sampling.h"
 #include "glb_writer.h"
 #include "nn/atomic_file.h"
 #include "nn/model_file.h"
@@ -39,7 +40,7 @@ using Clock = std::chrono::steady_clock;
 constexpr double kDeg = M_PI / 180;
 constexpr float kContactOn = 0.5f;  // a decoded contact value above this is a contact
 // Keys of the seeded streams derived from the request's seed.
-constexpr uint64_t kCloudKey = 0x636c6f7564ull, kGraphKey = 0x6670735f7374ull, kLossPointsKey = 0x6c6f7373ull;
+constexpr uint64_t kLossPointsKey = 0x6c6f7373ull;  // the seeded stream of the phase-1 object points
 
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
@@ -183,21 +184,21 @@ void check_out_dir(const std::string& dir) {
 
 // The DNO work of one segment in progress units (DNO or guidance steps); plain sampling's T
 // denoiser steps per segment are counted besides.
-int64_t work_per_segment(dno::Mode mode, const std::array<int64_t, 2>& steps, int64_t T) {
-  switch (mode) {
+int64_t work_per_segment(const dno::PipelineOptions& o, int64_t T) {
+  switch (o.mode) {
     case dno::Mode::InferenceOnly:
       return 0;
     case dno::Mode::SinglePhase:
-      return steps[0];
+      return o.phase1.steps;
     case dno::Mode::ClassifierGuidance:
       return T + 1;  // the unguided reference, then the T guided steps
     case dno::Mode::Phase2Only:
-      return steps[1];
+      return o.phase2.steps;
     case dno::Mode::Hoidini:
     case dno::Mode::NnContacts:
       break;
   }
-  return steps[0] + steps[1];
+  return o.phase1.steps + o.phase2.steps;
 }
 
 json dno_options_json(const dno::DnoOptions& o) {
@@ -223,37 +224,6 @@ json dno_json(dno::Mode mode, const dno::PipelineOptions& o, int64_t segments) {
     j["weights"] = weights;
   }
   return j;
-}
-
-json metrics_json(const eval::Metrics& m) {
-  return {{"penetration_mm", m.penetration_mm},
-          {"penetration_frames", m.penetration_frames},
-          {"floating_mm", m.floating_mm},
-          {"floating_frames", m.floating_frames},
-          {"contact_distance_mm", m.contact_distance_mm},
-          {"active_anchors", m.active_anchors},
-          {"goal_error_cm", m.goal_error_cm},
-          {"goal_frames", m.goal_frames},
-          {"foot_skate_cm", m.foot_skate_cm},
-          {"jitter", m.jitter}};
-}
-
-// Sample k's goals for the goal error: the requested goals when there are any (goals[1..]; the first
-// holds the start pose before the reach), else the default goals on the generated frames (>= C).
-std::vector<losses::GoalPose> metric_goals(const std::vector<losses::GoalPose>& goals, int64_t k, int64_t C,
-                                           bool requested) {
-  std::vector<losses::GoalPose> out;
-  for (size_t i = requested ? 1 : 0; i < goals.size(); ++i) {
-    const losses::GoalPose& g = goals[i];
-    losses::GoalPose s;
-    for (int64_t f : g.frames)
-      if (f >= C) s.frames.push_back(f);
-    s.location_only = g.location_only;
-    s.trans.assign(g.trans.begin() + 3 * k, g.trans.begin() + 3 * k + 3);
-    if (!g.location_only) s.rot.assign(g.rot.begin() + 9 * k, g.rot.begin() + 9 * k + 9);
-    if (!s.frames.empty()) out.push_back(std::move(s));
-  }
-  return out;
 }
 
 // losses.csv: one row per DNO (or guidance) step and sample, the terms unweighted.
@@ -318,21 +288,6 @@ GoalSpec parse_goal(const std::string& text) {
 std::string default_model_path() {
   const char* env = std::getenv("HOIDINI_MODEL");
   return env && *env ? env : HOIDINI_MODEL_DEFAULT;
-}
-
-uint64_t fnv1a64_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  HOI_CHECK(in, path, ": cannot read");
-  uint64_t h = 0xcbf29ce484222325ull;
-  std::vector<char> buf(size_t{1} << 20);
-  while (in) {
-    in.read(buf.data(), std::streamsize(buf.size()));
-    for (std::streamsize i = 0; i < in.gcount(); ++i) {
-      h ^= static_cast<unsigned char>(buf[i]);
-      h *= 0x100000001b3ull;
-    }
-  }
-  return h;
 }
 
 diffusion::SceneSpec read_scene(const std::string& path, const geometry::Mesh& object,
@@ -434,27 +389,15 @@ GenerateResult run_generate(const GenerateRequest& req) {
             "--cg-scale must be in [0, 100], got ", req.cg_scale);
 
   const std::string model_path = req.model.empty() ? default_model_path() : req.model;
-  HOI_CHECK(fs::is_regular_file(model_path), "no model file at ", model_path,
-            " (give --model PATH or set $HOIDINI_MODEL)");
-  nn::ModelFile model = nn::read_model(model_path);
-  const nn::CphoiConfig& cfg = model.config;
-  const repr::Normalizer normalizer = repr::Normalizer::read(model.file);
-  HOI_CHECK(cfg.n_feats == repr::kFeatureDim, model_path, ": the model has ", cfg.n_feats,
-            " features per frame, the representation ", repr::kFeatureDim);
-  HOI_CHECK(cfg.text_encoder == "compact", model_path,
-            ": the model takes external text features (DistilBERT), which generate does not provide yet");
-  const int64_t C = cfg.context_len, P = cfg.pred_len, K = req.samples, N = cfg.n_points,
-                D = repr::kFeatureDim;
+  const std::unique_ptr<GenerationModel> model = load_generation_model(model_path);
+  const nn::CphoiConfig& cfg = model->config();
+  const repr::Normalizer& normalizer = model->normalizer;
+  const int64_t C = cfg.context_len, P = cfg.pred_len, K = req.samples, D = repr::kFeatureDim;
   HOI_CHECK(req.frames > C, "--frames ", req.frames, " leaves no frame to generate after the model's ", C,
             "-frame prefix (use at least ", C + 1, ")");
   for (const GoalSpec& g : req.goals)
     HOI_CHECK(g.frame >= C, "--goal frame ", g.frame, " lies in the model's ", C,
               "-frame start, which is given, not generated (use a frame of at least ", C, ")");
-  const bool embedded = cfg.text_encoder == "compact";
-  const int64_t default_steps = embedded ? dno::kEmbeddedDnoSteps : dno::kPaperDnoSteps;
-  const std::array<int64_t, 2> dno_steps = req.dno_steps ? *req.dno_steps : std::array{default_steps, default_steps};
-  const uint64_t model_bytes = fs::file_size(model_path);
-  const uint64_t model_hash = fnv1a64_file(model_path);
 
   const std::string mesh_path = looks_like_path(req.object) ? req.object : library_object_path(req.object);
   const geometry::LoadedMesh loaded = geometry::load_mesh(mesh_path);
@@ -463,56 +406,24 @@ GenerateResult run_generate(const GenerateRequest& req) {
   const diffusion::SceneSpec scene = read_scene(req.scene, mesh, req.table_height);
   const body::BodyModel body = body::load_builtin_body();
   const diffusion::StartState start = diffusion::canonical_start(body, mesh, scene, normalizer, C);
-  const double t_load = seconds_since(t_start);
-
-  // The condition: one cloud per sample (n_points surface samples of the centred mesh, spec 12.6) and
-  // the prompt.
-  const Clock::time_point t_cond = Clock::now();
-  nn::Cphoi<float> net(cfg, model.params);
-  geometry::Mesh centred = mesh;
-  geometry::centre_at_vertex_mean(centred);
-  std::vector<float> points, normals, tfm(K * 16), prefix(K * C * D), decode_tfm(K * 16);
+  std::vector<float> prefix(K * C * D), decode_tfm(K * 16);
   for (int64_t k = 0; k < K; ++k) {
-    nn::Rng rng(nn::splitmix64(req.seed ^ kCloudKey) + static_cast<uint64_t>(k));
-    const geometry::SurfaceSamples cloud = geometry::sample_surface(centred, N, rng);
-    points.insert(points.end(), cloud.points.begin(), cloud.points.end());
-    normals.insert(normals.end(), cloud.normals.begin(), cloud.normals.end());
     std::copy(start.features.begin(), start.features.end(), prefix.begin() + k * C * D);
     std::copy(start.decode_tfm.begin(), start.decode_tfm.end(), decode_tfm.begin() + k * 16);
   }
-  const nn::CView<float> pos(points.data(), {K, N, 3});
-  const nn::PointNetGraph graph =
-      nn::build_pointnet_graph<float>(pos, cfg.pointnet, nn::splitmix64(req.seed ^ kGraphKey));
-  // A placeholder root transform: the rollout sets the real one before every segment.
-  for (int64_t k = 0; k < K; ++k)
-    for (int i = 0; i < 4; ++i) tfm[k * 16 + 5 * i] = 1.f;
-  nn::Arena job_arena, call_arena;
-  nn::CphoiCondition<float> cond{
-      nn::CView<float>(tfm.data(), {K, 4, 4}), pos, nn::CView<float>(normals.data(), {K, N, 3}), &graph, {}};
-  cond.text =
-      net.text_encoder()->encode(std::vector<std::string>(K, req.prompt), nn::RunMode{}, job_arena, false);
-  nn::CphoiMemory<float> mem;
-  const bool guided = req.guidance != 1.0;
-  net.encode_condition(mem, cond, guided ? nn::MemoryRows::guided(K) : nn::MemoryRows::plain(K),
-                       nn::RunMode{}, job_arena, false);
+  const double t_load = seconds_since(t_start);
+
+  const Clock::time_point t_cond = Clock::now();
+  JobCondition condition(*model, req.prompt, mesh, K, req.seed, req.guidance);
   const double t_condition = seconds_since(t_cond);
 
   // Sampling and noise optimisation.
   const Clock::time_point t_samp = Clock::now();
   const diffusion::Schedule schedule = diffusion::Schedule::cosine(cfg.diffusion_steps);
-  diffusion::CphoiSegmentModel<float> seg_model(net, mem, req.guidance, call_arena);
   const dno::LossScene loss_scene(body, mesh, scene.table, nn::splitmix64(req.seed ^ kLossPointsKey));
-  dno::PipelineOptions popt;
-  popt.mode = mode;
-  popt.phase1 = dno::phase1_options(dno_steps[0]);
-  popt.phase2 = dno::phase2_options(dno_steps[1]);
-  popt.guidance_step = req.cg_scale;
-  const std::array<double, 2> lr =
-      req.dno_lr ? *req.dno_lr : (embedded ? dno::kEmbeddedDnoLr : std::array{dno::kPaperDnoLr, dno::kPaperDnoLr});
-  popt.phase1.lr = lr[0];
-  popt.phase2.lr = lr[1];
+  const dno::PipelineOptions popt = pipeline_options(*model, mode, req.dno_steps, req.dno_lr, req.cg_scale);
   const int64_t segments = diffusion::rollout_segments(req.frames, C, P), T = cfg.diffusion_steps;
-  const int64_t total = segments * (T + work_per_segment(mode, dno_steps, T));
+  const int64_t total = segments * (T + work_per_segment(popt, T));
   dno::PipelineHooks hooks;
   hooks.cancelled = req.cancelled;
   int64_t done = 0;
@@ -541,7 +452,7 @@ GenerateResult run_generate(const GenerateRequest& req) {
   }
   dno::PipelineResult out;
   try {
-    out = dno::run_pipeline(seg_model, schedule, normalizer, loss_scene, nn::CView<float>(prefix.data(), {K, C, D}),
+    out = dno::run_pipeline(condition.segment_model(), schedule, normalizer, loss_scene, nn::CView<float>(prefix.data(), {K, C, D}),
                             nn::CView<float>(decode_tfm.data(), {K, 4, 4}), req.frames, req.seed, goal_targets, popt,
                             hooks);
   } catch (const diffusion::Cancelled&) {
@@ -573,8 +484,8 @@ GenerateResult run_generate(const GenerateRequest& req) {
                      {"version", HOIDINI_VERSION},
                      {"model",
                       {{"file", fs::path(model_path).filename().string()},
-                       {"bytes", model_bytes},
-                       {"fnv1a64", hex64(model_hash)}}},
+                       {"bytes", model->bytes},
+                       {"fnv1a64", hex64(model->fnv1a64)}}},
                      {"seed", req.seed},
                      {"request", request},
                      {"scene", scene_json(scene)},
@@ -591,30 +502,16 @@ GenerateResult run_generate(const GenerateRequest& req) {
                      {"goals_applied", mode != dno::Mode::InferenceOnly}};
   const geometry::Table& table = scene.table;
   const geometry::Scene object_scene(mesh);
+  const MetricScene metric_scene{&body, &object_scene, &loss_scene, &normalizer};
   std::vector<std::pair<std::string, std::string>> files;  // name, bytes
   json run_metrics = json::array();
   // One output of sample k: its animation, metrics and files under `name`.
   const auto add_output = [&](const diffusion::Rollout<float>& r, int64_t k, const std::string& name,
                               const dno::ContactPlan* plan) {
-    const float* features = r.features.data() + k * req.frames * D;
-    const Animation anim = decode_sample(body, normalizer, features, req.frames, start.decode_tfm, req.object);
-    eval::SampleMetricsInput in;
-    in.body = &body;
-    in.object = &object_scene;
-    in.object_template = &loss_scene.object_template;
-    in.table = &table;
-    in.normalizer = &normalizer;
-    in.features = {features, {req.frames, D}};
-    in.decode_tfm = {start.decode_tfm.data(), {4, 4}};
-    if (plan) {
-      const int64_t F = plan->frames, A = body::kAnchors;
-      in.target_contacts = {plan->contacts.data() + k * F * A, {F, A}};
-      in.target_local_points = {plan->local_points.data() + k * F * A * 3, {F, A, 3}};
-      in.target_rot = {plan->object_rot.data() + k * F * 9, {F, 3, 3}};
-      in.target_trans = {plan->object_trans.data() + k * F * 3, {F, 3}};
-    }
-    in.goals = metric_goals(out.goals, k, C, !req.goals.empty());
-    const json metrics = metrics_json(eval::sample_metrics(in));
+    const Animation anim = decode_sample(body, normalizer, r.features.data() + k * req.frames * D, req.frames,
+                                         start.decode_tfm, req.object);
+    const json metrics = metrics_json(output_metrics(metric_scene, r, k, nn::CView<float>(start.decode_tfm.data(), {4, 4}),
+                                                     plan, out.goals, !req.goals.empty(), C));
     json prov = provenance;
     prov["sample"] = k;
     json tfms = json::array();

@@ -67,9 +67,6 @@ std::string default_model_path();
 diffusion::SceneSpec read_scene(const std::string& path, const geometry::Mesh& object,
                                 std::optional<double> table_height);
 
-// FNV-1a 64 of a file's bytes.
-uint64_t fnv1a64_file(const std::string& path);
-
 struct GenerateResult {
   std::vector<std::string> files;  // written, in order
   nlohmann::json timings;          // seconds per stage

@@ -40,6 +40,7 @@ hoidini_test(test_grad_chain LABEL gradcheck SOURCES gradcheck/test_grad_chain.c
 hoidini_test(test_grad_dno LABEL gradcheck SOURCES gradcheck/test_grad_dno.cpp)
 hoidini_test(test_grad_objective LABEL gradcheck SOURCES gradcheck/test_grad_objective.cpp)
 hoidini_test(test_dno LABEL unit SOURCES unit/test_dno.cpp)
+target_compile_definitions(test_dno PRIVATE HOIDINI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 hoidini_test(test_parity_pointnet LABEL parity SOURCES parity/test_parity_pointnet.cpp)
 hoidini_test(test_grad_pointnet LABEL gradcheck SOURCES gradcheck/test_grad_pointnet.cpp)
 hoidini_test(test_unit_pointnet LABEL unit SOURCES unit/test_pointnet_sampling.cpp)

@@ -22,6 +22,7 @@
 #include "generate.h"
 #include "model_summary.h"
 #include "progress_bar.h"
+#include "eval_command.h"
 #include "synthesize.h"
 #include "train_command.h"
 
@@ -37,6 +38,9 @@ constexpr const char* kUsage =
     "  generate --prompt TEXT --object PATH|NAME --out DIR [options]\n"
     "                      sample the CPHOI model (DDIM, classifier-free guidance, autoregressive) and\n"
     "                      write DIR/sample_<k>.json and .glb; 'hoidini generate --help' lists the options\n"
+    "  eval --data DIR --out DIR [options]\n"
+    "                      the generation modes on a dataset's held-out sequences against the data's own\n"
+    "                      figures (the paper's Table 1); 'hoidini eval --help' lists the options\n"
     "  train --data DIR --out DIR [--preset tiny|embedded] [--steps N] [--batch B] [--seed S] [--lr X]\n"
     "        [--val-every N] [--checkpoint-every N] [--no-plot] [--resume]\n"
     "                      train a model on a dataset (docs/training.md); DIR gets checkpoint, log.csv,\n"
@@ -237,6 +241,87 @@ std::string one_line(std::string s) {
   return s;
 }
 
+// "A,B" -> out; false unless exactly two numbers of the type.
+template <class T>
+bool parse_pair(const std::string& v, std::optional<std::array<T, 2>>& out) {
+  const std::vector<std::string> parts = split_list(v);
+  std::array<T, 2> p{};
+  bool ok = parts.size() == 2 && v.find(",,") == std::string::npos;
+  for (size_t i = 0; ok && i < 2; ++i) {
+    if constexpr (std::is_integral_v<T>) {
+      ok = parse_int(parts[i], p[i]);
+    } else {
+      ok = parse_double(parts[i], p[i]);
+    }
+  }
+  if (ok) out = p;
+  return ok;
+}
+
+constexpr const char* kEvalUsage =
+    "usage: hoidini eval --data DIR --out DIR [options]\n"
+    "  --data DIR             a dataset (hoidini synthesize); its held-out sequences are the jobs\n"
+    "  --out DIR              gets eval.json (every output's metrics) and eval.md (the table)\n"
+    "  --split NAME           test (default) or val\n"
+    "  --sequences N          at most N sequences, round-robin over objects (default 16)\n"
+    "  --seeds K              samples per sequence, seeds 0..K-1 (default 2; diversity needs 2)\n"
+    "  --frames N             output frames, the 15-frame start included (default 115)\n"
+    "  --modes M1,M2,...      the modes (default all six: docs/dno.md)\n"
+    "  --dno-steps P1,P2      DNO steps (default the model's profile's)\n"
+    "  --dno-lr L1,L2         DNO learning rates (default the profile's)\n"
+    "  --model PATH           model file (default $HOIDINI_MODEL, else models/embedded.safetensors)\n";
+
+int eval_command(int argc, char** argv) {
+  hoidini::api::EvalRequest req;
+  auto bad = [](const std::string& why) {
+    std::fprintf(stderr, "hoidini eval: %s\n", why.c_str());
+    return 2;
+  };
+  for (int i = 0; i < argc; ++i) {
+    const std::string opt = argv[i];
+    if (opt == "--help" || opt == "-h") {
+      std::printf("%s", kEvalUsage);
+      return 0;
+    }
+    static const char* const kOptions[] = {"--data",   "--out",    "--split",     "--sequences", "--seeds",
+                                           "--frames", "--modes",  "--dno-steps", "--dno-lr",    "--model"};
+    bool known = false;
+    for (const char* o : kOptions) known = known || opt == o;
+    if (!known) return bad("unknown option '" + opt + "' (see hoidini eval --help)");
+    if (i + 1 >= argc) return bad(opt + " needs a value");
+    const std::string v = argv[++i];
+    int64_t n = 0;
+    if (opt == "--data") {
+      req.data_dir = v;
+    } else if (opt == "--out") {
+      req.out_dir = v;
+    } else if (opt == "--split") {
+      req.split = v;
+    } else if (opt == "--model") {
+      req.model = v;
+    } else if (opt == "--modes") {
+      req.modes = split_list(v);
+    } else if (opt == "--dno-steps") {
+      if (!parse_pair(v, req.dno_steps)) return bad("--dno-steps must be two integers P1,P2, got '" + v + "'");
+    } else if (opt == "--dno-lr") {
+      if (!parse_pair(v, req.dno_lr)) return bad("--dno-lr must be two numbers L1,L2, got '" + v + "'");
+    } else {
+      if (!parse_int(v, n)) return bad(opt + " must be an integer, got '" + v + "'");
+      (opt == "--sequences" ? req.limit : opt == "--seeds" ? req.seeds : req.frames) = n;
+    }
+  }
+  if (req.data_dir.empty() || req.out_dir.empty()) return bad("--data DIR and --out DIR are required");
+  req.progress = noted_progress("eval", "output");
+  try {
+    const hoidini::api::EvalResult r = hoidini::api::run_eval(req);
+    std::printf("%s", r.table.c_str());
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "hoidini eval: %s\n", one_line(e.what()).c_str());
+    return 1;
+  }
+}
+
 int generate(int argc, char** argv) {
   hoidini::api::GenerateRequest req;
   auto bad = [](const std::string& why) {
@@ -295,21 +380,11 @@ int generate(int argc, char** argv) {
       if (!parse_double(v, x)) return bad("--cg-scale must be a number, got '" + v + "'");
       req.cg_scale = x;
     } else if (opt == "--dno-lr") {
-      const std::vector<std::string> parts = split_list(v);
-      double l1 = 0, l2 = 0;
-      if (parts.size() != 2 || v.find(",,") != std::string::npos || !parse_double(parts[0], l1) ||
-          !parse_double(parts[1], l2))
-        return bad("--dno-lr must be two numbers L1,L2, got '" + v + "'");
-      req.dno_lr = std::array<double, 2>{l1, l2};
+      if (!parse_pair(v, req.dno_lr)) return bad("--dno-lr must be two numbers L1,L2, got '" + v + "'");
     } else if (opt == "--mode") {
       req.mode = v;
     } else if (opt == "--dno-steps") {
-      const std::vector<std::string> parts = split_list(v);
-      int64_t p1 = 0, p2 = 0;
-      if (parts.size() != 2 || v.find(",,") != std::string::npos || !parse_int(parts[0], p1) ||
-          !parse_int(parts[1], p2))
-        return bad("--dno-steps must be two integers P1,P2, got '" + v + "'");
-      req.dno_steps = std::array<int64_t, 2>{p1, p2};
+      if (!parse_pair(v, req.dno_steps)) return bad("--dno-steps must be two integers P1,P2, got '" + v + "'");
     } else {
       try {
         req.goals.push_back(hoidini::api::parse_goal(v));
@@ -411,6 +486,7 @@ int main(int argc, char** argv) {
     if (std::strcmp(argv[1], "info") == 0) return info(argc - 2, argv + 2);
     if (std::strcmp(argv[1], "demo-animation") == 0) return demo_animation(argc - 2, argv + 2);
     if (std::strcmp(argv[1], "generate") == 0) return generate(argc - 2, argv + 2);
+    if (std::strcmp(argv[1], "eval") == 0) return eval_command(argc - 2, argv + 2);
     if (std::strcmp(argv[1], "train") == 0) return train(argc - 2, argv + 2);
     if (std::strcmp(argv[1], "grab-import") == 0) return grab_import(argc - 2, argv + 2);
     if (std::strcmp(argv[1], "synthesize") == 0) return synthesize(argc - 2, argv + 2);

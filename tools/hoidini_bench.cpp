@@ -264,13 +264,13 @@ int run(const Args& a) {
   // activation modes, with the arena it needs; after peak_rss_mb, which stays one call's figure.
   const diffusion::Schedule schedule = diffusion::Schedule::cosine(cfg.diffusion_steps);
   nlohmann::json chain_json;
+  std::vector<float> chain_out(B * P * F), chain_dz(B * P * F);  // z = x_t, loss = sum(cot * out)
   for (const auto mode : {diffusion::ChainActivations::Store, diffusion::ChainActivations::Recompute}) {
     Arena chain_arena;
     diffusion::DdimChain<float> chain(den, pv, schedule, mode, chain_arena);
-    std::vector<float> out(B * P * F), d_z(B * P * F);
     const Stats st = time_ms(std::max(1, a.reps / 5), [&] {
-      chain.forward(View<float>(out.data(), Shape{B, P, F}), xtv);
-      chain.backward(View<float>(d_z.data(), Shape{B, P, F}), cv);
+      chain.forward(View<float>(chain_out.data(), Shape{B, P, F}), xtv);
+      chain.backward(View<float>(chain_dz.data(), Shape{B, P, F}), cv);
     });
     chain_json[mode == diffusion::ChainActivations::Store ? "store" : "recompute"] = {
         {"forward_backward_ms", st.median}, {"arena_high_water_mb", static_cast<double>(chain_arena.high_water()) / (1 << 20)}};
@@ -297,6 +297,8 @@ int run(const Args& a) {
   w.add<float>("cotangent.x0", cv);
   w.add<float>("output.x0", x0v);
   w.add<float>("grad.input.x_t", dxv);
+  w.add<float>("output.chain", CView<float>(chain_out.data(), Shape{B, P, F}));
+  w.add<float>("grad.chain.z", CView<float>(chain_dz.data(), Shape{B, P, F}));
   w.write(a.out);
 
   const Flops fl = count_flops(cfg, 2.0 * B, static_cast<double>(L));

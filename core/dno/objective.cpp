@@ -6,6 +6,7 @@
 
 #include "body/kinematics.h"
 #include "geometry/decimate.h"
+#include "geometry/scene.h"
 #include "losses/common.h"
 #include "losses/contact.h"
 #include "losses/motion_losses.h"
@@ -87,6 +88,32 @@ std::array<double, kTerms> LossWeights::by_term() const {
   return {object_table, goal, keep_static, contact, penetration, body_table, side_table, jitter, foot_skate};
 }
 
+std::vector<float> reachable_vertices(const geometry::Mesh& mesh) {
+  using geometry::operator*, geometry::operator+;  // Vec3d is a std::array: no argument-dependent lookup
+  const geometry::Scene scene(mesh);
+  const std::vector<float> normals = geometry::vertex_normals(mesh);
+  std::vector<float> out;
+  const auto escapes = [&](const geometry::Vec3f& p, geometry::Vec3d d) {
+    const double n = geometry::norm(d);
+    return !scene.first_hit(p, {float(d[0] / n), float(d[1] / n), float(d[2] / n)}).hit;
+  };
+  for (int64_t v = 0; v < mesh.num_vertices(); ++v) {
+    const float* x = mesh.vertex(v);
+    const geometry::Vec3d n{normals[3 * v], normals[3 * v + 1], normals[3 * v + 2]};
+    // Start just off the surface so that the vertex's own faces do not count.
+    const geometry::Vec3f p{float(x[0] + 1e-4 * n[0]), float(x[1] + 1e-4 * n[1]), float(x[2] + 1e-4 * n[2])};
+    if (!escapes(p, n)) continue;
+    // Two directions perpendicular to n.
+    const geometry::Vec3d a = std::abs(n[0]) < 0.9 ? geometry::Vec3d{1, 0, 0} : geometry::Vec3d{0, 1, 0};
+    const geometry::Vec3d u = geometry::normalized(geometry::cross(n, a)), w = geometry::cross(n, u);
+    int free = 0;
+    for (const geometry::Vec3d& t : {u, -1.0 * u, w, -1.0 * w}) free += escapes(p, n + t);
+    if (free >= 3) out.insert(out.end(), x, x + 3);
+  }
+  if (out.empty()) out = mesh.vertices;
+  return out;
+}
+
 LossScene::LossScene(const body::BodyModel& b, const geometry::Mesh& object, const geometry::Table& t, uint64_t seed,
                      double frames_per_second)
     : body(b),
@@ -95,6 +122,7 @@ LossScene::LossScene(const body::BodyModel& b, const geometry::Mesh& object, con
       table(t),
       object_points(sample_vertices(object, seed)),
       object_template(dno::object_template(object)),
+      contact_vertices(reachable_vertices(object_template)),
       penetration(layout, object_template),
       fps(frames_per_second) {}
 
@@ -129,7 +157,7 @@ void nearest_neighbour_contacts(ContactPlan& plan, CView<float> features, CView<
   nn::check_shape(features.shape, nn::Shape{B, F, D}, "nearest-neighbour contacts features");
   const body::BodyModel& body = scene.body;
   const body::SkinSet anchors(body, std::vector<int32_t>(body.anchors.begin(), body.anchors.end()));
-  const geometry::Mesh& tmpl = scene.object_template;
+  const CView<float> tmpl = scene.contact_view();
   nn::Arena scratch(size_t{1} << 20);
   std::vector<float> raw(F * D), lrot(F * kJoints * 9), trans(F * 3), grot(F * kJoints * 9), joints(F * kJoints * 3),
       verts(F * kAnchors * 3);
@@ -156,12 +184,12 @@ void nearest_neighbour_contacts(ContactPlan& plan, CView<float> features, CView<
         for (int c = 0; c < 3; ++c) p[c] = r[c] * d[0] + r[3 + c] * d[1] + r[6 + c] * d[2];
         int64_t best = 0;
         double best_d = std::numeric_limits<double>::infinity();
-        for (int64_t v = 0; v < tmpl.num_vertices(); ++v) {
-          const float* q = tmpl.vertex(v);
+        for (int64_t v = 0; v < tmpl.shape[0]; ++v) {
+          const float* q = tmpl.data + 3 * v;
           const double e = (p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]);
           if (e < best_d) best_d = e, best = v;
         }
-        std::copy_n(tmpl.vertex(best), 3, plan.local_points.begin() + ((b * F + f) * kAnchors + a) * 3);
+        std::copy_n(tmpl.data + 3 * best, 3, plan.local_points.begin() + ((b * F + f) * kAnchors + a) * 3);
       }
     }
   }
@@ -280,7 +308,7 @@ void SegmentObjective<T>::operator()(CView<T> x, const diffusion::SegmentInput<T
       copy_frames(tc.data, contacts.data, B, L, S, P, A);
       copy_frames(tl.data, local.data, B, L, S, P, A * 3);
     }
-    losses::contact_targets<T>(targets, tl, tr, tt, scene_.object_template.vertex_view());
+    losses::contact_targets<T>(targets, tl, tr, tt, scene_.contact_view());
 
     View<T> d_verts = a.zeros<T>(v4.shape), d_joints_w = a.zeros<T>(joints_w.shape);
     const View<T> dj4 = d_joints_w.reshape({B, W, J, 3});

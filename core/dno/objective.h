@@ -73,9 +73,21 @@ struct LossScene {
   geometry::Table table;
   std::vector<float> object_points;  // [n, 3], n = min(1000, vertices), sampled without replacement
   geometry::Mesh object_template;    // the mesh decimated to 3000 faces (closed meshes stay closed)
+  // The template vertices a hand can touch [M, 3]: contact points snap to these (docs/dno.md).
+  std::vector<float> contact_vertices;
   losses::HandPenetration penetration;
+  nn::CView<float> contact_view() const {
+    return {contact_vertices.data(), nn::Shape{static_cast<int64_t>(contact_vertices.size() / 3), 3}};
+  }
   double fps;
 };
+
+// The vertices of a closed mesh a hand can reach: from the vertex, the ray along its outward normal
+// and at least 3 of the 4 rays tilted 45 degrees from it leave the mesh without a hit. This drops a
+// cavity's inner wall and deep floor (the library mug's, a glass's), where the model's blurred
+// contact points otherwise snap (measured: 95% of a mug drink's targets, docs/dno.md). All vertices
+// when none qualifies.
+std::vector<float> reachable_vertices(const geometry::Mesh& mesh);
 
 // What phase 2 realises, per sample and absolute frame: phase 1's object pose and contact pairs.
 struct ContactPlan {

@@ -12,8 +12,8 @@ using nn::CView;
 using nn::View;
 
 Metrics sample_metrics(const SampleMetricsInput& in) {
-  HOI_CHECK(in.body && in.object && in.object_template && in.table && in.normalizer,
-            "sample metrics: body, object, template, table and normaliser are required");
+  HOI_CHECK(in.body && in.object && !in.contact_vertices.empty() && in.table && in.normalizer,
+            "sample metrics: body, object, contact vertices, table and normaliser are required");
   HOI_CHECK(in.features.shape.rank == 2 && in.features.shape[1] == repr::kFeatureDim,
             "sample metrics: features must be [F, 721], got ", in.features.shape.str());
   const int64_t F = in.features.shape[0], J = body::kJoints, A = body::kAnchors, D = repr::kFeatureDim;
@@ -44,7 +44,7 @@ Metrics sample_metrics(const SampleMetricsInput& in) {
   const CView<float> tr = planned ? in.target_rot : CView<float>(orot.data(), {F, 3, 3});
   const CView<float> tt = planned ? in.target_trans : CView<float>(otrans.data(), {F, 3});
   losses::contact_targets<float>(View<float>(targets.data(), {1, F, A, 3}), tl.reshape({1, F, A, 3}),
-                                 tr.reshape({1, F, 3, 3}), tt.reshape({1, F, 3}), in.object_template->vertex_view());
+                                 tr.reshape({1, F, 3, 3}), tt.reshape({1, F, 3}), in.contact_vertices);
   MotionInput m;
   m.body = in.body;
   m.body_vertices = {verts.data(), {F, V, 3}};

@@ -18,7 +18,7 @@ namespace hoidini::eval {
 struct SampleMetricsInput {
   const body::BodyModel* body = nullptr;
   const geometry::Scene* object = nullptr;          // the rest-frame mesh
-  const geometry::Mesh* object_template = nullptr;  // the targets' snapping mesh (dno::LossScene's)
+  nn::CView<float> contact_vertices;                // [M, 3] the targets' snapping vertices (dno::LossScene's)
   const geometry::Table* table = nullptr;
   const repr::Normalizer* normalizer = nullptr;
   nn::CView<float> features;    // [F, 721] normalised

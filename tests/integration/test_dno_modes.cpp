@@ -5,10 +5,12 @@
 //                        phases optimise their own loss lists (losses.csv);
 //   phase2_only          its object is phase 0's;
 //   single_phase         one pass with both loss lists;
-//   nn_contacts          its contact points are the template vertices nearest to the phase-1 body's
-//                        anchors, in the object's rest frame of the phase-1 pose (spec 16.3 fixed);
+//   nn_contacts          its contact points are the (reachable) template vertices nearest to the
+//                        phase-1 body's anchors, in the object's rest frame of the phase-1 pose
+//                        (spec 16.3 fixed);
 //   classifier_guidance  lowers the loss against plain sampling.
-// Determinism with DNO is checked in test_generate.cpp.
+// Progress reports and cancellation run in process (api::run_generate). Determinism with DNO is
+// checked in test_generate.cpp.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -21,6 +23,7 @@
 #include "body/rotations.h"
 #include "body/skinning.h"
 #include "dno/objective.h"
+#include "generate.h"
 #include "geometry/mesh_io.h"
 #include "support/commands.h"
 #include "support/generate_fixture.h"
@@ -135,10 +138,12 @@ TEST(DnoModes, NearestNeighbourContactsAreTheTemplateVerticesNearestToPhaseOnesA
   const std::string dir = run_mode("nn", "--mode nn_contacts --dno-steps 3,2 --keep-phases");
   const json fin = read_json(dir + "/sample_0.json"), p1 = read_json(dir + "/sample_0_phase1.json");
   const body::BodyModel model = body::load_builtin_body();
-  // The template as the losses build it: the library mug decimated to 3000 faces.
+  // The template's reachable vertices as the losses build them (the library mug decimated to 3000
+  // faces, its cavity left out).
   const geometry::Mesh mug = geometry::load_mesh(std::string(HOIDINI_SOURCE_DIR) + "/assets/objects/mug.ply").mesh;
   const dno::LossScene scene(model, mug, geometry::Table::canonical(), 0);
-  const geometry::Mesh& tmpl = scene.object_template;
+  const nn::CView<float> tmpl = scene.contact_view();
+  ASSERT_LT(tmpl.shape[0], scene.object_template.num_vertices()) << "the cavity's vertices are left out";
   const body::SkinSet anchors(model, std::vector<int32_t>(model.anchors.begin(), model.anchors.end()));
   const int64_t F = p1["frames"].get<int64_t>();
   int64_t checked = 0;
@@ -156,18 +161,18 @@ TEST(DnoModes, NearestNeighbourContactsAreTheTemplateVerticesNearestToPhaseOnesA
       double p[3];
       for (int c = 0; c < 3; ++c) p[c] = r[c] * d[0] + r[3 + c] * d[1] + r[6 + c] * d[2];
       double best = std::numeric_limits<double>::infinity();
-      for (int64_t v = 0; v < tmpl.num_vertices(); ++v) {
-        const float* q = tmpl.vertex(v);
+      for (int64_t v = 0; v < tmpl.shape[0]; ++v) {
+        const float* q = tmpl.data + 3 * v;
         best = std::min(best, std::hypot(p[0] - q[0], p[1] - q[1], p[2] - q[2]));
       }
       const json& got = fin["contacts"]["object_points"][f][a];
       const double g[3] = {got[0].get<double>(), got[1].get<double>(), got[2].get<double>()};
       double on_template = std::numeric_limits<double>::infinity();
-      for (int64_t v = 0; v < tmpl.num_vertices(); ++v) {
-        const float* q = tmpl.vertex(v);
+      for (int64_t v = 0; v < tmpl.shape[0]; ++v) {
+        const float* q = tmpl.data + 3 * v;
         on_template = std::min(on_template, std::hypot(g[0] - q[0], g[1] - q[1], g[2] - q[2]));
       }
-      EXPECT_LT(on_template, 1e-5) << "frame " << f << " anchor " << a << ": not a template vertex";
+      EXPECT_LT(on_template, 1e-5) << "frame " << f << " anchor " << a << ": not a reachable template vertex";
       EXPECT_LT(std::hypot(g[0] - p[0], g[1] - p[1], g[2] - p[2]), best + 1e-4) << "frame " << f << " anchor " << a;
       ++checked;
     }
@@ -192,6 +197,57 @@ TEST(DnoModes, ClassifierGuidanceLowersTheLossAgainstPlainSampling) {
     EXPECT_LT(num(guided, "loss"), 0.9 * num(plain, "loss")) << "segment " << seg;
   }
   EXPECT_EQ(read_json(dir + "/sample_0.json")["provenance"]["dno"]["cg_scale"], 2.0);
+}
+
+api::GenerateRequest request(const std::string& out) {
+  api::GenerateRequest r;
+  r.prompt = "a person picks up the mug and drinks from it";
+  r.object = "mug";
+  r.frames = 215;
+  r.dno_steps = std::array<int64_t, 2>{3, 2};
+  r.out_dir = out;
+  return r;
+}
+
+TEST(DnoModes, ProgressNamesPhaseSegmentStepAndLoss) {
+  api::GenerateRequest r = request(fresh_dir("dno_modes", "progress"));
+  std::vector<std::string> notes;
+  int64_t last_done = 0, last_total = 0;
+  r.progress = [&](int64_t done, int64_t total, const std::string& note) {
+    EXPECT_EQ(done, last_done + 1);
+    last_done = done, last_total = total;
+    notes.push_back(note);
+  };
+  api::run_generate(r);
+  // Per segment: 8 denoiser steps of phase 0, then 3 phase-1 and 2 phase-2 DNO steps.
+  EXPECT_EQ(last_total, 2 * (8 + 3 + 2));
+  EXPECT_EQ(last_done, last_total);
+  ASSERT_EQ(notes.size(), 26u);
+  EXPECT_EQ(notes[0], "phase0 seg 1/2 step 1/8");
+  EXPECT_EQ(notes[15], "phase0 seg 2/2 step 8/8");
+  EXPECT_EQ(notes[16].rfind("phase1 seg 1/2 step 1/3 loss ", 0), 0u) << notes[16];
+  EXPECT_EQ(notes.back().rfind("phase2 seg 2/2 step 2/2 loss ", 0), 0u) << notes.back();
+}
+
+TEST(DnoModes, CancelStopsWithinOneStepAndWritesNothing) {
+  const std::string dir = fresh_dir("dno_modes", "cancel") + "/out";
+  api::GenerateRequest r = request(dir);
+  r.dno_steps = std::array<int64_t, 2>{50, 50};
+  bool cancel = false;
+  int64_t after_cancel = 0;
+  r.progress = [&](int64_t done, int64_t, const std::string&) {
+    if (cancel) ++after_cancel;
+    if (done == 20) cancel = true;  // inside phase 1
+  };
+  r.cancelled = [&] { return cancel; };
+  try {
+    api::run_generate(r);
+    ADD_FAILURE() << "not cancelled";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("cancelled"), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(after_cancel, 0) << "steps run after the cancel";
+  EXPECT_TRUE(files_in(dir).empty());
 }
 
 }  // namespace

@@ -7,7 +7,11 @@
 
 #include "diffusion/sampler.h"
 #include "dno/decorrelation.h"
+#include "dno/objective.h"
 #include "dno/optimizer.h"
+#include "dno/pipeline.h"
+#include "geometry/mesh_io.h"
+#include "support/meshes.h"
 
 namespace hoidini::test {
 namespace {
@@ -128,6 +132,42 @@ TEST(Dno, BadOptionsAreRefused) {
   o = small_options();
   o.lr = -1;
   EXPECT_THROW(p.run(o), Error);
+}
+
+TEST(Dno, ReachableVerticesLeaveOutACavity) {
+  // A closed box: every vertex is reachable.
+  const geometry::Mesh box = box_mesh({0.05f, 0.04f, 0.03f});
+  EXPECT_EQ(dno::reachable_vertices(box), box.vertices);
+  // The library mug (outer radius 41 mm, a 4.5 mm wall, a 7 mm floor, a handle on +x): its inner wall
+  // and the cavity's floor are left out, the outer wall and the bottom kept.
+  const geometry::Mesh mug = geometry::load_mesh(std::string(HOIDINI_SOURCE_DIR) + "/assets/objects/mug.ply").mesh;
+  const std::vector<float> kept = dno::reachable_vertices(mug);
+  const geometry::Bounds b = geometry::bounds(mug);
+  const double cx = b.lo[0] + 0.041, cy = 0;  // the cup's axis
+  int64_t inner = 0, outer = 0, kept_inner = 0, kept_outer = 0;
+  const auto count = [&](const float* p, int64_t& in, int64_t& out) {
+    const double r = std::hypot(p[0] - cx, p[1] - cy);
+    if (p[2] > 0.02 && p[2] < 0.08 && p[0] < cx) {  // the wall away from the handle
+      in += r < 0.038;
+      out += r > 0.040;
+    }
+  };
+  for (int64_t v = 0; v < mug.num_vertices(); ++v) count(mug.vertex(v), inner, outer);
+  for (size_t v = 0; v < kept.size() / 3; ++v) count(kept.data() + 3 * v, kept_inner, kept_outer);
+  ASSERT_GT(inner, 50);
+  ASSERT_GT(outer, 50);
+  EXPECT_EQ(kept_inner, 0);
+  EXPECT_GT(kept_outer, 0.9 * double(outer));
+}
+
+TEST(Dno, ModesParseByName) {
+  for (dno::Mode m : dno::kModes) EXPECT_EQ(dno::parse_mode(dno::mode_name(m)), m);
+  try {
+    dno::parse_mode("fast");
+    ADD_FAILURE();
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("classifier_guidance"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -1,0 +1,331 @@
+#include "eval_command.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <map>
+
+#include "body/builtin_body.h"
+#include "body/kinematics.h"
+#include "data/sequence.h"
+#include "data/synth_labels.h"
+#include "diffusion/start_state.h"
+#include "generate.h"
+#include "generation.h"
+#include "geometry/mesh_io.h"
+#include "nn/atomic_file.h"
+#include "nn/rng.h"
+#include "object_library.h"
+#include "repr/features.h"
+
+namespace hoidini::api {
+
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+constexpr int64_t D = repr::kFeatureDim, J = body::kJoints, A = body::kAnchors;
+constexpr uint64_t kLossPointsKey = 0x6c6f7373ull;  // as generate's
+const char* const kMetricNames[] = {"penetration_mm", "floating_mm",   "contact_distance_mm",
+                                    "goal_error_cm",  "foot_skate_cm", "jitter"};
+
+std::array<double, 6> metric_values(const eval::Metrics& m) {
+  return {m.penetration_mm, m.floating_mm, m.contact_distance_mm, m.goal_error_cm, m.foot_skate_cm, m.jitter};
+}
+
+// The decoded world motion of one output sample: what adherence and diversity read.
+struct Decoded {
+  int64_t frames = 0;
+  std::vector<float> joints, object_rot, object_trans;  // [F, 52, 3], [F, 3, 3], [F, 3]
+};
+
+Decoded decode_output(const float* features, int64_t F, nn::CView<float> tfm, const repr::Normalizer& normalizer,
+                      const body::BodyModel& body) {
+  Decoded d;
+  d.frames = F;
+  std::vector<float> raw(F * D), lrot(F * J * 9), trans(F * 3), grot(F * J * 9);
+  d.joints.resize(F * J * 3);
+  d.object_rot.resize(F * 9);
+  d.object_trans.resize(F * 3);
+  normalizer.denormalize<float>(nn::View<float>(raw.data(), {F, D}), nn::CView<float>(features, {F, D}));
+  nn::Arena scratch(size_t{1} << 20);
+  repr::decode<float>({{lrot.data(), {F, J, 3, 3}}, {trans.data(), {F, 3}}, {}, {d.object_rot.data(), {F, 3, 3}},
+                       {d.object_trans.data(), {F, 3}}, {}, {}},
+                      nn::CView<float>(raw.data(), {F, D}), tfm, scratch);
+  body::forward_kinematics<float>(nn::View<float>(grot.data(), {F, J, 3, 3}), nn::View<float>(d.joints.data(), {F, J, 3}),
+                                  nn::CView<float>(lrot.data(), {F, J, 3, 3}), nn::CView<float>(trans.data(), {F, 3}),
+                                  nn::CView<float>(body.rest_joints.data(), {J, 3}));
+  return d;
+}
+
+// Prompt adherence (scripts/measure_prompts.py's definitions): the least distance from the head to
+// the object's vertices; the largest tilt of the object's up axis; the wrist nearer to the object's
+// bounding-box centre over the frames where it is 3 cm above its start ("none" if never).
+struct Adherence {
+  double head_distance_m = 0, max_tilt_deg = 0;
+  std::string carrying_hand = "none";
+};
+
+Adherence adherence(const Decoded& d, const geometry::Mesh& mesh) {
+  Adherence a;
+  a.head_distance_m = std::numeric_limits<double>::infinity();
+  const geometry::Bounds box = geometry::bounds(mesh);
+  const geometry::Vec3d c = box.center();
+  double start_low = 0, left = 0, right = 0;
+  int64_t lifted = 0;
+  for (int64_t f = 0; f < d.frames; ++f) {
+    const float* r = d.object_rot.data() + f * 9;
+    const float* t = d.object_trans.data() + f * 3;
+    const float* head = d.joints.data() + (f * J + body::kHead) * 3;
+    double low = std::numeric_limits<double>::infinity();
+    for (int64_t v = 0; v < mesh.num_vertices(); ++v) {
+      const float* p = mesh.vertex(v);
+      double w[3];
+      for (int k = 0; k < 3; ++k) w[k] = r[3 * k] * p[0] + r[3 * k + 1] * p[1] + r[3 * k + 2] * p[2] + t[k];
+      a.head_distance_m = std::min(a.head_distance_m, std::hypot(w[0] - head[0], w[1] - head[1], w[2] - head[2]));
+      low = std::min(low, w[2]);
+    }
+    a.max_tilt_deg = std::max(a.max_tilt_deg, std::acos(std::clamp(double(r[8]), -1.0, 1.0)) * 180 / M_PI);
+    if (f == 0) start_low = low;
+    if (low > start_low + 0.03) {
+      double centre[3];
+      for (int k = 0; k < 3; ++k) centre[k] = r[3 * k] * c[0] + r[3 * k + 1] * c[1] + r[3 * k + 2] * c[2] + t[k];
+      const float* lw = d.joints.data() + (f * J + body::kLeftWrist) * 3;
+      const float* rw = d.joints.data() + (f * J + body::kRightWrist) * 3;
+      left += std::hypot(lw[0] - centre[0], lw[1] - centre[1], lw[2] - centre[2]);
+      right += std::hypot(rw[0] - centre[0], rw[1] - centre[1], rw[2] - centre[2]);
+      ++lifted;
+    }
+  }
+  if (lifted) a.carrying_hand = left < right ? "left" : "right";
+  return a;
+}
+
+// The mean distance of the joints of two motions over frames [first, F) (metres).
+double motion_distance(const Decoded& a, const Decoded& b, int64_t first) {
+  double sum = 0;
+  int64_t n = 0;
+  for (int64_t f = first; f < a.frames; ++f)
+    for (int64_t j = 0; j < J; ++j, ++n) {
+      const float* p = a.joints.data() + (f * J + j) * 3;
+      const float* q = b.joints.data() + (f * J + j) * 3;
+      sum += std::hypot(p[0] - q[0], p[1] - q[1], p[2] - q[2]);
+    }
+  return n ? sum / double(n) : 0.0;
+}
+
+// Frames [0, F) of a sequence.
+data::Sequence cut(const data::Sequence& s, int64_t F) {
+  data::Sequence c = s;
+  c.pose.resize(F * J * 3);
+  c.trans.resize(F * 3);
+  c.joints.resize(F * J * 3);
+  c.object_rot.resize(F * 9);
+  c.object_trans.resize(F * 3);
+  c.contacts.resize(F * A);
+  c.local_points.resize(F * A * 3);
+  return c;
+}
+
+// What is gathered per row of the table (a mode, or the data).
+struct Row {
+  std::vector<std::array<double, 6>> metrics;
+  int64_t drink_n = 0, drink_ok = 0, pour_n = 0, pour_ok = 0, hand_n = 0, hand_ok = 0;
+  std::vector<double> diversity;  // per sequence: the mean distance over seed pairs
+  void add_adherence(const data::DatasetEntry& e, const Adherence& a) {
+    if (e.action == "drink") ++drink_n, drink_ok += a.head_distance_m <= 0.15;
+    if (e.action == "pour") ++pour_n, pour_ok += a.max_tilt_deg > 60;
+    if (e.hand == "left" || e.hand == "right") ++hand_n, hand_ok += a.carrying_hand == e.hand;
+  }
+};
+
+json mean_std(const std::vector<double>& v) {
+  if (v.empty()) return {{"mean", nullptr}, {"std", nullptr}, {"n", 0}};
+  double m = 0, s = 0;
+  for (double x : v) m += x / double(v.size());
+  for (double x : v) s += (x - m) * (x - m) / double(v.size());
+  return {{"mean", m}, {"std", std::sqrt(s)}, {"n", v.size()}};
+}
+
+json row_json(const Row& r) {
+  json j = json::object();
+  for (size_t k = 0; k < 6; ++k) {
+    std::vector<double> v;
+    for (const auto& m : r.metrics) v.push_back(m[k]);
+    j[kMetricNames[k]] = mean_std(v);
+  }
+  const auto frac = [](int64_t ok, int64_t n) { return json{{"ok", ok}, {"n", n}}; };
+  j["adherence"] = {{"drink", frac(r.drink_ok, r.drink_n)},
+                    {"pour", frac(r.pour_ok, r.pour_n)},
+                    {"hand", frac(r.hand_ok, r.hand_n)}};
+  j["diversity_m"] = mean_std(r.diversity);
+  return j;
+}
+
+std::string cell(const json& ms, int digits = 1) {
+  if (ms["mean"].is_null()) return "–";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f ± %.*f", digits, ms["mean"].get<double>(), digits, ms["std"].get<double>());
+  return buf;
+}
+
+std::string fraction(const json& f) {
+  if (f["n"].get<int64_t>() == 0) return "–";
+  return std::to_string(f["ok"].get<int64_t>()) + "/" + std::to_string(f["n"].get<int64_t>());
+}
+
+// Up to `limit` entries of a split, taken round-robin over their objects (so every object counts).
+std::vector<data::DatasetEntry> pick(const std::vector<data::DatasetEntry>& entries, int64_t limit) {
+  std::map<std::string, std::vector<data::DatasetEntry>> by_object;
+  for (const data::DatasetEntry& e : entries) by_object[e.object].push_back(e);
+  std::vector<data::DatasetEntry> out;
+  for (size_t i = 0; static_cast<int64_t>(out.size()) < limit; ++i) {
+    bool any = false;
+    for (auto& [name, list] : by_object)
+      if (i < list.size() && static_cast<int64_t>(out.size()) < limit) out.push_back(list[i]), any = true;
+    if (!any) break;
+  }
+  return out;
+}
+
+}  // namespace
+
+EvalResult run_eval(const EvalRequest& req) {
+  HOI_CHECK(!req.data_dir.empty(), "--data DIR is required");
+  HOI_CHECK(!req.out_dir.empty(), "--out DIR is required");
+  HOI_CHECK(req.limit >= 1 && req.limit <= 10000, "--sequences must be in [1, 10000], got ", req.limit);
+  HOI_CHECK(req.seeds >= 1 && req.seeds <= 16, "--seeds must be in [1, 16], got ", req.seeds);
+  HOI_CHECK(req.frames >= 2 && req.frames <= kMaxFrames, "--frames must be in [2, ", kMaxFrames, "], got ", req.frames);
+  std::vector<dno::Mode> modes;
+  if (req.modes.empty()) modes.assign(dno::kModes.begin(), dno::kModes.end());
+  for (const std::string& m : req.modes) modes.push_back(dno::parse_mode(m));
+  const fs::path out_dir(req.out_dir);
+  HOI_CHECK(!fs::exists(out_dir) || fs::is_directory(out_dir), req.out_dir, ": exists and is not a directory");
+  const data::Dataset dataset = data::Dataset::open(req.data_dir);
+  const std::vector<data::DatasetEntry> entries = pick(dataset.split(req.split), req.limit);
+  HOI_CHECK(!entries.empty(), req.data_dir, ": no sequence in split '", req.split, "'");
+
+  const std::unique_ptr<GenerationModel> model = load_generation_model(req.model.empty() ? default_model_path() : req.model);
+  const int64_t C = model->config().context_len, T = model->config().diffusion_steps;
+  const repr::Normalizer& normalizer = model->normalizer;
+  const body::BodyModel body = body::load_builtin_body();
+  const diffusion::Schedule schedule = diffusion::Schedule::cosine(T);
+
+  Row data_row;
+  std::vector<Row> rows(modes.size());
+  json sequences = json::array();
+  const int64_t total = static_cast<int64_t>(entries.size()) * req.seeds * static_cast<int64_t>(modes.size());
+  int64_t done = 0;
+  for (const data::DatasetEntry& e : entries) {
+    const data::Sequence seq = dataset.load(e);
+    const int64_t F = std::min(req.frames, seq.frames());
+    HOI_CHECK(F > C, e.id, ": ", seq.frames(), " frames leave none to generate after the ", C, "-frame start");
+    const std::string mesh_path = fs::exists(seq.object) ? seq.object : library_object_path(seq.object);
+    const geometry::Mesh mesh = geometry::load_mesh(mesh_path).mesh;
+    const geometry::Scene object_scene(mesh);
+    std::array<geometry::Vec3d, 4> corners;
+    for (int c = 0; c < 4; ++c) corners[c] = {seq.table[3 * c], seq.table[3 * c + 1], seq.table[3 * c + 2]};
+    const geometry::Table table(corners);
+    const dno::LossScene loss_scene(body, mesh, table, nn::splitmix64(kLossPointsKey));
+    const MetricScene metric_scene{&body, &object_scene, &loss_scene, &normalizer};
+    const diffusion::StartState start = diffusion::start_from_sequence(seq, 0, C, normalizer);
+    const nn::CView<float> prefix(start.features.data(), {1, C, D}), tfm(start.decode_tfm.data(), {1, 4, 4});
+    // The data's object pose at the last output frame is the requested goal.
+    dno::GoalTarget goal{F - 1, {}, std::array<double, 9>{}};
+    for (int k = 0; k < 3; ++k) goal.translation[k] = seq.object_trans[(F - 1) * 3 + k];
+    for (int k = 0; k < 9; ++k) (*goal.rotation)[k] = seq.object_rot[(F - 1) * 9 + k];
+
+    const data::Sequence window = cut(seq, F);
+    const eval::Metrics dm = data::sequence_metrics(body, object_scene, window);
+    data_row.metrics.push_back(metric_values(dm));
+    Decoded data_motion;
+    data_motion.frames = F;
+    data_motion.joints = window.joints;
+    data_motion.object_rot = window.object_rot;
+    data_motion.object_trans = window.object_trans;
+    data_row.add_adherence(e, adherence(data_motion, mesh));
+    json seq_json = {{"id", e.id}, {"prompt", e.prompt}, {"object", e.object}, {"frames", F},
+                     {"data", metrics_json(dm)}, {"outputs", json::array()}};
+
+    std::vector<std::vector<Decoded>> per_mode(modes.size());
+    for (int64_t seed = 0; seed < req.seeds; ++seed) {
+      JobCondition condition(*model, seq.prompt, mesh, 1, static_cast<uint64_t>(seed), 3.0);
+      for (size_t m = 0; m < modes.size(); ++m) {
+        const dno::PipelineOptions options = pipeline_options(*model, modes[m], req.dno_steps, req.dno_lr, req.cg_scale);
+        const dno::PipelineResult r = dno::run_pipeline(condition.segment_model(), schedule, normalizer, loss_scene,
+                                                        prefix, tfm, F, static_cast<uint64_t>(seed), {goal}, options);
+        const eval::Metrics om = output_metrics(metric_scene, r.final, 0, nn::CView<float>(start.decode_tfm.data(), {4, 4}),
+                                                r.plan ? &*r.plan : nullptr, r.goals, true, C);
+        rows[m].metrics.push_back(metric_values(om));
+        per_mode[m].push_back(
+            decode_output(r.final.features.data(), F, nn::CView<float>(start.decode_tfm.data(), {4, 4}), normalizer, body));
+        const Adherence a = adherence(per_mode[m].back(), mesh);
+        rows[m].add_adherence(e, a);
+        seq_json["outputs"].push_back({{"mode", dno::mode_name(modes[m])},
+                                       {"seed", seed},
+                                       {"metrics", metrics_json(om)},
+                                       {"head_distance_m", a.head_distance_m},
+                                       {"max_tilt_deg", a.max_tilt_deg},
+                                       {"carrying_hand", a.carrying_hand}});
+        if (req.progress)
+          req.progress(++done, total, e.id + " seed " + std::to_string(seed) + " " + dno::mode_name(modes[m]));
+      }
+    }
+    for (size_t m = 0; m < modes.size(); ++m) {
+      double sum = 0;
+      int64_t pairs = 0;
+      for (size_t a = 0; a < per_mode[m].size(); ++a)
+        for (size_t b = a + 1; b < per_mode[m].size(); ++b, ++pairs) sum += motion_distance(per_mode[m][a], per_mode[m][b], C);
+      if (pairs) rows[m].diversity.push_back(sum / double(pairs));
+    }
+    sequences.push_back(seq_json);
+  }
+
+  EvalResult result;
+  result.summary = {{"data", row_json(data_row)}};
+  for (size_t m = 0; m < modes.size(); ++m) result.summary[dno::mode_name(modes[m])] = row_json(rows[m]);
+  const json& s = result.summary;
+  if (s.contains("hoidini") && s.contains("inference_only") && !s["inference_only"]["floating_mm"]["mean"].is_null() &&
+      s["inference_only"]["floating_mm"]["mean"].get<double>() > 0)
+    result.summary["floating_ratio_hoidini_vs_inference_only"] =
+        s["hoidini"]["floating_mm"]["mean"].get<double>() / s["inference_only"]["floating_mm"]["mean"].get<double>();
+
+  std::string t = "| | penetration (mm) | floating (mm) | contact (mm) | goal (cm) | foot skate (cm) | jitter (m/s³) | "
+                  "drink | pour | hand | diversity (m) |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+  std::vector<std::string> names = {"data"};
+  for (dno::Mode m : modes) names.push_back(dno::mode_name(m));
+  for (const std::string& n : names) {
+    const json& r = result.summary[n];
+    t += "| " + n + " | " + cell(r["penetration_mm"]) + " | " + cell(r["floating_mm"]) + " | " +
+         (n == "data" ? "–" : cell(r["contact_distance_mm"])) + " | " + (n == "data" ? "–" : cell(r["goal_error_cm"], 2)) +
+         " | " + cell(r["foot_skate_cm"], 2) + " | " + cell(r["jitter"], 0) + " | " + fraction(r["adherence"]["drink"]) +
+         " | " + fraction(r["adherence"]["pour"]) + " | " + fraction(r["adherence"]["hand"]) + " | " +
+         cell(r["diversity_m"], 3) + " |\n";
+  }
+  result.table = t;
+
+  const json run = {{"command", "eval"},
+                    {"version", HOIDINI_VERSION},
+                    {"model", {{"file", fs::path(model->path).filename().string()}, {"fnv1a64", model->fnv1a64}}},
+                    {"data", req.data_dir},
+                    {"split", req.split},
+                    {"sequences", entries.size()},
+                    {"seeds", req.seeds},
+                    {"frames", req.frames},
+                    {"dno_steps", req.dno_steps ? json(*req.dno_steps) : json(nullptr)},
+                    {"threads", omp_get_max_threads()},
+                    {"summary", result.summary},
+                    {"per_sequence", sequences}};
+  fs::create_directories(out_dir);
+  for (const auto& [name, text] : {std::pair<std::string, std::string>{"eval.json", run.dump(2) + "\n"},
+                                   std::pair<std::string, std::string>{"eval.md", t}}) {
+    const std::string path = (out_dir / name).string();
+    nn::write_file_atomically(path, [&](std::ostream& o) { o << text; });
+    result.files.push_back(path);
+  }
+  return result;
+}
+
+}  // namespace hoidini::api

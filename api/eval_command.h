@@ -1,0 +1,44 @@
+// `hoidini eval`: the paper's Table 1 on held-out synthetic sequences (docs/eval.md). For every
+// sequence of a dataset split (the first `limit`, taken round-robin over objects) and every seed, the
+// job starts from the sequence's own first frames in its own scene, with the data's object pose at
+// the last output frame as the requested goal, and runs each mode; the metrics of every output
+// (mean ± std over sequences and seeds) sit next to the data's own over the same frames, with
+// prompt adherence (drink: the object within 15 cm of the head; pour: tilted past 60°; the named
+// hand holds it) and the diversity across seeds.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace hoidini::api {
+
+struct EvalRequest {
+  std::string data_dir;
+  std::string split = "test";
+  int64_t limit = 16;                  // sequences
+  std::vector<std::string> modes;      // empty: all six
+  int64_t seeds = 2;                   // per sequence, 0 .. seeds-1
+  int64_t frames = 115;                // output frames (at most the sequence's)
+  std::optional<std::array<int64_t, 2>> dno_steps;
+  std::optional<std::array<double, 2>> dno_lr;
+  double cg_scale = 2.0;
+  std::string model;                   // empty: default_model_path()
+  std::string out_dir;                 // gets eval.json and eval.md
+  std::function<void(int64_t done, int64_t total, const std::string& note)> progress;
+};
+
+struct EvalResult {
+  nlohmann::json summary;  // per mode (and "data"): metric -> {mean, std, n}, adherence, diversity
+  std::string table;       // the Markdown table of docs/results.md
+  std::vector<std::string> files;
+};
+
+// Throws Error with a one-line message on a bad request; writes DIR only at the end.
+EvalResult run_eval(const EvalRequest& request);
+
+}  // namespace hoidini::api
