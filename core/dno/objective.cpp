@@ -269,8 +269,11 @@ void SegmentObjective<T>::operator()(CView<T> x, const diffusion::SegmentInput<T
     add_frames(d_orot.data, d_r.data, B, L, S, P, 9);
     add_frames(d_otrans.data, d_t.data, B, L, S, P, 3);
     for (const losses::GoalPose& g : goals_) {
-      losses::goal_loss<T>(value, d_orot, d_otrans, orot, otrans, g, S, w(kGoal));
-      record(kGoal);
+      losses::goal_loss<T>(value, d_orot, d_otrans, orot, otrans, g, S, T(g.weight * weights_[kGoal]));
+      for (int64_t b = 0; b < B; ++b) {
+        terms[b * kTerms + kGoal] += double(value[b]);
+        losses_out[b] += g.weight * weights_[kGoal] * double(value[b]);
+      }
     }
     losses::object_static<T>(value, d_orot, d_otrans, orot, otrans, contacts, w(kStatic));
     record(kStatic);

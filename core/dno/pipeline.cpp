@@ -218,6 +218,7 @@ std::vector<losses::GoalPose> job_goals(CView<float> prefix, CView<float> decode
     losses::GoalPose g;
     g.frames = {r.frame};
     g.location_only = !r.rotation;
+    g.weight = kRequestedGoalWeight;
     for (int64_t b = 0; b < B; ++b) {
       g.trans.insert(g.trans.end(), r.translation.begin(), r.translation.end());
       if (r.rotation) g.rot.insert(g.rot.end(), r.rotation->begin(), r.rotation->end());

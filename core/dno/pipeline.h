@@ -53,11 +53,15 @@ struct GoalTarget {
   std::optional<std::array<double, 9>> rotation;  // column convention; unset: location only
 };
 
+// A requested goal's weight relative to LossWeights::goal: on the embedded model a single-frame
+// request ended 17 cm off at 1, 0.2-1.7 cm off at 10 and under 1 mm at 30 (measured, docs/dno.md).
+inline constexpr double kRequestedGoalWeight = 30;
+
 // The goals of a job (spec 11.1): the object's own frame-1 pose over frames [0, 28) (it stays where
-// it is until the reach), then the requested poses. The reference also asks for the frame-1 pose
-// over the last 22 frames (put back); we do not by default: in a short job (115 frames) the
-// optimiser then meets it by never lifting the object (measured, docs/dno.md). A request can ask for
-// it. prefix [B, C, 721] normalised, decode_tfm [B, 4, 4].
+// it is until the reach), then the requested poses (weight kRequestedGoalWeight). The reference also
+// asks for the frame-1 pose over the last 22 frames (put back); we do not by default: in a short job
+// (115 frames) the optimiser then meets it by never lifting the object (measured, docs/dno.md). A
+// request can ask for it. prefix [B, C, 721] normalised, decode_tfm [B, 4, 4].
 std::vector<losses::GoalPose> job_goals(CView<float> prefix, CView<float> decode_tfm,
                                         const repr::Normalizer& normalizer, int64_t n_frames,
                                         const std::vector<GoalTarget>& requested);

@@ -21,6 +21,7 @@ struct GoalPose {
   std::vector<double> trans;    // [B, 3]
   std::vector<double> rot;      // [B, 3, 3] column convention; unused when location_only
   bool location_only = false;
+  double weight = 1;  // relative to the phase's goal weight (the DNO objective multiplies them)
 };
 
 // The reference's default goals, "return to the start pose": the pose of frame src_frame at frames

@@ -199,6 +199,24 @@ TEST(DnoModes, ClassifierGuidanceLowersTheLossAgainstPlainSampling) {
   EXPECT_EQ(read_json(dir + "/sample_0.json")["provenance"]["dno"]["cg_scale"], 2.0);
 }
 
+// Issue 5's goal target on the shipped model: a requested object pose at the last frame (on the
+// table, 22 cm to the left of where the object starts) is met within 1 cm. The object is phase 1's
+// (the merge), so phase 2 runs only a few steps here.
+TEST(DnoModes, RequestedGoalIsMetWithinOneCentimetre) {
+  const std::string dir = run_mode("goal", "--goal 114:-0.05,0.5,0.76 --dno-steps 200,2");
+  const json j = read_json(dir + "/sample_0.json");
+  const json& t = j["object"]["translation"][114];
+  const double err = std::hypot(t[0].get<double>() + 0.05, t[1].get<double>() - 0.5, t[2].get<double>() - 0.76);
+  EXPECT_LT(err, 0.01) << t;
+  EXPECT_NEAR(j["metrics"]["goal_error_cm"].get<double>(), 100 * err, 1e-3);
+  EXPECT_EQ(j["metrics"]["goal_frames"], 1);
+  EXPECT_EQ(j["provenance"]["goals_applied"], true);
+  // Plain sampling misses it by far.
+  const json p0 = read_json(run_mode("goal_plain", "--goal 114:-0.05,0.5,0.76 --mode inference_only") +
+                            "/sample_0.json");
+  EXPECT_GT(p0["metrics"]["goal_error_cm"].get<double>(), 5);
+}
+
 api::GenerateRequest request(const std::string& out) {
   api::GenerateRequest r;
   r.prompt = "a person picks up the mug and drinks from it";
