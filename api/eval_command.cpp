@@ -27,7 +27,6 @@ namespace {
 using nlohmann::json;
 namespace fs = std::filesystem;
 constexpr int64_t D = repr::kFeatureDim, J = body::kJoints, A = body::kAnchors;
-constexpr uint64_t kLossPointsKey = 0x6c6f7373ull;  // as generate's
 const char* const kMetricNames[] = {"penetration_mm", "floating_mm",   "contact_distance_mm",
                                     "goal_error_cm",  "foot_skate_cm", "jitter"};
 
@@ -198,9 +197,14 @@ EvalResult run_eval(const EvalRequest& req) {
   HOI_CHECK(req.limit >= 1 && req.limit <= 10000, "--sequences must be in [1, 10000], got ", req.limit);
   HOI_CHECK(req.seeds >= 1 && req.seeds <= 16, "--seeds must be in [1, 16], got ", req.seeds);
   HOI_CHECK(req.frames >= 2 && req.frames <= kMaxFrames, "--frames must be in [2, ", kMaxFrames, "], got ", req.frames);
+  check_dno_request(req.dno_steps, req.dno_lr, req.cg_scale);
   std::vector<dno::Mode> modes;
   if (req.modes.empty()) modes.assign(dno::kModes.begin(), dno::kModes.end());
-  for (const std::string& m : req.modes) modes.push_back(dno::parse_mode(m));
+  for (const std::string& name : req.modes) {
+    const dno::Mode m = dno::parse_mode(name);
+    HOI_CHECK(std::find(modes.begin(), modes.end(), m) == modes.end(), "--modes: '", name, "' is listed twice");
+    modes.push_back(m);
+  }
   const fs::path out_dir(req.out_dir);
   HOI_CHECK(!fs::exists(out_dir) || fs::is_directory(out_dir), req.out_dir, ": exists and is not a directory");
   const data::Dataset dataset = data::Dataset::open(req.data_dir);
@@ -209,6 +213,11 @@ EvalResult run_eval(const EvalRequest& req) {
 
   const std::unique_ptr<GenerationModel> model = load_generation_model(req.model.empty() ? default_model_path() : req.model);
   const int64_t C = model->config().context_len, T = model->config().diffusion_steps;
+  HOI_CHECK(req.frames > C, "--frames ", req.frames, " leaves no frame to generate after the model's ", C,
+            "-frame start (use at least ", C + 1, ")");
+  for (const data::DatasetEntry& e : entries)
+    HOI_CHECK(e.frames > C, req.data_dir, ": sequence ", e.id, " has ", e.frames, " frames, fewer than the ", C + 1,
+              " a job needs");
   const repr::Normalizer& normalizer = model->normalizer;
   const body::BodyModel body = body::load_builtin_body();
   const diffusion::Schedule schedule = diffusion::Schedule::cosine(T);
@@ -221,14 +230,12 @@ EvalResult run_eval(const EvalRequest& req) {
   for (const data::DatasetEntry& e : entries) {
     const data::Sequence seq = dataset.load(e);
     const int64_t F = std::min(req.frames, seq.frames());
-    HOI_CHECK(F > C, e.id, ": ", seq.frames(), " frames leave none to generate after the ", C, "-frame start");
-    const std::string mesh_path = fs::exists(seq.object) ? seq.object : library_object_path(seq.object);
-    const geometry::Mesh mesh = geometry::load_mesh(mesh_path).mesh;
+    const geometry::Mesh mesh = geometry::load_mesh(object_mesh_path(seq.object)).mesh;
     const geometry::Scene object_scene(mesh);
     std::array<geometry::Vec3d, 4> corners;
     for (int c = 0; c < 4; ++c) corners[c] = {seq.table[3 * c], seq.table[3 * c + 1], seq.table[3 * c + 2]};
     const geometry::Table table(corners);
-    const dno::LossScene loss_scene(body, mesh, table, nn::splitmix64(kLossPointsKey));
+    const dno::LossScene loss_scene(body, mesh, table, loss_points_seed(0));
     const MetricScene metric_scene{&body, &object_scene, &loss_scene, &normalizer};
     const diffusion::StartState start = diffusion::start_from_sequence(seq, 0, C, normalizer);
     const nn::CView<float> prefix(start.features.data(), {1, C, D}), tfm(start.decode_tfm.data(), {1, 4, 4});
@@ -308,13 +315,16 @@ EvalResult run_eval(const EvalRequest& req) {
 
   const json run = {{"command", "eval"},
                     {"version", HOIDINI_VERSION},
-                    {"model", {{"file", fs::path(model->path).filename().string()}, {"fnv1a64", model->fnv1a64}}},
+                    {"model", {{"file", fs::path(model->path).filename().string()}, {"fnv1a64", hex64(model->fnv1a64)}}},
                     {"data", req.data_dir},
                     {"split", req.split},
                     {"sequences", entries.size()},
                     {"seeds", req.seeds},
                     {"frames", req.frames},
+                    {"modes", std::vector<std::string>(names.begin() + 1, names.end())},
                     {"dno_steps", req.dno_steps ? json(*req.dno_steps) : json(nullptr)},
+                    {"dno_lr", req.dno_lr ? json(*req.dno_lr) : json(nullptr)},
+                    {"cg_scale", req.cg_scale},
                     {"threads", omp_get_max_threads()},
                     {"summary", result.summary},
                     {"per_sequence", sequences}};

@@ -20,7 +20,6 @@
 #include "body/rotations.h"
 #include "diffusion/sampler.h"
 #include "dno/pipeline.h"
-#include "eval/sample_metrics.h"
 #include "geometry/mesh_io.h"
 #include "glb_writer.h"
 #include "nn/atomic_file.h"
@@ -40,7 +39,6 @@ using Clock = std::chrono::steady_clock;
 constexpr double kDeg = M_PI / 180;
 constexpr float kContactOn = 0.5f;  // a decoded contact value above this is a contact
 // Keys of the seeded streams derived from the request's seed.
-constexpr uint64_t kLossPointsKey = 0x6c6f7373ull;  // the seeded stream of the phase-1 object points
 
 double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
@@ -162,11 +160,6 @@ void write_bytes(const std::string& path, const std::string& bytes) {
                             [&](std::ostream& o) { o.write(bytes.data(), std::streamsize(bytes.size())); });
 }
 
-std::string hex64(uint64_t v) {
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
-  return buf;
-}
 
 // Fails early, before minutes of work, when DIR cannot be made or written.
 void check_out_dir(const std::string& dir) {
@@ -185,20 +178,8 @@ void check_out_dir(const std::string& dir) {
 // The DNO work of one segment in progress units (DNO or guidance steps); plain sampling's T
 // denoiser steps per segment are counted besides.
 int64_t work_per_segment(const dno::PipelineOptions& o, int64_t T) {
-  switch (o.mode) {
-    case dno::Mode::InferenceOnly:
-      return 0;
-    case dno::Mode::SinglePhase:
-      return o.phase1.steps;
-    case dno::Mode::ClassifierGuidance:
-      return T + 1;  // the unguided reference, then the T guided steps
-    case dno::Mode::Phase2Only:
-      return o.phase2.steps;
-    case dno::Mode::Hoidini:
-    case dno::Mode::NnContacts:
-      break;
-  }
-  return o.phase1.steps + o.phase2.steps;
+  if (o.mode == dno::Mode::ClassifierGuidance) return T + 1;  // the unguided reference, then T guided steps
+  return (dno::runs_phase1(o.mode) ? o.phase1.steps : 0) + (dno::runs_phase2(o.mode) ? o.phase2.steps : 0);
 }
 
 json dno_options_json(const dno::DnoOptions& o) {
@@ -212,10 +193,8 @@ json dno_options_json(const dno::DnoOptions& o) {
 
 json dno_json(dno::Mode mode, const dno::PipelineOptions& o, int64_t segments) {
   json j = {{"mode", dno::mode_name(mode)}, {"segments", segments}};
-  const bool phase1 = mode == dno::Mode::Hoidini || mode == dno::Mode::NnContacts || mode == dno::Mode::SinglePhase;
-  const bool phase2 = mode == dno::Mode::Hoidini || mode == dno::Mode::NnContacts || mode == dno::Mode::Phase2Only;
-  if (phase1) j["phase1"] = dno_options_json(o.phase1);
-  if (phase2) j["phase2"] = dno_options_json(o.phase2);
+  if (dno::runs_phase1(mode)) j["phase1"] = dno_options_json(o.phase1);
+  if (dno::runs_phase2(mode)) j["phase2"] = dno_options_json(o.phase2);
   if (mode == dno::Mode::ClassifierGuidance) j["cg_scale"] = o.guidance_step;
   if (mode != dno::Mode::InferenceOnly) {
     const std::array<double, dno::kTerms> w = o.weights.by_term();
@@ -247,14 +226,6 @@ std::string losses_csv(const std::vector<dno::PipelineProgress>& log) {
       csv += "\n";
     }
   return csv;
-}
-
-bool looks_like_path(const std::string& object) {
-  if (object.find('/') != std::string::npos) return true;
-  const std::string ext = fs::path(object).extension().string();
-  for (const std::string& f : geometry::mesh_formats())
-    if (ext == "." + f) return true;
-  return false;
 }
 
 }  // namespace
@@ -379,14 +350,7 @@ GenerateResult run_generate(const GenerateRequest& req) {
     HOI_CHECK(g.frame >= 0 && g.frame < req.frames, "--goal frame ", g.frame,
               " is outside the output's frames [0, ", req.frames, ")");
   const dno::Mode mode = dno::parse_mode(req.mode);
-  if (req.dno_steps)
-    for (int64_t n : *req.dno_steps)
-      HOI_CHECK(n >= 1 && n <= kMaxDnoSteps, "--dno-steps: each count must be in [1, ", kMaxDnoSteps, "], got ", n);
-  if (req.dno_lr)
-    for (double lr : *req.dno_lr)
-      HOI_CHECK(std::isfinite(lr) && lr > 0 && lr <= 10, "--dno-lr: each rate must be in (0, 10], got ", lr);
-  HOI_CHECK(std::isfinite(req.cg_scale) && req.cg_scale >= 0 && req.cg_scale <= 100,
-            "--cg-scale must be in [0, 100], got ", req.cg_scale);
+  check_dno_request(req.dno_steps, req.dno_lr, req.cg_scale);
 
   const std::string model_path = req.model.empty() ? default_model_path() : req.model;
   const std::unique_ptr<GenerationModel> model = load_generation_model(model_path);
@@ -399,7 +363,7 @@ GenerateResult run_generate(const GenerateRequest& req) {
     HOI_CHECK(g.frame >= C, "--goal frame ", g.frame, " lies in the model's ", C,
               "-frame start, which is given, not generated (use a frame of at least ", C, ")");
 
-  const std::string mesh_path = looks_like_path(req.object) ? req.object : library_object_path(req.object);
+  const std::string mesh_path = object_mesh_path(req.object);
   const geometry::LoadedMesh loaded = geometry::load_mesh(mesh_path);
   const geometry::Mesh& mesh = loaded.mesh;
   HOI_CHECK(mesh.num_faces() > 0, mesh_path, ": the mesh has no faces");
@@ -420,7 +384,7 @@ GenerateResult run_generate(const GenerateRequest& req) {
   // Sampling and noise optimisation.
   const Clock::time_point t_samp = Clock::now();
   const diffusion::Schedule schedule = diffusion::Schedule::cosine(cfg.diffusion_steps);
-  const dno::LossScene loss_scene(body, mesh, scene.table, nn::splitmix64(req.seed ^ kLossPointsKey));
+  const dno::LossScene loss_scene(body, mesh, scene.table, loss_points_seed(req.seed));
   const dno::PipelineOptions popt = pipeline_options(*model, mode, req.dno_steps, req.dno_lr, req.cg_scale);
   const int64_t segments = diffusion::rollout_segments(req.frames, C, P), T = cfg.diffusion_steps;
   const int64_t total = segments * (T + work_per_segment(popt, T));

@@ -28,7 +28,7 @@ struct GoalSpec {
 // "FRAME:X,Y,Z[:QX,QY,QZ,QW]"; the quaternion is normalised. Throws Error on a malformed value.
 GoalSpec parse_goal(const std::string& text);
 
-inline constexpr int64_t kMaxFrames = 4000, kMaxSamples = 16, kMaxDnoSteps = 5000;
+inline constexpr int64_t kMaxFrames = 4000, kMaxSamples = 16;
 inline constexpr double kMinTableHeight = 0.3, kMaxTableHeight = 1.5;
 
 struct GenerateRequest {

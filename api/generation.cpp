@@ -1,5 +1,6 @@
 #include "generation.h"
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
@@ -72,6 +73,25 @@ JobCondition::JobCondition(GenerationModel& model, const std::string& prompt, co
   net.encode_condition(mem_, cond, guided ? nn::MemoryRows::guided(K) : nn::MemoryRows::plain(K), nn::RunMode{},
                        job_arena_, false);
   segment_model_ = std::make_unique<diffusion::CphoiSegmentModel<float>>(net, mem_, guidance, call_arena_);
+}
+
+void check_dno_request(const std::optional<std::array<int64_t, 2>>& steps,
+                       const std::optional<std::array<double, 2>>& lr, double cg_scale) {
+  if (steps)
+    for (int64_t n : *steps)
+      HOI_CHECK(n >= 1 && n <= kMaxDnoSteps, "--dno-steps: each count must be in [1, ", kMaxDnoSteps, "], got ", n);
+  if (lr)
+    for (double r : *lr) HOI_CHECK(std::isfinite(r) && r > 0 && r <= 10, "--dno-lr: each rate must be in (0, 10], got ", r);
+  HOI_CHECK(std::isfinite(cg_scale) && cg_scale >= 0 && cg_scale <= 100, "--cg-scale must be in [0, 100], got ",
+            cg_scale);
+}
+
+uint64_t loss_points_seed(uint64_t job_seed) { return nn::splitmix64(job_seed ^ 0x6c6f7373ull); }
+
+std::string hex64(uint64_t v) {
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
+  return buf;
 }
 
 dno::PipelineOptions pipeline_options(const GenerationModel& model, dno::Mode mode,

@@ -1,9 +1,11 @@
 #include "object_library.h"
 
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "geometry/mesh_io.h"
 #include "nn/check.h"
 
 namespace hoidini::api {
@@ -45,6 +47,13 @@ std::string library_object_path(const std::string& name) {
     available += (available.empty() ? "" : ", ") + o.at("name").get<std::string>();
   }
   HOI_FAIL("unknown object '", name, "' (available: ", available, ")");
+}
+
+std::string object_mesh_path(const std::string& object) {
+  bool path = object.find('/') != std::string::npos;
+  const std::string ext = std::filesystem::path(object).extension().string();
+  for (const std::string& f : geometry::mesh_formats()) path = path || ext == "." + f;
+  return path ? object : library_object_path(object);
 }
 
 }  // namespace hoidini::api

@@ -13,5 +13,7 @@ std::string object_library_dir();
 std::vector<std::string> library_object_names();
 // The mesh file of a library object; an unknown name throws Error listing the available ones.
 std::string library_object_path(const std::string& name);
+// A mesh path as given (it has a '/' or a mesh format's extension), else the library object's file.
+std::string object_mesh_path(const std::string& path_or_name);
 
 }  // namespace hoidini::api

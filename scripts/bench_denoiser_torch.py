@@ -43,6 +43,36 @@ def rel(a, b):
     return float((a - b).abs().max() / b.abs().max())
 
 
+class Bench:
+    """The twin with the weights, inputs and cotangent that our side (hoidini-bench denoiser) wrote to a
+    file; frozen and in eval mode, as the reference samples."""
+
+    def __init__(self, path):
+        tensors, meta = st_io.load(path)
+        self.tensors = tensors
+        self.cfg = json.loads(meta["config"])
+        self.scale = float(meta["guidance"])
+        self.model = CphoiTwin(self.cfg)
+        state = {k[len("param."):]: torch.from_numpy(v) for k, v in tensors.items() if k.startswith("param.")}
+        missing, unexpected = self.model.load_state_dict(state, strict=False)
+        assert not missing, missing
+        # Per job, not per call: the object encoder's output (obj_emb) and the text features are inputs.
+        assert all(k.startswith(("object_encoder.", "text_encoder.")) for k in unexpected), unexpected
+        self.model.eval()
+        for p in self.model.parameters():
+            p.requires_grad_(False)
+        self.inputs = {k[len("input."):]: torch.from_numpy(v) for k, v in tensors.items() if k.startswith("input.")}
+        self.batch, length = self.inputs["text"].shape[:2]
+        self.pad = torch.zeros(self.batch, length, dtype=torch.bool)
+        self.cot = torch.from_numpy(tensors["cotangent.x0"])
+
+    def guided(self, x, t):
+        """x0 of one guided call at timestep t (a tensor [batch])."""
+        i = self.inputs
+        return self.model.guided(x, i["prefix"], t, i["tfm"], i["obj_emb"], i["points"], i["text"], self.pad,
+                                 self.scale)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("file")
@@ -50,26 +80,12 @@ def main():
     ap.add_argument("--reps", type=int, default=10)
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
-    tensors, meta = st_io.load(args.file)
-    cfg = json.loads(meta["config"])
-    scale = float(meta["guidance"])
-    model = CphoiTwin(cfg)
-    state = {k[len("param."):]: torch.from_numpy(v) for k, v in tensors.items() if k.startswith("param.")}
-    missing, unexpected = model.load_state_dict(state, strict=False)
-    assert not missing, missing
-    # The reference caches the object encoder's output per job (obj_emb); it does not run per call.
-    assert all(k.startswith("object_encoder.") for k in unexpected), unexpected
-    model.eval()
-    for p in model.parameters():
-        p.requires_grad_(False)
-    t = {k[len("input."):]: torch.from_numpy(v) for k, v in tensors.items() if k.startswith("input.")}
-    b, length = t["text"].shape[:2]
-    pad = torch.zeros(b, length, dtype=torch.bool)
-    cot = torch.from_numpy(tensors["cotangent.x0"])
+    bench = Bench(args.file)
+    tensors, t, b, cot = bench.tensors, bench.inputs, bench.batch, bench.cot
 
     def call(grad):
         x = t["x_t"].clone().requires_grad_(grad)
-        x0 = model.guided(x, t["prefix"], t["t"].expand(b), t["tfm"], t["obj_emb"], t["points"], t["text"], pad, scale)
+        x0 = bench.guided(x, t["t"].expand(b))
         if grad:
             (x0 * cot).sum().backward()
         return x0, x.grad

@@ -17,9 +17,7 @@ import torch
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "tests", "reference"))
 sys.path.insert(0, HERE)
-import st_io  # noqa: E402
-from bench_denoiser_torch import blas_library, median_ms, rel  # noqa: E402
-from twin_cphoi import CphoiTwin  # noqa: E402
+from bench_denoiser_torch import Bench, blas_library, median_ms, rel  # noqa: E402
 from twin_ddim import ddim  # noqa: E402
 
 
@@ -30,31 +28,16 @@ def main():
     ap.add_argument("--reps", type=int, default=3)
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
-    tensors, meta = st_io.load(args.file)
-    cfg = json.loads(meta["config"])
-    scale = float(meta["guidance"])
-    model = CphoiTwin(cfg)
-    state = {k[len("param."):]: torch.from_numpy(v) for k, v in tensors.items() if k.startswith("param.")}
-    missing, unexpected = model.load_state_dict(state, strict=False)
-    assert not missing, missing
-    # Per job, not per step: the object encoder's output (obj_emb) and the text features are inputs.
-    assert all(k.startswith(("object_encoder.", "text_encoder.")) for k in unexpected), unexpected
-    model.eval()
-    for p in model.parameters():
-        p.requires_grad_(False)
-    t = {k[len("input."):]: torch.from_numpy(v) for k, v in tensors.items() if k.startswith("input.")}
-    b, length = t["text"].shape[:2]
-    pad = torch.zeros(b, length, dtype=torch.bool)
-    cot = torch.from_numpy(tensors["cotangent.x0"])
+    bench = Bench(args.file)
+    tensors, cfg = bench.tensors, bench.cfg
 
     def denoise(x, step):
-        return model.guided(x, t["prefix"], torch.full((b,), step, dtype=torch.long), t["tfm"], t["obj_emb"],
-                            t["points"], t["text"], pad, scale)
+        return bench.guided(x, torch.full((bench.batch,), step, dtype=torch.long))
 
     def dno_step():
-        z = t["x_t"].clone().requires_grad_(True)
+        z = bench.inputs["x_t"].clone().requires_grad_(True)
         out = ddim(denoise, z, cfg["diffusion_steps"])
-        (out * cot).sum().backward()
+        (out * bench.cot).sum().backward()
         return out, z.grad
 
     ms, ms_min = median_ms(dno_step, args.reps)

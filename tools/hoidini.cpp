@@ -73,8 +73,8 @@ constexpr const char* kGenerateUsage =
     "  --table-height H       the table top's height in metres (default 0.75, or the scene's)\n"
     "  --guidance S           classifier-free guidance scale (default 3)\n"
     "  --goal FRAME:X,Y,Z[:QX,QY,QZ,QW]\n"
-    "                         an object goal pose (mesh frame) at a generated output frame (repeatable);\n"
-    "                         replaces the default goal (the object put back where it was)\n"
+    "                         an object goal pose (mesh frame) at a generated output frame (repeatable),\n"
+    "                         optimised in phase 1 (docs/dno.md)\n"
     "  --mode M               hoidini (default), inference_only, phase2_only, single_phase, nn_contacts,\n"
     "                         classifier_guidance (docs/dno.md)\n"
     "  --dno-steps P1,P2      DNO steps of phase 1 and phase 2 (default 200,200 for the embedded model,\n"
@@ -269,6 +269,7 @@ constexpr const char* kEvalUsage =
     "  --modes M1,M2,...      the modes (default all six: docs/dno.md)\n"
     "  --dno-steps P1,P2      DNO steps (default the model's profile's)\n"
     "  --dno-lr L1,L2         DNO learning rates (default the profile's)\n"
+    "  --cg-scale S           classifier_guidance's step length (default 2)\n"
     "  --model PATH           model file (default $HOIDINI_MODEL, else models/embedded.safetensors)\n";
 
 int eval_command(int argc, char** argv) {
@@ -283,8 +284,8 @@ int eval_command(int argc, char** argv) {
       std::printf("%s", kEvalUsage);
       return 0;
     }
-    static const char* const kOptions[] = {"--data",   "--out",    "--split",     "--sequences", "--seeds",
-                                           "--frames", "--modes",  "--dno-steps", "--dno-lr",    "--model"};
+    static const char* const kOptions[] = {"--data",   "--out",   "--split",     "--sequences", "--seeds",   "--frames",
+                                           "--modes",  "--model", "--dno-steps", "--dno-lr",    "--cg-scale"};
     bool known = false;
     for (const char* o : kOptions) known = known || opt == o;
     if (!known) return bad("unknown option '" + opt + "' (see hoidini eval --help)");
@@ -305,6 +306,8 @@ int eval_command(int argc, char** argv) {
       if (!parse_pair(v, req.dno_steps)) return bad("--dno-steps must be two integers P1,P2, got '" + v + "'");
     } else if (opt == "--dno-lr") {
       if (!parse_pair(v, req.dno_lr)) return bad("--dno-lr must be two numbers L1,L2, got '" + v + "'");
+    } else if (opt == "--cg-scale") {
+      if (!parse_double(v, req.cg_scale)) return bad("--cg-scale must be a number, got '" + v + "'");
     } else {
       if (!parse_int(v, n)) return bad(opt + " must be an integer, got '" + v + "'");
       (opt == "--sequences" ? req.limit : opt == "--seeds" ? req.seeds : req.frames) = n;

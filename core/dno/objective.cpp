@@ -100,6 +100,7 @@ std::vector<float> reachable_vertices(const geometry::Mesh& mesh) {
   for (int64_t v = 0; v < mesh.num_vertices(); ++v) {
     const float* x = mesh.vertex(v);
     const geometry::Vec3d n{normals[3 * v], normals[3 * v + 1], normals[3 * v + 2]};
+    if (geometry::norm(n) < 1e-6) continue;  // faces that cancel: no outward side to reach from
     // Start just off the surface so that the vertex's own faces do not count.
     const geometry::Vec3f p{float(x[0] + 1e-4 * n[0]), float(x[1] + 1e-4 * n[1]), float(x[2] + 1e-4 * n[2])};
     if (!escapes(p, n)) continue;
@@ -305,13 +306,20 @@ void SegmentObjective<T>::operator()(CView<T> x, const diffusion::SegmentInput<T
             tl = a.alloc<T>({B, P, A, 3}), targets = a.alloc<T>({B, P, A, 3});
     if (objective_ == Objective::Human) {
       plan_frames(*plan_, S, P, tr.data, tt.data, tc.data, tl.data);
+      // The plan is fixed: snap its points once per segment, not at every step.
+      if (cached_start_ != S || static_cast<int64_t>(cached_targets_.size()) != targets.numel()) {
+        losses::contact_targets<T>(targets, tl, tr, tt, scene_.contact_view());
+        cached_targets_.assign(targets.begin(), targets.end());
+        cached_start_ = S;
+      }
+      std::copy(cached_targets_.begin(), cached_targets_.end(), targets.data);
     } else {
       copy_frames(tr.data, orot.data, B, L, S, P, 9);
       copy_frames(tt.data, otrans.data, B, L, S, P, 3);
       copy_frames(tc.data, contacts.data, B, L, S, P, A);
       copy_frames(tl.data, local.data, B, L, S, P, A * 3);
+      losses::contact_targets<T>(targets, tl, tr, tt, scene_.contact_view());
     }
-    losses::contact_targets<T>(targets, tl, tr, tt, scene_.contact_view());
 
     View<T> d_verts = a.zeros<T>(v4.shape), d_joints_w = a.zeros<T>(joints_w.shape);
     const View<T> dj4 = d_joints_w.reshape({B, W, J, 3});

@@ -113,8 +113,8 @@ enum class Objective { Object, Human, Both };
 template <class T>
 class SegmentObjective {
  public:
-  // scene, normalizer, decode_tfm [B, 4, 4], goals and plan outlive the objective; plan is required
-  // for Human and ignored otherwise; goals are batched over the B samples (object_losses.h).
+  // scene, normalizer, decode_tfm [B, 4, 4] and plan outlive the objective; plan is required for
+  // Human and ignored otherwise; goals are batched over the B samples (object_losses.h), copied.
   SegmentObjective(const LossScene& scene, const repr::Normalizer& normalizer, CView<float> decode_tfm,
                    Objective objective, const LossWeights& weights, const std::vector<losses::GoalPose>& goals,
                    const ContactPlan* plan);
@@ -131,10 +131,12 @@ class SegmentObjective {
   CView<float> decode_tfm_;
   Objective objective_;
   std::array<double, kTerms> weights_;
-  const std::vector<losses::GoalPose>& goals_;
+  std::vector<losses::GoalPose> goals_;
   const ContactPlan* plan_;
-  nn::Arena scratch_;
-  std::vector<T> buf_;  // every per-call array, carved by operator() (no allocation after the first call)
+  nn::Arena scratch_;  // every per-call array (its blocks stay: no allocation after the first call)
+  // Human: the plan's targets of the segment starting at cached_start_ (constants of the plan).
+  std::vector<T> cached_targets_;
+  int64_t cached_start_ = -1;
 };
 
 }  // namespace hoidini::dno

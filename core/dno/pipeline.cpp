@@ -162,14 +162,18 @@ diffusion::Rollout<float> merge(diffusion::Rollout<float> human, const diffusion
   return human;
 }
 
-// The plan's local points written into the features (normalised): the nearest-neighbour baseline's
-// output shows the contact points phase 2 was given, not phase 1's predictions.
-void write_local_points(diffusion::Rollout<float>& r, const ContactPlan& plan, const repr::Normalizer& normalizer) {
+// The plan's local points written into the generated frames' features (normalised; the given
+// prefix stays): the nearest-neighbour baseline's output shows the contact points phase 2 was given.
+void write_local_points(diffusion::Rollout<float>& r, const ContactPlan& plan, const repr::Normalizer& normalizer,
+                        int64_t prefix_frames) {
   const int64_t n = repr::kLocalPoints.size, first = repr::kLocalPoints.begin;
   const std::vector<float>&mean = normalizer.mean(), &sd = normalizer.stddev();
-  for (int64_t row = 0; row < r.batch * r.frames; ++row)
-    for (int64_t i = 0; i < n; ++i)
-      r.features[row * D + first + i] = (plan.local_points[row * n + i] - mean[first + i]) / sd[first + i];
+  for (int64_t b = 0; b < r.batch; ++b)
+    for (int64_t f = prefix_frames; f < r.frames; ++f) {
+      const int64_t row = b * r.frames + f;
+      for (int64_t i = 0; i < n; ++i)
+        r.features[row * D + first + i] = (plan.local_points[row * n + i] - mean[first + i]) / sd[first + i];
+    }
 }
 
 }  // namespace
@@ -179,6 +183,9 @@ const char* mode_name(Mode mode) {
     if (m.mode == mode) return m.name;
   HOI_FAIL("DNO: unknown mode");
 }
+
+bool runs_phase1(Mode m) { return m == Mode::Hoidini || m == Mode::NnContacts || m == Mode::SinglePhase; }
+bool runs_phase2(Mode m) { return m == Mode::Hoidini || m == Mode::NnContacts || m == Mode::Phase2Only; }
 
 Mode parse_mode(const std::string& name) {
   std::string list;
@@ -274,7 +281,7 @@ PipelineResult run_pipeline(diffusion::CphoiSegmentModel<float>& model, const di
   if (options.mode == Mode::NnContacts) nearest_neighbour_contacts(*result.plan, phase1, tfm, normalizer, scene);
   SegmentObjective<float> human(scene, normalizer, tfm, Objective::Human, options.weights, g, &*result.plan);
   result.final = merge(p.run("phase2", p.dno("phase2", human, options.phase2)), *result.phase1);
-  if (options.mode == Mode::NnContacts) write_local_points(result.final, *result.plan, normalizer);
+  if (options.mode == Mode::NnContacts) write_local_points(result.final, *result.plan, normalizer, prefix.shape[1]);
   return result;
 }
 

@@ -32,6 +32,10 @@ enum class Mode { Hoidini, InferenceOnly, Phase2Only, SinglePhase, NnContacts, C
 inline constexpr std::array<Mode, 6> kModes = {Mode::Hoidini,     Mode::InferenceOnly, Mode::Phase2Only,
                                                Mode::SinglePhase, Mode::NnContacts,    Mode::ClassifierGuidance};
 const char* mode_name(Mode mode);
+// Whether a mode runs the object-centric DNO (phase 1, or single_phase's one pass with phase 1's
+// options) and the human-centric DNO (phase 2).
+bool runs_phase1(Mode mode);
+bool runs_phase2(Mode mode);
 // Throws Error naming the valid modes.
 Mode parse_mode(const std::string& name);
 

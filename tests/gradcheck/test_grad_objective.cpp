@@ -132,5 +132,65 @@ TEST(GradObjective, HumanCentricTermsThroughKinematicsAndSkinning) {
             "");
 }
 
+// Samples are independent: a batch of two gives each sample's losses, terms and gradient as two
+// single-sample calls do (strides of every [B, L, ...] buffer, both objectives).
+TEST(GradObjective, BatchOfTwoEqualsTwoSingleSamples) {
+  ObjectiveSetup s(geometry::Table::canonical());
+  const dno::LossScene scene(s.body, s.box, geometry::Table::rectangle({0.0, 0.1, 0.95}, 1.2, 0.6, 0.0), 1);
+  std::vector<double> x2 = s.x;  // sample 1: another noise draw
+  nn::Rng rng(11);
+  for (double& v : x2) v += 0.01 * rng.normal();
+  const std::vector<double> xs[2] = {s.x, x2};
+  std::vector<float> features((C + P) * D);
+  for (int64_t f = 0; f < C + P; ++f)
+    for (int64_t i = 0; i < D; ++i)
+      features[f * D + i] = f < C ? float(s.history[f * D + i]) : float(s.x[(f - C) * D + i]);
+  const dno::ContactPlan one =
+      dno::plan_from_features(CView<float>(features.data(), {1, C + P, D}), s.decode_tfm(), s.identity);
+  dno::ContactPlan two = one;  // the same plan for both samples
+  two.batch = 2;
+  for (auto* v : {&two.object_rot, &two.object_trans, &two.contacts, &two.local_points}) v->insert(v->end(), v->begin(), v->end());
+  const std::vector<float> tfm2 = [&] {
+    std::vector<float> t = s.tfm;
+    t.insert(t.end(), s.tfm.begin(), s.tfm.end());
+    return t;
+  }();
+  const std::vector<double> hist2 = [&] {
+    std::vector<double> h = s.history;
+    h.insert(h.end(), s.history.begin(), s.history.end());
+    return h;
+  }();
+  dno::GoalTarget goal{5, {0.2, 0.5, 0.9}, std::nullopt};
+  for (dno::Objective kind : {dno::Objective::Object, dno::Objective::Human, dno::Objective::Both}) {
+    SCOPED_TRACE(static_cast<int>(kind));
+    const std::vector<losses::GoalPose> g1 = dno::job_goals(CView<float>(s.start.features.data(), {1, C, D}),
+                                                            s.decode_tfm(), s.identity, C + P, {goal});
+    std::vector<float> prefix2(s.start.features);
+    prefix2.insert(prefix2.end(), s.start.features.begin(), s.start.features.end());
+    const std::vector<losses::GoalPose> g2 = dno::job_goals(CView<float>(prefix2.data(), {2, C, D}),
+                                                            CView<float>(tfm2.data(), {2, 4, 4}), s.identity, C + P, {goal});
+    dno::SegmentObjective<double> single(scene, s.identity, s.decode_tfm(), kind, {}, g1, &one);
+    dno::SegmentObjective<double> batch(scene, s.identity, CView<float>(tfm2.data(), {2, 4, 4}), kind, {}, g2, &two);
+    std::vector<double> x(2 * P * D), d2(2 * P * D), l2, t2;
+    std::copy(xs[0].begin(), xs[0].end(), x.begin());
+    std::copy(xs[1].begin(), xs[1].end(), x.begin() + P * D);
+    batch(CView<double>(x.data(), {2, P, D}), {0, C, {}, {}, CView<double>(hist2.data(), {2, C + P, D})}, l2, t2,
+          View<double>(d2.data(), {2, P, D}));
+    for (int b = 0; b < 2; ++b) {
+      std::vector<double> d1(P * D), l1, t1;
+      single(CView<double>(xs[b].data(), {1, P, D}), s.input(), l1, t1, View<double>(d1.data(), {1, P, D}));
+      EXPECT_NEAR(l2[b], l1[0], 1e-12 * (1 + std::abs(l1[0]))) << "sample " << b;
+      for (int t = 0; t < dno::kTerms; ++t) EXPECT_NEAR(t2[b * dno::kTerms + t], t1[t], 1e-12 * (1 + std::abs(t1[t])));
+      double worst = 0, scale = 0;
+      for (int64_t i = 0; i < P * D; ++i) {
+        worst = std::max(worst, std::abs(d2[b * P * D + i] - d1[i]));
+        scale = std::max(scale, std::abs(d1[i]));
+      }
+      EXPECT_LE(worst, 1e-12 * (1 + scale)) << "sample " << b;
+      EXPECT_GT(scale, 0);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace hoidini::test

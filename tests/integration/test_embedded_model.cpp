@@ -71,7 +71,7 @@ TEST(EmbeddedModel, IsTheDefaultModelOfGenerate) {
   fs::remove_all(out);
   const CommandResult r = run_command("env -u HOIDINI_MODEL " + cli() +
                                       " generate --prompt 'drink from the mug with the left hand' --object mug"
-                                      " --frames 40 --seed 2 --out " + out + " 2>&1");
+                                      " --frames 40 --seed 2 --mode inference_only --out " + out + " 2>&1");
   ASSERT_EQ(r.code, 0) << r.out;
   std::ifstream in(out + "/sample_0.json");
   const json j = json::parse(in);
