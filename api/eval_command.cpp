@@ -8,7 +8,6 @@
 #include <map>
 
 #include "body/builtin_body.h"
-#include "body/kinematics.h"
 #include "data/sequence.h"
 #include "data/synth_labels.h"
 #include "diffusion/start_state.h"
@@ -19,6 +18,7 @@
 #include "nn/rng.h"
 #include "object_library.h"
 #include "repr/features.h"
+#include "repr/world_motion.h"
 
 namespace hoidini::api {
 
@@ -34,31 +34,6 @@ std::array<double, 6> metric_values(const eval::Metrics& m) {
   return {m.penetration_mm, m.floating_mm, m.contact_distance_mm, m.goal_error_cm, m.foot_skate_cm, m.jitter};
 }
 
-// The decoded world motion of one output sample: what adherence and diversity read.
-struct Decoded {
-  int64_t frames = 0;
-  std::vector<float> joints, object_rot, object_trans;  // [F, 52, 3], [F, 3, 3], [F, 3]
-};
-
-Decoded decode_output(const float* features, int64_t F, nn::CView<float> tfm, const repr::Normalizer& normalizer,
-                      const body::BodyModel& body) {
-  Decoded d;
-  d.frames = F;
-  std::vector<float> raw(F * D), lrot(F * J * 9), trans(F * 3), grot(F * J * 9);
-  d.joints.resize(F * J * 3);
-  d.object_rot.resize(F * 9);
-  d.object_trans.resize(F * 3);
-  normalizer.denormalize<float>(nn::View<float>(raw.data(), {F, D}), nn::CView<float>(features, {F, D}));
-  nn::Arena scratch(size_t{1} << 20);
-  repr::decode<float>({{lrot.data(), {F, J, 3, 3}}, {trans.data(), {F, 3}}, {}, {d.object_rot.data(), {F, 3, 3}},
-                       {d.object_trans.data(), {F, 3}}, {}, {}},
-                      nn::CView<float>(raw.data(), {F, D}), tfm, scratch);
-  body::forward_kinematics<float>(nn::View<float>(grot.data(), {F, J, 3, 3}), nn::View<float>(d.joints.data(), {F, J, 3}),
-                                  nn::CView<float>(lrot.data(), {F, J, 3, 3}), nn::CView<float>(trans.data(), {F, 3}),
-                                  nn::CView<float>(body.rest_joints.data(), {J, 3}));
-  return d;
-}
-
 // Prompt adherence (scripts/measure_prompts.py's definitions): the least distance from the head to
 // the object's vertices; the largest tilt of the object's up axis; the wrist nearer to the object's
 // bounding-box centre over the frames where it is 3 cm above its start ("none" if never).
@@ -67,7 +42,7 @@ struct Adherence {
   std::string carrying_hand = "none";
 };
 
-Adherence adherence(const Decoded& d, const geometry::Mesh& mesh) {
+Adherence adherence(const repr::WorldMotion& d, const geometry::Mesh& mesh) {
   Adherence a;
   a.head_distance_m = std::numeric_limits<double>::infinity();
   const geometry::Bounds box = geometry::bounds(mesh);
@@ -103,7 +78,7 @@ Adherence adherence(const Decoded& d, const geometry::Mesh& mesh) {
 }
 
 // The mean distance of the joints of two motions over frames [first, F) (metres).
-double motion_distance(const Decoded& a, const Decoded& b, int64_t first) {
+double motion_distance(const repr::WorldMotion& a, const repr::WorldMotion& b, int64_t first) {
   double sum = 0;
   int64_t n = 0;
   for (int64_t f = first; f < a.frames; ++f)
@@ -247,7 +222,7 @@ EvalResult run_eval(const EvalRequest& req) {
     const data::Sequence window = cut(seq, F);
     const eval::Metrics dm = data::sequence_metrics(body, object_scene, window);
     data_row.metrics.push_back(metric_values(dm));
-    Decoded data_motion;
+    repr::WorldMotion data_motion;
     data_motion.frames = F;
     data_motion.joints = window.joints;
     data_motion.object_rot = window.object_rot;
@@ -256,7 +231,7 @@ EvalResult run_eval(const EvalRequest& req) {
     json seq_json = {{"id", e.id}, {"prompt", e.prompt}, {"object", e.object}, {"frames", F},
                      {"data", metrics_json(dm)}, {"outputs", json::array()}};
 
-    std::vector<std::vector<Decoded>> per_mode(modes.size());
+    std::vector<std::vector<repr::WorldMotion>> per_mode(modes.size());
     for (int64_t seed = 0; seed < req.seeds; ++seed) {
       JobCondition condition(*model, seq.prompt, mesh, 1, static_cast<uint64_t>(seed), 3.0);
       for (size_t m = 0; m < modes.size(); ++m) {
@@ -266,8 +241,8 @@ EvalResult run_eval(const EvalRequest& req) {
         const eval::Metrics om = output_metrics(metric_scene, r.final, 0, nn::CView<float>(start.decode_tfm.data(), {4, 4}),
                                                 r.plan ? &*r.plan : nullptr, r.goals, true, C);
         rows[m].metrics.push_back(metric_values(om));
-        per_mode[m].push_back(
-            decode_output(r.final.features.data(), F, nn::CView<float>(start.decode_tfm.data(), {4, 4}), normalizer, body));
+        per_mode[m].push_back(repr::world_motion(nn::CView<float>(r.final.features.data(), {F, D}),
+                                                 nn::CView<float>(start.decode_tfm.data(), {4, 4}), normalizer, body));
         const Adherence a = adherence(per_mode[m].back(), mesh);
         rows[m].add_adherence(e, a);
         seq_json["outputs"].push_back({{"mode", dno::mode_name(modes[m])},

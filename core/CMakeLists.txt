@@ -56,7 +56,8 @@ target_sources(hoidini_core PRIVATE
   losses/contact.cpp
   losses/penetration.cpp
   losses/motion_losses.cpp)
-target_sources(hoidini_core PRIVATE eval/metrics.cpp eval/sample_metrics.cpp)
+# A generated sample in the world (decode + FK + skinning), and the metrics of motions and samples.
+target_sources(hoidini_core PRIVATE repr/world_motion.cpp eval/metrics.cpp eval/sample_metrics.cpp)
 # Poses edited by inverse kinematics and grasp closing (the demo, synthetic data, start poses).
 target_sources(hoidini_core PRIVATE body/pose.cpp body/ik.cpp body/grasp.cpp)
 # Motions made by the library (the scripted demo) and the interaction datasets.

@@ -73,14 +73,19 @@ class Bench:
                                  self.scale)
 
 
-def main():
+def setup(default_reps):
+    """FILE --threads N --reps R; sets torch's threads and loads the file. Returns (args, Bench)."""
     ap = argparse.ArgumentParser()
     ap.add_argument("file")
     ap.add_argument("--threads", type=int, default=2)
-    ap.add_argument("--reps", type=int, default=10)
+    ap.add_argument("--reps", type=int, default=default_reps)
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
-    bench = Bench(args.file)
+    return args, Bench(args.file)
+
+
+def main():
+    args, bench = setup(10)
     tensors, t, b, cot = bench.tensors, bench.inputs, bench.batch, bench.cot
 
     def call(grad):

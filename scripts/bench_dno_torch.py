@@ -6,7 +6,6 @@ compute the same sample and gradient. Prints one JSON object.
 
 Usage: /usr/bin/python3 scripts/bench_dno_torch.py FILE --threads 2 --reps 3
 """
-import argparse
 import json
 import os
 import resource
@@ -17,18 +16,12 @@ import torch
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "tests", "reference"))
 sys.path.insert(0, HERE)
-from bench_denoiser_torch import Bench, blas_library, median_ms, rel  # noqa: E402
+from bench_denoiser_torch import blas_library, median_ms, rel, setup  # noqa: E402
 from twin_ddim import ddim  # noqa: E402
 
 
 def main():
-    ap = argparse.ArgumentParser()
-    ap.add_argument("file")
-    ap.add_argument("--threads", type=int, default=2)
-    ap.add_argument("--reps", type=int, default=3)
-    args = ap.parse_args()
-    torch.set_num_threads(args.threads)
-    bench = Bench(args.file)
+    args, bench = setup(3)
     tensors, cfg = bench.tensors, bench.cfg
 
     def denoise(x, step):

@@ -13,6 +13,7 @@
 #include "losses/scene_losses.h"
 #include "nn/rng.h"
 #include "repr/features.h"
+#include "repr/world_motion.h"
 
 namespace hoidini::dno {
 
@@ -159,21 +160,11 @@ void nearest_neighbour_contacts(ContactPlan& plan, CView<float> features, CView<
   const body::BodyModel& body = scene.body;
   const body::SkinSet anchors(body, std::vector<int32_t>(body.anchors.begin(), body.anchors.end()));
   const CView<float> tmpl = scene.contact_view();
-  nn::Arena scratch(size_t{1} << 20);
-  std::vector<float> raw(F * D), lrot(F * kJoints * 9), trans(F * 3), grot(F * kJoints * 9), joints(F * kJoints * 3),
-      verts(F * kAnchors * 3);
   for (int64_t b = 0; b < B; ++b) {
-    const repr::Motion<float> m{{lrot.data(), {F, kJoints, 3, 3}}, {trans.data(), {F, 3}}, {}, {}, {}, {}, {}};
-    decode_normalised<float>(m, CView<float>(features.data + b * F * D, {F, D}),
-                             CView<float>(decode_tfm.data + b * 16, {4, 4}), normalizer, View<float>(raw.data(), {F, D}),
-                             scratch);
-    body::forward_kinematics<float>(View<float>(grot.data(), {F, kJoints, 3, 3}), View<float>(joints.data(), {F, kJoints, 3}),
-                                    CView<float>(lrot.data(), {F, kJoints, 3, 3}), CView<float>(trans.data(), {F, 3}),
-                                    CView<float>(body.rest_joints.data(), {kJoints, 3}));
-    body::skin_forward<float>(View<float>(verts.data(), {F, kAnchors, 3}), {}, anchors,
-                              CView<float>(grot.data(), {F, kJoints, 3, 3}), CView<float>(joints.data(), {F, kJoints, 3}),
-                              body.has_pose_dirs() ? CView<float>(lrot.data(), {F, kJoints, 3, 3}) : CView<float>(),
-                              scratch);
+    const std::vector<float> verts =
+        repr::world_motion(CView<float>(features.data + b * F * D, {F, D}), CView<float>(decode_tfm.data + b * 16, {4, 4}),
+                           normalizer, body, &anchors)
+            .vertices;
     for (int64_t f = 0; f < F; ++f) {
       const float* r = plan.object_rot.data() + (b * F + f) * 9;
       const float* t = plan.object_trans.data() + (b * F + f) * 3;

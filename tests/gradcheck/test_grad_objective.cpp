@@ -76,6 +76,13 @@ GradCheckOptions options() {
   return o;
 }
 
+// The finite-difference check at x of the gradient of the last evaluation (at x).
+std::string check_at(Evaluation& eval, std::vector<double> x) {
+  const std::vector<double> grad = eval.grad;
+  return check_gradients([&] { return eval(x); },
+                         {{"x", View<double>(x.data(), {P, D}), CView<double>(grad.data(), {P, D})}}, options());
+}
+
 TEST(GradObjective, ObjectCentricTermsThroughDecoding) {
   ObjectiveSetup s(geometry::Table::canonical());
   const dno::LossScene scene(s.body, s.box, geometry::Table::canonical(), 1);
@@ -89,11 +96,7 @@ TEST(GradObjective, ObjectCentricTermsThroughDecoding) {
   eval(s.x);
   for (int t : {dno::kObjectTable, dno::kGoal, dno::kStatic}) EXPECT_GT(eval.terms[t], 0) << dno::term_name(t);
   for (int t = dno::kContact; t < dno::kTerms; ++t) EXPECT_EQ(eval.terms[t], 0) << dno::term_name(t);
-  const std::vector<double> grad = eval.grad;
-  std::vector<double> x = s.x;
-  EXPECT_EQ(check_gradients([&] { return eval(x); }, {{"x", View<double>(x.data(), {P, D}), CView<double>(grad.data(), {P, D})}},
-                            options()),
-            "");
+  EXPECT_EQ(check_at(eval, s.x), "");
 }
 
 TEST(GradObjective, HumanCentricTermsThroughKinematicsAndSkinning) {
@@ -125,11 +128,7 @@ TEST(GradObjective, HumanCentricTermsThroughKinematicsAndSkinning) {
   for (int t : {dno::kContact, dno::kBodyTable, dno::kJitter, dno::kFootSkate})
     EXPECT_GT(eval.terms[t], 0) << dno::term_name(t);
   for (int t : {dno::kObjectTable, dno::kGoal, dno::kStatic}) EXPECT_EQ(eval.terms[t], 0) << dno::term_name(t);
-  const std::vector<double> grad = eval.grad;
-  std::vector<double> x = s.x;
-  EXPECT_EQ(check_gradients([&] { return eval(x); }, {{"x", View<double>(x.data(), {P, D}), CView<double>(grad.data(), {P, D})}},
-                            options()),
-            "");
+  EXPECT_EQ(check_at(eval, s.x), "");
 }
 
 // Samples are independent: a batch of two gives each sample's losses, terms and gradient as two

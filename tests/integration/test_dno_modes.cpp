@@ -268,5 +268,48 @@ TEST(DnoModes, CancelStopsWithinOneStepAndWritesNothing) {
   EXPECT_TRUE(files_in(dir).empty());
 }
 
+// `hoidini eval` on a small synthetic set: the table, eval.json's structure, and one-line errors.
+TEST(DnoModes, EvalWritesTheTableAgainstTheData) {
+  const std::string root = fresh_dir("dno_modes", "eval");
+  const CommandResult syn = run_command(std::string(HOIDINI_CLI) + " synthesize --out " + root +
+                                        "/set --per-pair 1 --objects mug --actions lift,drink --test 0.9 --val 0");
+  // Exit 3: a gate of so small a set may fail (the drink's penetration); the set is written.
+  ASSERT_TRUE(syn.code == 0 || syn.code == 3) << syn.out;
+  const CommandResult r = run_command(std::string(HOIDINI_CLI) + " eval --data " + root + "/set --out " + root +
+                                      "/out --sequences 2 --seeds 2 --modes inference_only,hoidini --dno-steps 2,2");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("| data |"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("| hoidini |"), std::string::npos) << r.out;
+  EXPECT_EQ(read_all(root + "/out/eval.md"), r.out.substr(r.out.find("| |"), read_all(root + "/out/eval.md").size()));
+  const json j = read_json(root + "/out/eval.json");
+  EXPECT_EQ(j["sequences"], 2);
+  EXPECT_EQ(j["modes"], json({"inference_only", "hoidini"}));
+  ASSERT_EQ(j["per_sequence"].size(), 2u);
+  EXPECT_EQ(j["per_sequence"][0]["outputs"].size(), 4u) << "2 seeds x 2 modes";
+  EXPECT_EQ(j["summary"]["data"]["floating_mm"]["n"], 2) << "one per sequence";
+  for (const char* row : {"inference_only", "hoidini"})
+    EXPECT_EQ(j["summary"][row]["floating_mm"]["n"], 4) << row << ": sequences x seeds";
+  EXPECT_EQ(j["summary"]["hoidini"]["diversity_m"]["n"], 2);
+  EXPECT_EQ(j["summary"]["hoidini"]["adherence"]["drink"]["n"], 2) << "the drink sequence, both seeds";
+  EXPECT_TRUE(j["summary"]["floating_ratio_hoidini_vs_inference_only"].is_number());
+
+  const auto refused = [&](const std::string& args, const std::string& message) {
+    SCOPED_TRACE(args);
+    const CommandResult e = run_command(std::string(HOIDINI_CLI) + " eval " + args + " 2>&1");
+    EXPECT_NE(e.code, 0);
+    EXPECT_NE(e.out.find(message), std::string::npos) << e.out;
+    EXPECT_EQ(std::count(e.out.begin(), e.out.end(), '\n'), 1) << e.out;
+  };
+  const std::string io = "--data " + root + "/set --out " + root + "/bad";
+  refused(io + " --modes hoidini,fast", "unknown mode 'fast'");
+  refused(io + " --modes hoidini,hoidini", "listed twice");
+  refused(io + " --dno-steps 0,1", "--dno-steps: each count must be in [1, 5000]");
+  refused(io + " --frames 10", "--frames 10 leaves no frame to generate");
+  refused(io + " --split val", "no sequence in split 'val'");
+  refused("--data /nonexistent --out " + root + "/bad", "/nonexistent");
+  refused("--out " + root + "/bad", "--data DIR and --out DIR are required");
+  EXPECT_TRUE(files_in(root + "/bad").empty());
+}
+
 }  // namespace
 }  // namespace hoidini::test
