@@ -10,6 +10,7 @@
 #include "body/builtin_body.h"
 #include "support/commands.h"
 #include "support/errors.h"
+#include "support/generate_fixture.h"
 #include "support/train_fixture.h"
 #include "support/twin.h"
 
@@ -27,9 +28,10 @@ int lines(const std::string& s) {
 }
 
 // Long enough for the embedded preset's 115-frame windows too (docs/training.md measures with it).
+// Each test has its own copy: ctest runs this file's tests in parallel processes.
 std::string dataset() {
   static const std::string dir = [] {
-    const std::string d = work_dir("train_cli") + "/data";
+    const std::string d = fresh_dir("train_cli", "data");
     make_train_dataset(d, 4, 2, 130, 9);
     return d;
   }();
