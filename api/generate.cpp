@@ -16,7 +16,6 @@
 #include "animation.h"
 #include "animation_json.h"
 #include "body/builtin_body.h"
-#include "body/kinematics.h"
 #include "body/rotations.h"
 #include "diffusion/sampler.h"
 #include "dno/pipeline.h"
@@ -27,6 +26,7 @@
 #include "nn/rng.h"
 #include "object_library.h"
 #include "repr/features.h"
+#include "repr/world_motion.h"
 
 namespace hoidini::api {
 
@@ -121,36 +121,19 @@ json scene_json(const diffusion::SceneSpec& s) {
 api::Animation decode_sample(const body::BodyModel& body, const repr::Normalizer& normalizer,
                              const float* features, int64_t F, const std::array<float, 16>& decode_tfm,
                              const std::string& object) {
-  const int64_t D = repr::kFeatureDim, J = body::kJoints, A = body::kAnchors;
-  std::vector<float> raw(F * D);
-  normalizer.denormalize<float>(nn::View<float>(raw.data(), {F, D}), nn::CView<float>(features, {F, D}));
+  repr::WorldMotion w = repr::world_motion(nn::CView<float>(features, {F, repr::kFeatureDim}),
+                                           nn::CView<float>(decode_tfm.data(), {4, 4}), normalizer, body);
   Animation a;
   a.frames = F;
   a.object_name = object;
-  a.root_translation.resize(F * 3);
-  a.local_rotations.resize(F * J * 9);
-  a.joint_positions.resize(F * J * 3);
-  a.object_translation.resize(F * 3);
-  a.object_rotation.resize(F * 9);
-  std::vector<float> contacts(F * A), global(F * J * 9);
-  a.contact_points.resize(F * A * 3);
-  const repr::Motion<float> m{{a.local_rotations.data(), {F, J, 3, 3}},
-                              {a.root_translation.data(), {F, 3}},
-                              {},
-                              {a.object_rotation.data(), {F, 3, 3}},
-                              {a.object_translation.data(), {F, 3}},
-                              {contacts.data(), {F, A}},
-                              {a.contact_points.data(), {F, A, 3}}};
-  nn::Arena scratch(size_t{1} << 20);
-  repr::decode<float>(m, nn::CView<float>(raw.data(), {F, D}), nn::CView<float>(decode_tfm.data(), {4, 4}),
-                      scratch);
-  // The joints the exported skeleton has: forward kinematics of the decoded rotations.
-  body::forward_kinematics<float>(
-      nn::View<float>(global.data(), {F, J, 3, 3}), nn::View<float>(a.joint_positions.data(), {F, J, 3}),
-      nn::CView<float>(a.local_rotations.data(), {F, J, 3, 3}),
-      nn::CView<float>(a.root_translation.data(), {F, 3}), nn::CView<float>(body.rest_joints.data(), {J, 3}));
-  a.contact.resize(F * A);
-  for (int64_t i = 0; i < F * A; ++i) a.contact[i] = contacts[i] > kContactOn;
+  a.root_translation = std::move(w.trans);
+  a.local_rotations = std::move(w.local_rot);
+  a.joint_positions = std::move(w.joints);  // the exported skeleton's: forward kinematics of the rotations
+  a.object_translation = std::move(w.object_trans);
+  a.object_rotation = std::move(w.object_rot);
+  a.contact_points = std::move(w.local_points);
+  a.contact.resize(w.contacts.size());
+  for (size_t i = 0; i < w.contacts.size(); ++i) a.contact[i] = w.contacts[i] > kContactOn;
   a.validate();
   return a;
 }

@@ -174,14 +174,7 @@ void nearest_neighbour_contacts(ContactPlan& plan, CView<float> features, CView<
         const double d[3] = {double(x[0]) - t[0], double(x[1]) - t[1], double(x[2]) - t[2]};
         double p[3];
         for (int c = 0; c < 3; ++c) p[c] = r[c] * d[0] + r[3 + c] * d[1] + r[6 + c] * d[2];
-        int64_t best = 0;
-        double best_d = std::numeric_limits<double>::infinity();
-        for (int64_t v = 0; v < tmpl.shape[0]; ++v) {
-          const float* q = tmpl.data + 3 * v;
-          const double e = (p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]);
-          if (e < best_d) best_d = e, best = v;
-        }
-        std::copy_n(tmpl.data + 3 * best, 3, plan.local_points.begin() + ((b * F + f) * kAnchors + a) * 3);
+        std::copy_n(tmpl.data + 3 * losses::nearest_vertex(p, tmpl), 3, plan.local_points.begin() + ((b * F + f) * kAnchors + a) * 3);
       }
     }
   }
@@ -218,8 +211,9 @@ void SegmentObjective<T>::operator()(CView<T> x, const diffusion::SegmentInput<T
   nn::Arena& a = scratch_;
   const int64_t J = kJoints, A = kAnchors;
 
-  // Decode every sample's whole buffer into batched arrays [B, L, ...].
-  View<T> full = a.alloc<T>({L, D}), raw = a.alloc<T>({L, D});
+  // Decode every sample's whole buffer into batched arrays [B, L, ...]; raw keeps the de-normalised
+  // buffers for the backward.
+  View<T> full = a.alloc<T>({L, D}), raw = a.alloc<T>({B, L, D});
   View<T> lrot = a.alloc<T>({B, L, J, 9}), trans = a.alloc<T>({B, L, 3}), orot = a.alloc<T>({B, L, 3, 3}),
           otrans = a.alloc<T>({B, L, 3}), contacts = a.alloc<T>({B, L, A}), local = a.alloc<T>({B, L, A, 3});
   std::vector<T> tfm(16);
@@ -230,17 +224,19 @@ void SegmentObjective<T>::operator()(CView<T> x, const diffusion::SegmentInput<T
     const repr::Motion<T> m{{lrot.data + b * L * J * 9, {L, J, 3, 3}}, {trans.data + b * L * 3, {L, 3}}, {},
                             {orot.data + b * L * 9, {L, 3, 3}},          {otrans.data + b * L * 3, {L, 3}},
                             {contacts.data + b * L * A, {L, A}},         {local.data + b * L * A * 3, {L, A, 3}}};
-    decode_normalised<T>(m, CView<T>(full), CView<T>(tfm.data(), {4, 4}), normalizer_, raw, a);
+    decode_normalised<T>(m, CView<T>(full), CView<T>(tfm.data(), {4, 4}), normalizer_,
+                         View<T>(raw.data + b * L * D, {L, D}), a);
   }
   View<T> d_lrot = a.zeros<T>(lrot.shape), d_trans = a.zeros<T>(trans.shape), d_orot = a.zeros<T>(orot.shape),
           d_otrans = a.zeros<T>(otrans.shape);
   View<T> value = a.alloc<T>({B});
   losses_out.assign(B, 0.0);
   terms.assign(B * kTerms, 0.0);
-  auto record = [&](int term) {
+  // Adds the term's value to the terms and, weighted (times `scale`), to the losses.
+  auto record = [&](int term, double scale = 1) {
     for (int64_t b = 0; b < B; ++b) {
       terms[b * kTerms + term] += double(value[b]);
-      losses_out[b] += weights_[term] * double(value[b]);
+      losses_out[b] += scale * weights_[term] * double(value[b]);
     }
   };
   auto w = [&](int term) { return T(weights_[term]); };
@@ -262,10 +258,7 @@ void SegmentObjective<T>::operator()(CView<T> x, const diffusion::SegmentInput<T
     add_frames(d_otrans.data, d_t.data, B, L, S, P, 3);
     for (const losses::GoalPose& g : goals_) {
       losses::goal_loss<T>(value, d_orot, d_otrans, orot, otrans, g, S, T(g.weight * weights_[kGoal]));
-      for (int64_t b = 0; b < B; ++b) {
-        terms[b * kTerms + kGoal] += double(value[b]);
-        losses_out[b] += g.weight * weights_[kGoal] * double(value[b]);
-      }
+      record(kGoal, g.weight);
     }
     losses::object_static<T>(value, d_orot, d_otrans, orot, otrans, contacts, w(kStatic));
     record(kStatic);
@@ -347,9 +340,6 @@ void SegmentObjective<T>::operator()(CView<T> x, const diffusion::SegmentInput<T
   // Back through decoding and de-normalisation; only the segment's own rows are variables.
   View<T> d_full = a.alloc<T>({L, D});
   for (int64_t b = 0; b < B; ++b) {
-    std::copy_n(in.history.data + b * cap * D, S * D, full.data);
-    std::copy_n(x.data + b * P * D, P * D, full.data + S * D);
-    normalizer_.denormalize<T>(raw, CView<T>(full));
     for (int i = 0; i < 16; ++i) tfm[i] = T(decode_tfm_.data[b * 16 + i]);
     const repr::Motion<const T> dg{{d_lrot.data + b * L * J * 9, {L, J, 3, 3}}, {d_trans.data + b * L * 3, {L, 3}},
                                    {},
@@ -357,7 +347,7 @@ void SegmentObjective<T>::operator()(CView<T> x, const diffusion::SegmentInput<T
                                    {d_otrans.data + b * L * 3, {L, 3}},
                                    {},
                                    {}};
-    repr::decode_backward<T>(d_full, dg, CView<T>(raw), CView<T>(tfm.data(), {4, 4}), a);
+    repr::decode_backward<T>(d_full, dg, CView<T>(raw.data + b * L * D, {L, D}), CView<T>(tfm.data(), {4, 4}), a);
     normalizer_.denormalize_backward<T>(View<T>(d_x.data + b * P * D, {P, D}), CView<T>(d_full.data + S * D, {P, D}));
   }
 }

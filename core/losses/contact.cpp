@@ -11,6 +11,18 @@ namespace hoidini::losses {
 using body::kAnchors;
 using body::kAnchorsPerHand;
 
+int64_t nearest_vertex(const double p[3], CView<float> vertices) {
+  int64_t best = 0;
+  double best_d = std::numeric_limits<double>::infinity();
+  for (int64_t v = 0; v < vertices.shape[0]; ++v) {
+    const float* q = vertices.data + 3 * v;
+    const double dx = p[0] - q[0], dy = p[1] - q[1], dz = p[2] - q[2];
+    const double d = dx * dx + dy * dy + dz * dz;
+    if (d < best_d) best_d = d, best = v;
+  }
+  return best;
+}
+
 template <class T>
 void contact_targets(View<T> targets, CView<T> local_points, CView<T> rot, CView<T> trans,
                      CView<float> template_vertices) {
@@ -21,22 +33,15 @@ void contact_targets(View<T> targets, CView<T> local_points, CView<T> rot, CView
   HOI_CHECK(
       template_vertices.shape.rank == 2 && template_vertices.shape[1] == 3 && template_vertices.shape[0] > 0,
       "contact_targets: template vertices must be [V, 3], got ", template_vertices.shape.str());
-  const int64_t nv = template_vertices.shape[0], n = bf.batch * bf.frames;
+  const int64_t n = bf.batch * bf.frames;
 #pragma omp parallel for schedule(static)
   for (int64_t i = 0; i < n; ++i) {
     const T* r = rot.data + 9 * i;
     const T* t = trans.data + 3 * i;
     for (int a = 0; a < kAnchors; ++a) {
-      const T* p = local_points.data + 3 * (i * kAnchors + a);
-      int64_t best = 0;
-      double best_d = std::numeric_limits<double>::infinity();
-      for (int64_t v = 0; v < nv; ++v) {
-        const float* q = template_vertices.data + 3 * v;
-        const double dx = double(p[0]) - q[0], dy = double(p[1]) - q[1], dz = double(p[2]) - q[2];
-        const double d = dx * dx + dy * dy + dz * dz;
-        if (d < best_d) best_d = d, best = v;
-      }
-      const float* q = template_vertices.data + 3 * best;
+      const T* lp = local_points.data + 3 * (i * kAnchors + a);
+      const double p[3] = {double(lp[0]), double(lp[1]), double(lp[2])};
+      const float* q = template_vertices.data + 3 * nearest_vertex(p, template_vertices);
       T* o = targets.data + 3 * (i * kAnchors + a);
       for (int c = 0; c < 3; ++c)
         o[c] = r[3 * c] * T(q[0]) + r[3 * c + 1] * T(q[1]) + r[3 * c + 2] * T(q[2]) + t[c];

@@ -11,6 +11,9 @@ namespace hoidini::losses {
 // An anchor is active where its phase-1 contact value exceeds this (th_contact_force).
 inline constexpr double kContactThreshold = 0.4;
 
+// The row of vertices [V, 3] (V > 0) nearest to p (squared distance in double; the first on ties).
+int64_t nearest_vertex(const double p[3], CView<float> vertices);
+
 // The world target of every anchor: its rest-frame contact point snapped to the nearest vertex of the
 // object template (the 3000-face mesh), posed by the object: targets [B, F, 60, 3] from local_points
 // [B, F, 60, 3], rot [B, F, 3, 3], trans [B, F, 3] and template_vertices [V, 3].
