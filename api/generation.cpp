@@ -107,6 +107,7 @@ dno::PipelineOptions pipeline_options(const GenerationModel& model, dno::Mode mo
   o.phase2 = dno::phase2_options(s[1]);
   o.phase1.lr = r[0];
   o.phase2.lr = r[1];
+  if (embedded) o.weights.penetration = dno::kEmbeddedPenetrationWeight;
   o.guidance_step = cg_scale;
   return o;
 }

@@ -49,6 +49,10 @@ inline constexpr int64_t kPaperDnoSteps = 350, kEmbeddedDnoSteps = 200;
 // on the table (no contact, no static loss), 0.3 keeps the interaction (docs/dno.md).
 inline constexpr double kPaperDnoLr = 0.9;
 inline constexpr std::array<double, 2> kEmbeddedDnoLr = {0.3, 0.3};
+// The embedded profile's penetration weight (the paper's is LossWeights' 0.05): at 0.05 the mug drink
+// kept the mug's wall 5 mm inside the fingers in every lifted frame; 0.5 halves the depth and trades
+// some contact distance for it (measured, docs/dno.md).
+inline constexpr double kEmbeddedPenetrationWeight = 0.5;
 
 // A requested object pose at one absolute frame (the mesh frame's), for every sample.
 struct GoalTarget {

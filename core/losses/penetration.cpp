@@ -111,6 +111,7 @@ PenetrationSelection HandPenetration::select(CView<T> verts, CView<T> obj_rot, C
   {
     std::array<std::vector<float>, 2> pts;  // the hands' points of one frame, float for Embree
     for (int h = 0; h < 2; ++h) pts[h].resize(static_cast<size_t>(3 * hands_[h].num_points()));
+    std::vector<float> obj_world(static_cast<size_t>(3 * object_.mesh().num_vertices()));
 #pragma omp for schedule(dynamic)
     for (int64_t item = 0; item < batch * frames; ++item) {
       const T* fv = verts.data + item * n * 3;
@@ -148,26 +149,38 @@ PenetrationSelection HandPenetration::select(CView<T> verts, CView<T> obj_rot, C
           record(h == 0 ? PenetrationPair::LeftInObject : PenetrationPair::RightInObject, i,
                  object_.closest_point(q));
         }
-      // Hand in hand: the other hand's BVH only when some point falls in its bounding box.
-      std::array<std::optional<Scene>, 2> hand_scene;
-      for (int a = 0; a < 2; ++a) {
-        const int other = 1 - a;
-        const Bounds box = bounds_of(pts[other]);
-        for (int32_t i = 0; i < hands_[a].num_points(); ++i) {
-          const float* p = pts[a].data() + 3 * i;
-          if (!in_bounds(box, p)) continue;
-          if (!hand_scene[other]) {
+      // Points in a hand (the other hand's, the object's): the hand's BVH only when some point falls
+      // in its bounding box.
+      const Mesh& obj = object_.mesh();
+      for (int64_t i = 0; i < obj.num_vertices(); ++i) {
+        const float* o = obj.vertex(i);
+        for (int c = 0; c < 3; ++c)
+          obj_world[3 * i + c] = float(double(r[3 * c]) * o[0] + double(r[3 * c + 1]) * o[1] +
+                                       double(r[3 * c + 2]) * o[2] + double(t[c]));
+      }
+      for (int h = 0; h < 2; ++h) {
+        const Bounds box = bounds_of(pts[h]);
+        std::optional<Scene> hand_scene;
+        const auto test = [&](const float* p, PenetrationPair pair, int32_t i) {
+          if (!in_bounds(box, p)) return;
+          if (!hand_scene) {
             Mesh m;
-            m.vertices = pts[other];
-            m.faces = hands_[other].faces;
-            hand_scene[other].emplace(std::move(m));
+            m.vertices = pts[h];
+            m.faces = hands_[h].faces;
+            hand_scene.emplace(std::move(m));
           }
           const Vec3f q{p[0], p[1], p[2]};
-          if (!hand_scene[other]->inside(q)) continue;
-          record(a == 0 ? PenetrationPair::LeftInRight : PenetrationPair::RightInLeft, i,
-                 hand_scene[other]->closest_point(q));
-        }
+          if (hand_scene->inside(q)) record(pair, i, hand_scene->closest_point(q));
+        };
+        const int other = 1 - h;
+        for (int32_t i = 0; i < hands_[other].num_points(); ++i)
+          test(pts[other].data() + 3 * i, other == 0 ? PenetrationPair::LeftInRight : PenetrationPair::RightInLeft, i);
+        for (int32_t i = 0; i < static_cast<int32_t>(obj.num_vertices()); ++i)
+          test(obj_world.data() + 3 * i, h == 0 ? PenetrationPair::ObjectInLeft : PenetrationPair::ObjectInRight, i);
       }
+      // The hits by (sample, frame, pair), the order evaluate() reduces in.
+      std::stable_sort(hits.begin(), hits.end(),
+                       [](const PenetrationHit& x, const PenetrationHit& y) { return x.pair < y.pair; });
     }
   }
   PenetrationSelection sel;
@@ -186,32 +199,51 @@ void HandPenetration::evaluate(View<T> loss, View<T> d_verts, CView<T> verts, CV
             " x ", sel.frames, " frames, the inputs have ", batch, " x ", frames);
   check_shape(loss.shape, {batch}, "hand penetration loss");
   if (!d_verts.empty()) check_shape(d_verts.shape, verts.shape, "hand penetration d_verts");
+  // n_in of every (sample, frame, direction).
+  std::vector<int32_t> inside(static_cast<size_t>(batch * frames * kPenetrationPairs), 0);
+  const auto slot = [&](const PenetrationHit& h) {
+    return (int64_t(h.sample) * frames + h.frame) * kPenetrationPairs + int(h.pair);
+  };
+  for (const PenetrationHit& hit : sel.hits) ++inside[slot(hit)];
   std::vector<double> sum(static_cast<size_t>(batch), 0.0);
   const Mesh& obj = object_.mesh();
+  // An object point (a vertex or a point of a face) posed by the frame's rotation and translation.
+  const auto posed = [](double* out, const double* rest, const T* r, const T* t) {
+    for (int c = 0; c < 3; ++c)
+      out[c] = double(r[3 * c]) * rest[0] + double(r[3 * c + 1]) * rest[1] + double(r[3 * c + 2]) * rest[2] +
+               double(t[c]);
+  };
   for (const PenetrationHit& hit : sel.hits) {
     const int64_t item = int64_t(hit.sample) * frames + hit.frame;
     const T* fv = verts.data + item * n * 3;
-    const bool in_object =
-        hit.pair == PenetrationPair::LeftInObject || hit.pair == PenetrationPair::RightInObject;
-    const int a =
-        (hit.pair == PenetrationPair::LeftInObject || hit.pair == PenetrationPair::LeftInRight) ? 0 : 1;
-    const HandRows& ha = hands_[a];
-    const HandRows& hb = hands_[1 - a];
-    T p[3];
-    hand_point(p, fv, ha, hit.point);
-    double q[3] = {0, 0, 0};
-    if (in_object) {
-      // q = R (sum_k bary_k o_k) + t: the object is fixed.
-      const int32_t* f = obj.face(hit.face);
-      double qr[3] = {0, 0, 0};
-      for (int k = 0; k < 3; ++k)
-        for (int c = 0; c < 3; ++c) qr[c] += double(hit.bary[k]) * double(obj.vertex(f[k])[c]);
-      const T* r = obj_rot.data + 9 * item;
-      const T* t = obj_trans.data + 3 * item;
-      for (int c = 0; c < 3; ++c)
-        q[c] = double(r[3 * c]) * qr[0] + double(r[3 * c + 1]) * qr[1] + double(r[3 * c + 2]) * qr[2] +
-               double(t[c]);
+    const T* r = obj_rot.data + 9 * item;
+    const T* t = obj_trans.data + 3 * item;
+    const PenetrationPair pair = hit.pair;
+    const bool hand_in_object = pair == PenetrationPair::LeftInObject || pair == PenetrationPair::RightInObject;
+    const bool object_in_hand = pair == PenetrationPair::ObjectInLeft || pair == PenetrationPair::ObjectInRight;
+    // The point v of A and the closest point q of B; hand B's index when B is a hand.
+    double p[3], q[3] = {0, 0, 0};
+    int b_hand = -1;
+    if (object_in_hand) {
+      const float* o = obj.vertex(hit.point);
+      const double rest[3] = {o[0], o[1], o[2]};
+      posed(p, rest, r, t);
+      b_hand = pair == PenetrationPair::ObjectInLeft ? 0 : 1;
     } else {
+      const int a = (pair == PenetrationPair::LeftInObject || pair == PenetrationPair::LeftInRight) ? 0 : 1;
+      T v[3];
+      hand_point(v, fv, hands_[a], hit.point);
+      for (int c = 0; c < 3; ++c) p[c] = double(v[c]);
+      if (!hand_in_object) b_hand = 1 - a;
+    }
+    if (hand_in_object) {
+      const int32_t* f = obj.face(hit.face);
+      double rest[3] = {0, 0, 0};
+      for (int k = 0; k < 3; ++k)
+        for (int c = 0; c < 3; ++c) rest[c] += double(hit.bary[k]) * double(obj.vertex(f[k])[c]);
+      posed(q, rest, r, t);
+    } else {
+      const HandRows& hb = hands_[b_hand];
       const int32_t* f = hb.faces.data() + 3 * int64_t(hit.face);
       for (int k = 0; k < 3; ++k) {
         T v[3];
@@ -219,15 +251,20 @@ void HandPenetration::evaluate(View<T> loss, View<T> d_verts, CView<T> verts, CV
         for (int c = 0; c < 3; ++c) q[c] += double(hit.bary[k]) * double(v[c]);
       }
     }
-    const double e[3] = {double(p[0]) - q[0], double(p[1]) - q[1], double(p[2]) - q[2]};
-    const double w = 1.0 / double(ha.num_points()) / double(frames);
-    sum[hit.sample] += w * (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+    const double e[3] = {p[0] - q[0], p[1] - q[1], p[2] - q[2]};
+    const double d = std::sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2] + 1e-8);
+    const double w = 1.0 / double(inside[slot(hit)]) / double(frames);
+    sum[hit.sample] += w * d;
     if (d_verts.empty()) continue;
     T* fg = d_verts.data + item * n * 3;
-    const double s = 2 * w * double(grad_scale);
-    const double g[3] = {s * e[0], s * e[1], s * e[2]};
-    add_to_point(fg, ha, hit.point, g);
-    if (in_object) continue;
+    const double s = w * double(grad_scale) / d;
+    const double g[3] = {s * e[0], s * e[1], s * e[2]};  // d(value) / dp; -g to q
+    if (!object_in_hand) {
+      const int a = (pair == PenetrationPair::LeftInObject || pair == PenetrationPair::LeftInRight) ? 0 : 1;
+      add_to_point(fg, hands_[a], hit.point, g);
+    }
+    if (hand_in_object) continue;
+    const HandRows& hb = hands_[b_hand];
     const int32_t* f = hb.faces.data() + 3 * int64_t(hit.face);
     for (int k = 0; k < 3; ++k) {
       const double gb[3] = {-g[0] * hit.bary[k], -g[1] * hit.bary[k], -g[2] * hit.bary[k]};

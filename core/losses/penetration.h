@@ -1,26 +1,34 @@
-// Phase-2 penetration term (spec 11.2 HandIntersectionLoss) with the paper's primitive (DESIGN.md 4
-// (b), spec 11.3 [DIFF]):
+// Phase-2 penetration term (spec 11.2 HandIntersectionLoss), per frame the sum over six directions
+// of
 //
-//   pen(A -> B) = (1 / |V_A|) sum over the points v of A inside B of |v - NN(v; B)|^2,
+//   pen(A -> B) = (1 / n_in) sum over the n_in points v of A inside B of sqrt(|v - NN(v; B)|^2 + 1e-8)
 //
-// "inside" by geometry::Scene's ray cast with the hit-normal check, NN the closest point of B's
-// SURFACE, |V_A| all points of A. A is a watertight hand mesh (body_model.h HandMesh: its vertices
-// plus the wrist cap at the mean of the rim). Per frame the term sums hand -> object for both hands
-// (the object fixed: no gradient to its pose) and hand -> hand both ways (left -> right and right ->
-// left, the paper's symmetric form; gradients reach both hands); the value is the mean over frames.
+// (0 when no point is inside), the value the mean over frames. A, B: the two watertight hand meshes
+// (body_model.h HandMesh: vertices plus the wrist cap at the mean of the rim) and the object's
+// template. The directions: each hand in the object (the object fixed: no gradient to its pose), each
+// hand in the other (gradients reach both hands), and the object in each hand (the gradient reaches
+// the hand's face). Where paper and reference differ (spec 11.3 [DIFF]), docs/decisions.md:
+// - the paper's inside test and nearest point: geometry::Scene's ray cast with the hit-normal check,
+//   and the closest point of B's SURFACE (not a +x parity count and the nearest vertex);
+// - the paper's symmetric sum: the object's points inside a hand count too. They are what the metric
+//   measures in a closed grasp (a mug's wall inside the fingers, 17 mm deep, measured: docs/dno.md),
+//   and the reference's three directions never see them;
+// - the reference's reduction, a mean of distances over the inside points, which its weight (0.05)
+//   goes with: the paper's squared distance over |V_A| was below 1e-6 of the task loss through every
+//   step of a grasp (measured), a term that does nothing.
 //
 // The selection (which points are inside, and the face and barycentrics of their closest surface
 // point) is computed once per step by select(), in float with Embree, and held fixed by evaluate():
-// the gradient of |v - q|^2 is 2 (v - q) to v and, for a hand B, -2 (v - q) bary_k to B's face
-// vertices. Frozen barycentrics give the exact gradient of the squared distance to the surface (the
-// closest point is a minimum over the surface), and make finite differences possible.
+// the gradient of d = |v - q| is (v - q) / d to v and, for a hand B, -(v - q) / d bary_k to B's face
+// vertices. Frozen barycentrics give the exact gradient of the distance to the surface (the closest
+// point is a minimum over the surface), and make finite differences possible.
 //
 // Cost: a hand's points are tested against the object in the object's rest frame, where its BVH is
 // built once, and only when they fall in its bounding box; there a grid of cells known to lie wholly
 // inside or outside the object (classified once, at construction) answers without a ray for points
-// away from the surface. Against the other hand a point is tested only when it falls in that hand's
-// bounding box (that hand's BVH is built only for such frames). Closest points are queried only for
-// points found inside.
+// away from the surface. Against a hand, a point (of the other hand or the object) is tested only
+// when it falls in that hand's bounding box (the hand's BVH is built only for such frames). Closest
+// points are queried only for points found inside.
 #pragma once
 
 #include <array>
@@ -34,19 +42,22 @@
 
 namespace hoidini::losses {
 
-// The four directions of the per-frame sum.
+// The six directions of the per-frame sum.
 enum class PenetrationPair : uint8_t {
   LeftInObject = 0,
   RightInObject = 1,
   LeftInRight = 2,
-  RightInLeft = 3
+  RightInLeft = 3,
+  ObjectInLeft = 4,
+  ObjectInRight = 5
 };
+inline constexpr int kPenetrationPairs = 6;
 
 // A point of A found inside B, and the closest point of B's surface (face of B, barycentrics).
 struct PenetrationHit {
   int32_t sample = 0, frame = 0;
   PenetrationPair pair = PenetrationPair::LeftInObject;
-  int32_t point = 0;  // A's local point: a hand vertex index, or vertices.size() for the cap
+  int32_t point = 0;  // A's local point: a hand vertex index (vertices.size() for the cap), or an object vertex
   int32_t face = 0;   // an object face, or a face of hand B
   float bary[3] = {};
 };

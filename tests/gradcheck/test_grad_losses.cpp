@@ -273,9 +273,10 @@ TEST(GradLosses, HandPenetrationFrozenSelection) {
     for (int k = 0; k < 3; ++k) trans.data[3 * i + k] = 0.01 * rng.normal();
   }
   const PenetrationSelection sel = pen.select<double>(v.cview(), rot.cview(), trans.cview());
-  int by_pair[4] = {0, 0, 0, 0}, cap_in_face = 0, cap_point = 0;
+  int by_pair[kPenetrationPairs] = {}, cap_in_face = 0, cap_point = 0;
   for (const PenetrationHit& h : sel.hits) {
     ++by_pair[int(h.pair)];
+    if (h.pair == PenetrationPair::ObjectInLeft || h.pair == PenetrationPair::ObjectInRight) continue;
     const int a = (h.pair == PenetrationPair::LeftInObject || h.pair == PenetrationPair::LeftInRight) ? 0 : 1;
     cap_point += h.point == static_cast<int32_t>(layout.hands[a].vertices.size());
     if (h.pair == PenetrationPair::LeftInRight || h.pair == PenetrationPair::RightInLeft) {
@@ -287,6 +288,7 @@ TEST(GradLosses, HandPenetrationFrozenSelection) {
   EXPECT_GT(by_pair[1], 0);  // right in object
   EXPECT_GT(by_pair[2], 0);  // left in right
   EXPECT_GT(by_pair[3], 0);  // right in left
+  EXPECT_GT(by_pair[5], 0);  // object in right
   EXPECT_GT(cap_point, 0);
   EXPECT_GT(cap_in_face, 0);
 

@@ -132,16 +132,18 @@ TEST(Losses, PenetrationOfACubeAtAKnownDepthInABox) {
     EXPECT_EQ(h.pair, PenetrationPair::LeftInObject);
     EXPECT_EQ(h.frame, 0);
   }
-  const double per_frame = (4 * 0.011 * 0.011 + 4 * 0.009 * 0.009 + 0.01 * 0.01) / 9;
+  // The mean over the 9 inside points of sqrt(depth^2 + 1e-8), over F = 2 frames.
+  const auto dist = [](double x) { return std::sqrt(x * x + 1e-8); };
+  const double per_frame = (4 * dist(0.011) + 4 * dist(0.009) + dist(0.01)) / 9;
   Buf<> loss({1}), d({1, 2, 16, 3});
   pen.evaluate<double>(loss.view(), d.view(), v.cview(), rot.cview(), trans.cview(), sel, 1.0);
-  EXPECT_NEAR(loss.data[0], per_frame / 2, 1e-10);
-  // The gradients of the 9 points, 2 (p - q) / 9 / F each, all along the local -x (towards the face).
-  const double expect_sum = 2 * (-(4 * 0.011 + 4 * 0.009 + 0.01)) / 9 / 2;
+  EXPECT_NEAR(loss.data[0], per_frame / 2, 1e-8);  // float barycentrics
+  // The gradients of the 9 points, (p - q) / d / 9 / F each, all along the local -x (away from the face).
+  const double expect_sum = -(4 * 0.011 / dist(0.011) + 4 * 0.009 / dist(0.009) + 0.01 / dist(0.01)) / 9 / 2;
   std::array<double, 3> sum{0, 0, 0};
   for (int i = 0; i < 16; ++i)
     for (int c = 0; c < 3; ++c) sum[c] += d.data[3 * i + c];
-  for (int c = 0; c < 3; ++c) EXPECT_NEAR(sum[c], expect_sum * r[3 * c], 1e-8) << c;  // float barycentrics
+  for (int c = 0; c < 3; ++c) EXPECT_NEAR(sum[c], expect_sum * r[3 * c], 1e-6) << c;  // float barycentrics
   for (size_t i = 48; i < d.data.size(); ++i) EXPECT_EQ(d.data[i], 0.0);
   // Float gives the same.
   Buf<float> vf({1, 2, 16, 3}), rf({1, 2, 3, 3}), tf({1, 2, 3}), lf({1});
@@ -171,16 +173,49 @@ TEST(Losses, PenetrationBetweenHands) {
   for (const PenetrationHit& h : sel.hits) EXPECT_EQ(h.pair, PenetrationPair::LeftInRight);
   Buf<> loss({1}), d({1, 1, 16, 3});
   pen.evaluate<double>(loss.view(), d.view(), v.cview(), rot.cview(), trans.cview(), sel, 1.0);
-  EXPECT_NEAR(loss.data[0], 4 * 0.004 * 0.004 / 9, 1e-11);
+  const double dist = std::sqrt(0.004 * 0.004 + 1e-8);
+  EXPECT_NEAR(loss.data[0], dist, 1e-9);  // the mean over the 4 inside points
   // Both hands get gradient, equal and opposite in total (the distance depends on their difference).
   double left = 0, right = 0;
   for (int i = 0; i < 8; ++i) left += d.data[3 * i], right += d.data[3 * (8 + i)];
-  EXPECT_NEAR(left, 4 * 2 * 0.004 / 9, 1e-8);  // descending moves the small cube's face back out, to -x
+  EXPECT_NEAR(left, 0.004 / dist, 1e-6);  // descending moves the small cube's face back out, to -x
   EXPECT_NEAR(left + right, 0, 1e-8);
 }
 
-// The right palm of the built-in body pushed 3 mm into a box: the value matches the brute-force sum
-// over the hand's points of their squared depth in the box, / |V_hand|.
+// The object inside a hand: a 1 cm cube object whose +x face is 3 mm inside a 2 cm cube "hand";
+// only object -> left counts, and the gradient goes to the hand alone.
+TEST(Losses, PenetrationOfTheObjectInAHand) {
+  const std::vector<int32_t> all = {0, 1, 2, 3, 4, 5, 6, 7};
+  std::array<HandSpec, 2> hands{HandSpec{cube_mesh(0.01f), all}, HandSpec{cube_mesh(0.01f), all}};
+  const BodyLossVertices layout = synthetic_layout(16, hands, {0, 8});
+  const HandPenetration pen(layout, box_mesh({0.005f, 0.005f, 0.005f}));
+  const double id[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  std::vector<double> fv(48);
+  place_mesh(fv, cube_mesh(0.01f), 0, id, {0.5, 0, 0});   // the left hand spans x in [0.49, 0.51]
+  place_mesh(fv, cube_mesh(0.01f), 8, id, {-0.5, 0, 0});  // the right hand far away
+  Buf<> v({1, 1, 16, 3}), rot({1, 1, 3, 3}), trans({1, 1, 3});
+  std::copy(fv.begin(), fv.end(), v.data.begin());
+  std::copy(id, id + 9, rot.data.begin());
+  trans.data = {0.49 + 0.003 - 0.005, 0, 0};  // the object's +x face at x = 0.493
+  const PenetrationSelection sel = pen.select<double>(v.cview(), rot.cview(), trans.cview());
+  ASSERT_EQ(sel.hits.size(), 4u);  // the object's four +x corners
+  for (const PenetrationHit& h : sel.hits) EXPECT_EQ(h.pair, PenetrationPair::ObjectInLeft);
+  Buf<> loss({1}), d({1, 1, 16, 3});
+  pen.evaluate<double>(loss.view(), d.view(), v.cview(), rot.cview(), trans.cview(), sel, 1.0);
+  const double dist = std::sqrt(0.003 * 0.003 + 1e-8);
+  EXPECT_NEAR(loss.data[0], dist, 1e-6);  // float barycentrics
+  // The hand's total gradient is along -x: descending moves it to +x, its -x face off the object.
+  double left[3] = {0, 0, 0};
+  for (int i = 0; i < 8; ++i)
+    for (int c = 0; c < 3; ++c) left[c] += d.data[3 * i + c];
+  EXPECT_NEAR(left[0], -0.003 / dist, 1e-5);
+  EXPECT_NEAR(left[1], 0, 1e-9);
+  EXPECT_NEAR(left[2], 0, 1e-9);
+  for (size_t i = 24; i < d.data.size(); ++i) EXPECT_EQ(d.data[i], 0.0);
+}
+
+// The right palm of the built-in body pushed 3 mm into a box: the value matches the brute-force mean
+// over the hand's points inside the box of their depth.
 TEST(Losses, PenetrationOfTheBuiltinHandInABox) {
   const BodyLossVertices& l = builtin_layout();
   Buf<> v = rest_subset(1);
@@ -205,14 +240,16 @@ TEST(Losses, PenetrationOfTheBuiltinHandInABox) {
     for (int c = 0; c < 3; ++c) depth = std::min(depth, double(h[c]) - std::abs(p[c] - centre[c]));
     if (depth <= 0) continue;
     ++inside;
-    expect += depth * depth;
+    expect += std::sqrt(depth * depth + 1e-8);
   }
-  expect /= double(hand.num_points());
+  expect /= double(inside);
   ASSERT_GT(inside, 3);
+  const PenetrationSelection sel = pen.select<double>(v.cview(), rot.cview(), trans.cview());
+  for (const PenetrationHit& hit : sel.hits) ASSERT_EQ(hit.pair, PenetrationPair::RightInObject);  // no box corner in the hand
   Buf<> loss({1}), d({1, 1, l.size(), 3});
   pen(loss.view(), d.view(), v.cview(), rot.cview(), trans.cview(), 1.0);
   EXPECT_NEAR(loss.data[0], expect, 1e-3 * expect);
-  EXPECT_LE(loss.data[0], 0.003 * 0.003 * inside / double(hand.num_points()) + 1e-12);
+  EXPECT_LE(loss.data[0], std::sqrt(0.003 * 0.003 + 1e-8) + 1e-9);
   // The box 1 cm lower: nothing inside.
   trans.data[2] -= 0.01;
   pen(loss.view(), View<double>{}, v.cview(), rot.cview(), trans.cview(), 1.0);

@@ -26,7 +26,8 @@ mixer.clipAction(clip).play();
 
 // Frame the whole motion: the bounds of the scene over the sampled times.
 const n = cols * rows;
-const times = Array.from({ length: n }, (_, i) => (clip.duration * i) / Math.max(n - 1, 1));
+// The last just before the end: the mixer repeats the clip, so setTime(duration) is the first frame.
+const times = Array.from({ length: n }, (_, i) => Math.min((clip.duration * i) / Math.max(n - 1, 1), clip.duration - 1e-4));
 const box = new THREE.Box3();
 for (const t of times) {
   mixer.setTime(t);
