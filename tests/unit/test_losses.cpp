@@ -154,25 +154,39 @@ TEST(Losses, PenetrationOfACubeAtAKnownDepthInABox) {
   EXPECT_NEAR(lf.data[0], per_frame / 2, 1e-7);
 }
 
+// Two cube "hands" (half sizes, centres) and a box object at `object_at`, unrotated, one frame.
+struct CubeScene {
+  CubeScene(float left_half, std::array<double, 3> left_at, float right_half, std::array<double, 3> right_at,
+            float object_half, std::array<double, 3> object_at)
+      : layout(synthetic_layout(16, {HandSpec{cube_mesh(left_half), kAll}, HandSpec{cube_mesh(right_half), kAll}},
+                                {0, 8})),
+        pen(layout, box_mesh({object_half, object_half, object_half})),
+        v({1, 1, 16, 3}),
+        rot({1, 1, 3, 3}),
+        trans({1, 1, 3}) {
+    const double id[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+    std::vector<double> fv(48);
+    place_mesh(fv, cube_mesh(left_half), 0, id, left_at);
+    place_mesh(fv, cube_mesh(right_half), 8, id, right_at);
+    std::copy(fv.begin(), fv.end(), v.data.begin());
+    std::copy(id, id + 9, rot.data.begin());
+    std::copy(object_at.begin(), object_at.end(), trans.data.begin());
+  }
+  inline static const std::vector<int32_t> kAll = {0, 1, 2, 3, 4, 5, 6, 7};
+  BodyLossVertices layout;
+  HandPenetration pen;
+  Buf<> v, rot, trans;
+};
+
 // Hand in hand: a 2 cm cube whose +x face is 4 mm inside a 4 cm cube; the big cube's points are
-// outside the small one, so only left -> right counts.
+// outside the small one, so only left -> right counts. The object is at the origin, far away.
 TEST(Losses, PenetrationBetweenHands) {
-  const std::vector<int32_t> all = {0, 1, 2, 3, 4, 5, 6, 7};
-  std::array<HandSpec, 2> hands{HandSpec{cube_mesh(0.01f), all}, HandSpec{cube_mesh(0.02f), all}};
-  const BodyLossVertices layout = synthetic_layout(16, hands, {0, 8});
-  const HandPenetration pen(layout, box_mesh({0.05f, 0.05f, 0.05f}));
-  const double id[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-  std::vector<double> fv(48);
-  place_mesh(fv, cube_mesh(0.01f), 0, id, {1.0, 0, 0});
-  place_mesh(fv, cube_mesh(0.02f), 8, id, {1.026, 0, 0});
-  Buf<> v({1, 1, 16, 3}), rot({1, 1, 3, 3}), trans({1, 1, 3});
-  std::copy(fv.begin(), fv.end(), v.data.begin());
-  std::copy(id, id + 9, rot.data.begin());  // the object at the origin, far away
-  const PenetrationSelection sel = pen.select<double>(v.cview(), rot.cview(), trans.cview());
+  CubeScene s(0.01f, {1.0, 0, 0}, 0.02f, {1.026, 0, 0}, 0.05f, {0, 0, 0});
+  const PenetrationSelection sel = s.pen.select<double>(s.v.cview(), s.rot.cview(), s.trans.cview());
   ASSERT_EQ(sel.hits.size(), 4u);
   for (const PenetrationHit& h : sel.hits) EXPECT_EQ(h.pair, PenetrationPair::LeftInRight);
   Buf<> loss({1}), d({1, 1, 16, 3});
-  pen.evaluate<double>(loss.view(), d.view(), v.cview(), rot.cview(), trans.cview(), sel, 1.0);
+  s.pen.evaluate<double>(loss.view(), d.view(), s.v.cview(), s.rot.cview(), s.trans.cview(), sel, 1.0);
   const double dist = std::sqrt(0.004 * 0.004 + 1e-8);
   EXPECT_NEAR(loss.data[0], dist, 1e-9);  // the mean over the 4 inside points
   // Both hands get gradient, equal and opposite in total (the distance depends on their difference).
@@ -182,26 +196,16 @@ TEST(Losses, PenetrationBetweenHands) {
   EXPECT_NEAR(left + right, 0, 1e-8);
 }
 
-// The object inside a hand: a 1 cm cube object whose +x face is 3 mm inside a 2 cm cube "hand";
-// only object -> left counts, and the gradient goes to the hand alone.
+// The object inside a hand: a 1 cm cube object whose +x face is 3 mm inside the 2 cm cube left hand
+// (x in [0.49, 0.51]), the right hand far away; only object -> left counts, and the gradient goes to
+// the hand alone.
 TEST(Losses, PenetrationOfTheObjectInAHand) {
-  const std::vector<int32_t> all = {0, 1, 2, 3, 4, 5, 6, 7};
-  std::array<HandSpec, 2> hands{HandSpec{cube_mesh(0.01f), all}, HandSpec{cube_mesh(0.01f), all}};
-  const BodyLossVertices layout = synthetic_layout(16, hands, {0, 8});
-  const HandPenetration pen(layout, box_mesh({0.005f, 0.005f, 0.005f}));
-  const double id[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
-  std::vector<double> fv(48);
-  place_mesh(fv, cube_mesh(0.01f), 0, id, {0.5, 0, 0});   // the left hand spans x in [0.49, 0.51]
-  place_mesh(fv, cube_mesh(0.01f), 8, id, {-0.5, 0, 0});  // the right hand far away
-  Buf<> v({1, 1, 16, 3}), rot({1, 1, 3, 3}), trans({1, 1, 3});
-  std::copy(fv.begin(), fv.end(), v.data.begin());
-  std::copy(id, id + 9, rot.data.begin());
-  trans.data = {0.49 + 0.003 - 0.005, 0, 0};  // the object's +x face at x = 0.493
-  const PenetrationSelection sel = pen.select<double>(v.cview(), rot.cview(), trans.cview());
+  CubeScene s(0.01f, {0.5, 0, 0}, 0.01f, {-0.5, 0, 0}, 0.005f, {0.49 + 0.003 - 0.005, 0, 0});
+  const PenetrationSelection sel = s.pen.select<double>(s.v.cview(), s.rot.cview(), s.trans.cview());
   ASSERT_EQ(sel.hits.size(), 4u);  // the object's four +x corners
   for (const PenetrationHit& h : sel.hits) EXPECT_EQ(h.pair, PenetrationPair::ObjectInLeft);
   Buf<> loss({1}), d({1, 1, 16, 3});
-  pen.evaluate<double>(loss.view(), d.view(), v.cview(), rot.cview(), trans.cview(), sel, 1.0);
+  s.pen.evaluate<double>(loss.view(), d.view(), s.v.cview(), s.rot.cview(), s.trans.cview(), sel, 1.0);
   const double dist = std::sqrt(0.003 * 0.003 + 1e-8);
   EXPECT_NEAR(loss.data[0], dist, 1e-6);  // float barycentrics
   // The hand's total gradient is along -x: descending moves it to +x, its -x face off the object.
