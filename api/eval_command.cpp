@@ -150,11 +150,18 @@ std::string fraction(const json& f) {
   return std::to_string(f["ok"].get<int64_t>()) + "/" + std::to_string(f["n"].get<int64_t>());
 }
 
+// A sequence to evaluate: its dataset and entry, and whether its object is held out of training.
+struct Job {
+  const data::Dataset* dataset = nullptr;
+  data::DatasetEntry entry;
+  bool held_out = false;
+};
+
 // Up to `limit` entries of a split, taken round-robin over their objects (so every object counts).
-std::vector<data::DatasetEntry> pick(const std::vector<data::DatasetEntry>& entries, int64_t limit) {
-  std::map<std::string, std::vector<data::DatasetEntry>> by_object;
-  for (const data::DatasetEntry& e : entries) by_object[e.object].push_back(e);
-  std::vector<data::DatasetEntry> out;
+std::vector<Job> pick(const std::vector<Job>& entries, int64_t limit) {
+  std::map<std::string, std::vector<Job>> by_object;
+  for (const Job& e : entries) by_object[e.entry.object].push_back(e);
+  std::vector<Job> out;
   for (size_t i = 0; static_cast<int64_t>(out.size()) < limit; ++i) {
     bool any = false;
     for (auto& [name, list] : by_object)
@@ -182,28 +189,47 @@ EvalResult run_eval(const EvalRequest& req) {
   }
   const fs::path out_dir(req.out_dir);
   HOI_CHECK(!fs::exists(out_dir) || fs::is_directory(out_dir), req.out_dir, ": exists and is not a directory");
-  const data::Dataset dataset = data::Dataset::open(req.data_dir);
-  const std::vector<data::DatasetEntry> entries = pick(dataset.split(req.split), req.limit);
+  // One or more datasets (comma-separated); the library says which objects are held out.
+  std::vector<data::Dataset> datasets;
+  for (size_t a = 0; a <= req.data_dir.size();) {
+    const size_t b = std::min(req.data_dir.find(',', a), req.data_dir.size());
+    HOI_CHECK(b > a, "--data: an empty directory name in '", req.data_dir, "'");
+    datasets.push_back(data::Dataset::open(req.data_dir.substr(a, b - a)));
+    a = b + 1;
+  }
+  const std::vector<std::string> library = library_object_names();
+  std::vector<Job> all;
+  for (const data::Dataset& d : datasets)
+    for (const data::DatasetEntry& e : d.split(req.split)) {
+      const bool in_library = std::find(library.begin(), library.end(), e.object) != library.end();
+      all.push_back({&d, e, in_library && library_object(e.object).held_out});
+    }
+  const std::vector<Job> entries = pick(all, req.limit);
   HOI_CHECK(!entries.empty(), req.data_dir, ": no sequence in split '", req.split, "'");
 
   const std::unique_ptr<GenerationModel> model = load_generation_model(req.model.empty() ? default_model_path() : req.model);
   const int64_t C = model->config().context_len, T = model->config().diffusion_steps;
   HOI_CHECK(req.frames > C, "--frames ", req.frames, " leaves no frame to generate after the model's ", C,
             "-frame start (use at least ", C + 1, ")");
-  for (const data::DatasetEntry& e : entries)
-    HOI_CHECK(e.frames > C, req.data_dir, ": sequence ", e.id, " has ", e.frames, " frames, fewer than the ", C + 1,
-              " a job needs");
+  for (const Job& j : entries)
+    HOI_CHECK(j.entry.frames > C, req.data_dir, ": sequence ", j.entry.id, " has ", j.entry.frames,
+              " frames, fewer than the ", C + 1, " a job needs");
   const repr::Normalizer& normalizer = model->normalizer;
   const body::BodyModel body = body::load_builtin_body();
   const diffusion::Schedule schedule = diffusion::Schedule::cosine(T);
 
-  Row data_row;
-  std::vector<Row> rows(modes.size());
+  // The table's rows over every sequence ([0]) and over those of held-out objects ([1]).
+  std::array<Row, 2> data_row;
+  std::array<std::vector<Row>, 2> rows{std::vector<Row>(modes.size()), std::vector<Row>(modes.size())};
+  int64_t held_out_sequences = 0;
   json sequences = json::array();
   const int64_t total = static_cast<int64_t>(entries.size()) * req.seeds * static_cast<int64_t>(modes.size());
   int64_t done = 0;
-  for (const data::DatasetEntry& e : entries) {
-    const data::Sequence seq = dataset.load(e);
+  for (const Job& job : entries) {
+    const data::DatasetEntry& e = job.entry;
+    const data::Sequence seq = job.dataset->load(e);
+    const int groups = job.held_out ? 2 : 1;  // the rows a result goes into
+    held_out_sequences += job.held_out;
     const int64_t F = std::min(req.frames, seq.frames());
     const geometry::Mesh mesh = geometry::load_mesh(object_mesh_path(seq.object)).mesh;
     const geometry::Scene object_scene(mesh);
@@ -221,15 +247,18 @@ EvalResult run_eval(const EvalRequest& req) {
 
     const data::Sequence window = cut(seq, F);
     const eval::Metrics dm = data::sequence_metrics(body, object_scene, window);
-    data_row.metrics.push_back(metric_values(dm));
     repr::WorldMotion data_motion;
     data_motion.frames = F;
     data_motion.joints = window.joints;
     data_motion.object_rot = window.object_rot;
     data_motion.object_trans = window.object_trans;
-    data_row.add_adherence(e, adherence(data_motion, mesh));
-    json seq_json = {{"id", e.id}, {"prompt", e.prompt}, {"object", e.object}, {"frames", F},
-                     {"data", metrics_json(dm)}, {"outputs", json::array()}};
+    const Adherence data_adherence = adherence(data_motion, mesh);
+    for (int g = 0; g < groups; ++g) {
+      data_row[g].metrics.push_back(metric_values(dm));
+      data_row[g].add_adherence(e, data_adherence);
+    }
+    json seq_json = {{"id", e.id}, {"prompt", e.prompt}, {"object", e.object}, {"held_out", job.held_out},
+                     {"frames", F}, {"data", metrics_json(dm)}, {"outputs", json::array()}};
 
     std::vector<std::vector<repr::WorldMotion>> per_mode(modes.size());
     for (int64_t seed = 0; seed < req.seeds; ++seed) {
@@ -240,11 +269,13 @@ EvalResult run_eval(const EvalRequest& req) {
                                                         prefix, tfm, F, static_cast<uint64_t>(seed), {goal}, options);
         const eval::Metrics om = output_metrics(metric_scene, r.final, 0, nn::CView<float>(start.decode_tfm.data(), {4, 4}),
                                                 r.plan ? &*r.plan : nullptr, r.goals, true, C);
-        rows[m].metrics.push_back(metric_values(om));
         per_mode[m].push_back(repr::world_motion(nn::CView<float>(r.final.features.data(), {F, D}),
                                                  nn::CView<float>(start.decode_tfm.data(), {4, 4}), normalizer, body));
         const Adherence a = adherence(per_mode[m].back(), mesh);
-        rows[m].add_adherence(e, a);
+        for (int g = 0; g < groups; ++g) {
+          rows[g][m].metrics.push_back(metric_values(om));
+          rows[g][m].add_adherence(e, a);
+        }
         seq_json["outputs"].push_back({{"mode", dno::mode_name(modes[m])},
                                        {"seed", seed},
                                        {"metrics", metrics_json(om)},
@@ -260,33 +291,45 @@ EvalResult run_eval(const EvalRequest& req) {
       int64_t pairs = 0;
       for (size_t a = 0; a < per_mode[m].size(); ++a)
         for (size_t b = a + 1; b < per_mode[m].size(); ++b, ++pairs) sum += motion_distance(per_mode[m][a], per_mode[m][b], C);
-      if (pairs) rows[m].diversity.push_back(sum / double(pairs));
+      if (pairs)
+        for (int g = 0; g < groups; ++g) rows[g][m].diversity.push_back(sum / double(pairs));
     }
     sequences.push_back(seq_json);
   }
 
   EvalResult result;
-  result.summary = {{"data", row_json(data_row)}};
-  for (size_t m = 0; m < modes.size(); ++m) result.summary[dno::mode_name(modes[m])] = row_json(rows[m]);
-  const json& s = result.summary;
-  if (s.contains("hoidini") && s.contains("inference_only") && !s["inference_only"]["floating_mm"]["mean"].is_null() &&
-      s["inference_only"]["floating_mm"]["mean"].get<double>() > 0)
-    result.summary["floating_ratio_hoidini_vs_inference_only"] =
-        s["hoidini"]["floating_mm"]["mean"].get<double>() / s["inference_only"]["floating_mm"]["mean"].get<double>();
-
-  std::string t = "| | penetration (mm) | floating (mm) | contact (mm) | goal (cm) | foot skate (cm) | jitter (m/s³) | "
-                  "drink | pour | hand | diversity (m) |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
   std::vector<std::string> names = {"data"};
   for (dno::Mode m : modes) names.push_back(dno::mode_name(m));
-  for (const std::string& n : names) {
-    const json& r = result.summary[n];
-    t += "| " + n + " | " + cell(r["penetration_mm"]) + " | " + cell(r["floating_mm"]) + " | " +
-         (n == "data" ? "–" : cell(r["contact_distance_mm"])) + " | " + (n == "data" ? "–" : cell(r["goal_error_cm"], 2)) +
-         " | " + cell(r["foot_skate_cm"], 2) + " | " + cell(r["jitter"], 0) + " | " + fraction(r["adherence"]["drink"]) +
-         " | " + fraction(r["adherence"]["pour"]) + " | " + fraction(r["adherence"]["hand"]) + " | " +
-         cell(r["diversity_m"], 3) + " |\n";
+  const auto summary = [&](int g) {
+    json j = {{"data", row_json(data_row[g])}};
+    for (size_t m = 0; m < modes.size(); ++m) j[dno::mode_name(modes[m])] = row_json(rows[g][m]);
+    if (j.contains("hoidini") && j.contains("inference_only") && !j["inference_only"]["floating_mm"]["mean"].is_null() &&
+        j["inference_only"]["floating_mm"]["mean"].get<double>() > 0 && !j["hoidini"]["floating_mm"]["mean"].is_null())
+      j["floating_ratio_hoidini_vs_inference_only"] =
+          j["hoidini"]["floating_mm"]["mean"].get<double>() / j["inference_only"]["floating_mm"]["mean"].get<double>();
+    return j;
+  };
+  const auto table = [&](const json& sum) {
+    std::string t = "| | penetration (mm) | floating (mm) | contact (mm) | goal (cm) | foot skate (cm) | jitter (m/s³) | "
+                    "drink | pour | hand | diversity (m) |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (const std::string& n : names) {
+      const json& r = sum[n];
+      t += "| " + n + " | " + cell(r["penetration_mm"]) + " | " + cell(r["floating_mm"]) + " | " +
+           (n == "data" ? "–" : cell(r["contact_distance_mm"])) + " | " +
+           (n == "data" ? "–" : cell(r["goal_error_cm"], 2)) + " | " + cell(r["foot_skate_cm"], 2) + " | " +
+           cell(r["jitter"], 0) + " | " + fraction(r["adherence"]["drink"]) + " | " + fraction(r["adherence"]["pour"]) +
+           " | " + fraction(r["adherence"]["hand"]) + " | " + cell(r["diversity_m"], 3) + " |\n";
+    }
+    return t;
+  };
+  result.summary = summary(0);
+  result.table = table(result.summary);
+  json held_out = nullptr;
+  if (held_out_sequences > 0) {
+    held_out = summary(1);
+    result.table += "\nHeld-out objects (" + std::to_string(held_out_sequences) + " of " +
+                    std::to_string(entries.size()) + " sequences):\n\n" + table(held_out);
   }
-  result.table = t;
 
   const json run = {{"command", "eval"},
                     {"version", HOIDINI_VERSION},
@@ -302,10 +345,12 @@ EvalResult run_eval(const EvalRequest& req) {
                     {"cg_scale", req.cg_scale},
                     {"threads", omp_get_max_threads()},
                     {"summary", result.summary},
+                    {"held_out_sequences", held_out_sequences},
+                    {"summary_held_out", held_out},
                     {"per_sequence", sequences}};
   fs::create_directories(out_dir);
   for (const auto& [name, text] : {std::pair<std::string, std::string>{"eval.json", run.dump(2) + "\n"},
-                                   std::pair<std::string, std::string>{"eval.md", t}}) {
+                                   std::pair<std::string, std::string>{"eval.md", result.table}}) {
     const std::string path = (out_dir / name).string();
     nn::write_file_atomically(path, [&](std::ostream& o) { o << text; });
     result.files.push_back(path);

@@ -1,5 +1,6 @@
 // `hoidini eval`: the paper's Table 1 on held-out synthetic sequences (docs/eval.md). For every
-// sequence of a dataset split (the first `limit`, taken round-robin over objects) and every seed, the
+// sequence of the datasets' split (the first `limit`, taken round-robin over objects; those of the
+// library's held-out objects also get a table of their own) and every seed, the
 // job starts from the sequence's own first frames in its own scene, with the data's object pose at
 // the last output frame as the requested goal, and runs each mode; the metrics of every output
 // (mean ± std over sequences and seeds) sit next to the data's own over the same frames, with
@@ -34,7 +35,7 @@ struct EvalRequest {
 
 struct EvalResult {
   nlohmann::json summary;  // per mode (and "data"): metric -> {mean, std, n}, adherence, diversity
-  std::string table;       // the Markdown table of docs/results.md
+  std::string table;       // eval.md: the Markdown table of docs/results.md, and the held-out objects' own
   std::vector<std::string> files;
 };
 

@@ -30,23 +30,48 @@ std::string object_library_dir() {
   return env && *env ? env : HOIDINI_OBJECTS_DEFAULT;
 }
 
-std::vector<std::string> library_object_names() {
+std::vector<LibraryObject> library_objects() {
   const nlohmann::json index = read_index();
-  std::vector<std::string> names;
   HOI_CHECK(index.contains("objects") && index["objects"].is_array(), object_library_dir(),
             "/index.json: no \"objects\" list");
-  for (const auto& o : index["objects"]) names.push_back(o.at("name").get<std::string>());
+  std::vector<LibraryObject> objects;
+  try {
+    for (const auto& o : index["objects"])
+      objects.push_back({o.at("name").get<std::string>(), o.at("kind").get<std::string>(), o.at("held_out").get<bool>()});
+  } catch (const nlohmann::json::exception& e) {
+    HOI_FAIL(object_library_dir(), "/index.json: ", e.what());
+  }
+  return objects;
+}
+
+std::vector<std::string> library_object_names() {
+  std::vector<std::string> names;
+  for (const LibraryObject& o : library_objects()) names.push_back(o.name);
   return names;
 }
 
-std::string library_object_path(const std::string& name) {
+namespace {
+
+// The index entry of `name`, or Error listing the available names.
+nlohmann::json index_entry(const std::string& name) {
   const nlohmann::json index = read_index();
   std::string available;
   for (const auto& o : index.at("objects")) {
-    if (o.at("name") == name) return object_library_dir() + "/" + o.at("file").get<std::string>();
+    if (o.at("name") == name) return o;
     available += (available.empty() ? "" : ", ") + o.at("name").get<std::string>();
   }
   HOI_FAIL("unknown object '", name, "' (available: ", available, ")");
+}
+
+}  // namespace
+
+LibraryObject library_object(const std::string& name) {
+  const nlohmann::json o = index_entry(name);
+  return {name, o.at("kind").get<std::string>(), o.at("held_out").get<bool>()};
+}
+
+std::string library_object_path(const std::string& name) {
+  return object_library_dir() + "/" + index_entry(name).at("file").get<std::string>();
 }
 
 std::string object_mesh_path(const std::string& object) {

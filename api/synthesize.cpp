@@ -31,7 +31,7 @@ namespace fs = std::filesystem;
 
 struct Job {
   data::Action action;
-  std::string object;
+  LibraryObject object;
   int64_t variant = 0;
   uint64_t seed = 0;
 };
@@ -81,7 +81,13 @@ SynthesizeResult run_synthesize(const SynthesizeRequest& req, const QualityGates
   HOI_CHECK(req.val_fraction >= 0 && req.test_fraction >= 0 && req.val_fraction + req.test_fraction < 1,
             "--val and --test must be fractions summing to less than 1");
   HOI_CHECK(req.min_frames >= 0 && req.min_frames <= 4000, "--min-frames must be in [0, 4000], got ", req.min_frames);
-  const std::vector<std::string> objects = req.objects.empty() ? library_object_names() : req.objects;
+  // The training library by default; held-out objects only when asked for by name.
+  std::vector<LibraryObject> objects;
+  if (req.objects.empty())
+    for (const LibraryObject& o : library_objects()) {
+      if (!o.held_out) objects.push_back(o);
+    }
+  for (const std::string& name : req.objects) objects.push_back(library_object(name));
   std::vector<data::Action> actions;
   for (const std::string& a : req.actions) actions.push_back(data::parse_action(a));
   if (actions.empty()) actions.assign(data::kActions.begin(), data::kActions.end());
@@ -89,16 +95,17 @@ SynthesizeResult run_synthesize(const SynthesizeRequest& req, const QualityGates
   // Meshes and their scenes, once per object (read-only, shared by the threads).
   std::map<std::string, geometry::Mesh> meshes;
   std::map<std::string, std::unique_ptr<geometry::Scene>> scenes;
-  for (const std::string& o : objects) {
-    meshes[o] = geometry::load_mesh(library_object_path(o)).mesh;
-    scenes[o] = std::make_unique<geometry::Scene>(meshes[o]);
+  for (const LibraryObject& o : objects) {
+    meshes[o.name] = geometry::load_mesh(library_object_path(o.name)).mesh;
+    scenes[o.name] = std::make_unique<geometry::Scene>(meshes[o.name]);
   }
   std::vector<Job> jobs;
   for (data::Action a : actions)
-    for (const std::string& o : objects)
-      if (data::action_fits(a, o))
+    for (const LibraryObject& o : objects)
+      if (data::action_fits(a, o.kind))
         for (int64_t v = 0; v < req.per_pair; ++v) {
-          const uint64_t key = nn::splitmix64(req.seed ^ nn::splitmix64(std::hash<std::string>{}(o) + 31 * int(a)));
+          const uint64_t key =
+              nn::splitmix64(req.seed ^ nn::splitmix64(std::hash<std::string>{}(o.name) + 31 * int(a)));
           jobs.push_back({a, o, v, nn::splitmix64(key + uint64_t(v))});
         }
   HOI_CHECK(!jobs.empty(), "no action fits the objects asked for");
@@ -124,15 +131,16 @@ SynthesizeResult run_synthesize(const SynthesizeRequest& req, const QualityGates
         options.action = job.action;
         options.seed = job.seed;
         options.min_frames = req.min_frames;
-        const data::SynthMotion m = data::make_synth_motion(body, meshes.at(job.object), job.object, options);
+        const std::string& name = job.object.name;
+        const data::SynthMotion m = data::make_synth_motion(body, meshes.at(name), job.object.kind, options);
         data::SequenceLabels labels;
-        labels.id = std::string(data::action_name(job.action)) + "_" + job.object + "_" + std::to_string(job.variant);
-        labels.object = job.object;
-        labels.prompt = data::synth_prompt(job.action, job.object, m.side, job.seed >> 7);
-        d.sequence = data::synth_sequence(body, *scenes.at(job.object), m, labels);
-        d.metrics = data::sequence_metrics(body, *scenes.at(job.object), d.sequence);
+        labels.id = std::string(data::action_name(job.action)) + "_" + name + "_" + std::to_string(job.variant);
+        labels.object = name;
+        labels.prompt = data::synth_prompt(job.action, job.object.kind, m.side, job.seed >> 7);
+        d.sequence = data::synth_sequence(body, *scenes.at(name), m, labels);
+        d.metrics = data::sequence_metrics(body, *scenes.at(name), d.sequence);
         if (req.glb) {
-          const std::vector<uint8_t> glb = encode_glb(body, sequence_animation(m, d.sequence), &meshes.at(job.object),
+          const std::vector<uint8_t> glb = encode_glb(body, sequence_animation(m, d.sequence), &meshes.at(name),
                                                       {StaticMesh{"table", m.table.mesh()}});
           nn::write_file_atomically((tmp / (labels.id + ".glb")).string(), [&](std::ostream& o) {
             o.write(reinterpret_cast<const char*>(glb.data()), std::streamsize(glb.size()));
@@ -151,7 +159,10 @@ SynthesizeResult run_synthesize(const SynthesizeRequest& req, const QualityGates
     // means the generator is broken, not unlucky.
     for (size_t j = 0; j < jobs.size(); ++j)
       if (done[j].error.empty()) {
-        dataset.add(done[j].sequence, split_of(jobs[j].seed, req.val_fraction, req.test_fraction));
+        // A held-out object is for evaluation only: all its sequences are test.
+        dataset.add(done[j].sequence, jobs[j].object.held_out
+                                          ? "test"
+                                          : split_of(jobs[j].seed, req.val_fraction, req.test_fraction));
       } else {
         skipped.push_back(done[j].error);
       }
@@ -195,7 +206,7 @@ SynthesizeResult run_synthesize(const SynthesizeRequest& req, const QualityGates
     if (!done[j].error.empty()) continue;
     all.add(done[j].metrics);
     per_action[data::action_name(jobs[j].action)].add(done[j].metrics);
-    per_object[jobs[j].object] = per_object.value(jobs[j].object, 0) + 1;
+    per_object[jobs[j].object.name] = per_object.value(jobs[j].object.name, 0) + 1;
   }
   // The sequences that penetrate deepest, to look at first.
   std::vector<size_t> order;

@@ -259,8 +259,9 @@ bool parse_pair(const std::string& v, std::optional<std::array<T, 2>>& out) {
 }
 
 constexpr const char* kEvalUsage =
-    "usage: hoidini eval --data DIR --out DIR [options]\n"
-    "  --data DIR             a dataset (hoidini synthesize); its held-out sequences are the jobs\n"
+    "usage: hoidini eval --data DIR[,DIR...] --out DIR [options]\n"
+    "  --data DIR[,DIR...]    datasets (hoidini synthesize); their held-out sequences are the jobs, and\n"
+    "                         those of the library's held-out objects also get a table of their own\n"
     "  --out DIR              gets eval.json (every output's metrics) and eval.md (the table)\n"
     "  --split NAME           test (default) or val\n"
     "  --sequences N          at most N sequences, round-robin over objects (default 16)\n"

@@ -40,6 +40,10 @@ struct ObjectSpec {
   int64_t target_faces;
   int genus;  // handles: 1 for the mug, else 0; checked, as a thin wall could break open
   std::function<double(const Vec3d&)> field;
+  // What the object is, for prompts and the actions it takes part in (empty: its name), and whether
+  // it is held out of training: a variant of a kind's shape that only evaluation sees.
+  std::string kind = {};
+  bool held_out = false;
 };
 
 // Profile points (r_of(z), z) for z from z0 to z1 in n steps.
@@ -62,23 +66,22 @@ double safe_sqrt(double x) {
   return std::sqrt(std::max(x, 0.0));
 }
 
-ObjectSpec mug() {
-  // Body: outer radius 41 mm, 96 mm tall, 4.5 mm wall, 7 mm floor; the handle a torus fused to it.
-  auto outer = std::make_shared<sdf::Revolved>(
-      std::vector<P2>{{0, 0}, {0.039, 0}, {0.041, 0.002}, {0.041, 0.096}, {0, 0.096}});
+// A mug of outer radius r and height h, 4.5 mm wall, 7 mm floor; the handle a torus of ring radius
+// `ring` centred at (handle_x, 0, handle_z), fused to the body; lo, hi the grid's bounds.
+ObjectSpec mug_of(std::string name, std::string description, double r, double h, double handle_x, double handle_z,
+                  double ring, Vec3d lo, Vec3d hi) {
+  auto outer = std::make_shared<sdf::Revolved>(std::vector<P2>{{0, 0}, {r - 0.002, 0}, {r, 0.002}, {r, h}, {0, h}});
   auto cavity = std::make_shared<sdf::Revolved>(
-      std::vector<P2>{{0, 0.007}, {0.0345, 0.007}, {0.0365, 0.009}, {0.0365, 0.2}, {0, 0.2}});
-  return {"mug",
-          "ceramic mug with a ring handle",
-          {-0.042, -0.042, 0},
-          {0.074, 0.042, 0.096},
-          0.0013,
-          4000,
-          1,
-          [=](const Vec3d& p) {
-            const double handle = sdf::torus(p, {0.046, 0, 0.05}, 0, 2, 0.022, 0.0055);
+      std::vector<P2>{{0, 0.007}, {r - 0.0065, 0.007}, {r - 0.0045, 0.009}, {r - 0.0045, 0.2}, {0, 0.2}});
+  return {std::move(name), std::move(description), lo, hi, 0.0013, 4000, 1, [=](const Vec3d& p) {
+            const double handle = sdf::torus(p, {handle_x, 0, handle_z}, 0, 2, ring, 0.0055);
             return sdf::subtract(sdf::smin((*outer)(p), handle, 0.004), (*cavity)(p));
           }};
+}
+
+ObjectSpec mug() {
+  return mug_of("mug", "ceramic mug with a ring handle", 0.041, 0.096, 0.046, 0.05, 0.022, {-0.042, -0.042, 0},
+                {0.074, 0.042, 0.096});
 }
 
 ObjectSpec bottle() {
@@ -265,8 +268,37 @@ ObjectSpec wine_glass() {
           [=](const Vec3d& p) { return (*glass)(p); }};
 }
 
+// Held out of training (docs/synthetic_data.md): variants of three kinds for evaluation on unseen shapes.
+std::vector<ObjectSpec> held_out() {
+  ObjectSpec tall_mug = mug_of("tall_mug", "tall narrow mug with a ring handle", 0.035, 0.118, 0.04, 0.062, 0.024,
+                               {-0.036, -0.036, 0}, {0.071, 0.036, 0.118});
+  ObjectSpec slim_bottle = bottle();
+  slim_bottle.name = "slim_bottle";
+  slim_bottle.description = "slim glass bottle, 0.8 x the width and 1.1 x the height of the water bottle";
+  const auto base = slim_bottle.field;
+  slim_bottle.field = [base](const Vec3d& p) {
+    // A scaled copy: the field of the unscaled bottle times the smallest scale stays a lower bound
+    // of the distance, which is all the isosurface needs.
+    return 0.8 * base({p[0] / 0.8, p[1] / 0.8, p[2] / 1.1});
+  };
+  for (int k : {0, 1}) slim_bottle.lo[k] *= 0.8, slim_bottle.hi[k] *= 0.8;
+  slim_bottle.hi[2] *= 1.1;
+  ObjectSpec tea_box = box();
+  tea_box.name = "tea_box";
+  tea_box.description = "tea box, 100 x 60 x 160 mm";
+  tea_box.lo = {-0.05, -0.03, 0};
+  tea_box.hi = {0.05, 0.03, 0.16};
+  tea_box.field = [](const Vec3d& p) { return sdf::round_box(p, {0, 0, 0.08}, {0.05, 0.03, 0.08}, 0.004); };
+  std::vector<ObjectSpec> v = {tall_mug, slim_bottle, tea_box};
+  v[0].kind = "mug", v[1].kind = "bottle", v[2].kind = "box";
+  for (ObjectSpec& o : v) o.held_out = true;
+  return v;
+}
+
 std::vector<ObjectSpec> library() {
-  return {mug(), bottle(), box(), ball(), bowl(), can(), phone(), camera(), hammer(), wine_glass()};
+  std::vector<ObjectSpec> v = {mug(), bottle(), box(), ball(), bowl(), can(), phone(), camera(), hammer(), wine_glass()};
+  for (ObjectSpec& o : held_out()) v.push_back(std::move(o));
+  return v;
 }
 
 // Builds, checks and places one object.
@@ -321,6 +353,8 @@ int run(const std::string& out_dir) {
     geometry::write_mesh(m, out_dir + "/" + file);
     const Vec3d size = geometry::bounds(m).size();
     index.push_back({{"name", o.name},
+                     {"kind", o.kind.empty() ? o.name : o.kind},
+                     {"held_out", o.held_out},
                      {"description", o.description},
                      {"file", file},
                      {"dimensions_m", {round4(size[0]), round4(size[1]), round4(size[2])}},

@@ -275,21 +275,38 @@ TEST(DnoModes, EvalWritesTheTableAgainstTheData) {
                                         "/set --per-pair 1 --objects mug --actions lift,drink --test 0.9 --val 0");
   // Exit 3: a gate of so small a set may fail (the drink's penetration); the set is written.
   ASSERT_TRUE(syn.code == 0 || syn.code == 3) << syn.out;
-  const CommandResult r = run_command(std::string(HOIDINI_CLI) + " eval --data " + root + "/set --out " + root +
-                                      "/out --sequences 2 --seeds 2 --modes inference_only,hoidini --dno-steps 2,2");
+  // A second set with a held-out object: its sequence gets a table of its own.
+  const CommandResult held = run_command(std::string(HOIDINI_CLI) + " synthesize --out " + root +
+                                         "/held --per-pair 1 --objects tall_mug --actions lift");
+  ASSERT_TRUE(held.code == 0 || held.code == 3) << held.out;
+  const CommandResult r =
+      run_command(std::string(HOIDINI_CLI) + " eval --data " + root + "/set," + root + "/held --out " + root +
+                  "/out --sequences 3 --seeds 2 --modes inference_only,hoidini --dno-steps 2,2");
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("| data |"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("| hoidini |"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("Held-out objects (1 of 3 sequences)"), std::string::npos) << r.out;
   EXPECT_EQ(read_all(root + "/out/eval.md"), r.out.substr(r.out.find("| |"), read_all(root + "/out/eval.md").size()));
   const json j = read_json(root + "/out/eval.json");
-  EXPECT_EQ(j["sequences"], 2);
+  EXPECT_EQ(j["sequences"], 3);
+  EXPECT_EQ(j["held_out_sequences"], 1);
   EXPECT_EQ(j["modes"], json({"inference_only", "hoidini"}));
-  ASSERT_EQ(j["per_sequence"].size(), 2u);
+  ASSERT_EQ(j["per_sequence"].size(), 3u);
+  int held_out = 0;
+  for (const json& s : j["per_sequence"])
+    if (s["held_out"].get<bool>()) {
+      EXPECT_EQ(s["object"], "tall_mug");
+      ++held_out;
+    }
+  EXPECT_EQ(held_out, 1);
+  EXPECT_EQ(j["summary_held_out"]["data"]["floating_mm"]["n"], 1);
+  EXPECT_EQ(j["summary_held_out"]["hoidini"]["floating_mm"]["n"], 2) << "one sequence x two seeds";
+  EXPECT_EQ(j["summary"]["hoidini"]["floating_mm"]["n"], 6) << "every sequence";
   EXPECT_EQ(j["per_sequence"][0]["outputs"].size(), 4u) << "2 seeds x 2 modes";
-  EXPECT_EQ(j["summary"]["data"]["floating_mm"]["n"], 2) << "one per sequence";
+  EXPECT_EQ(j["summary"]["data"]["floating_mm"]["n"], 3) << "one per sequence";
   for (const char* row : {"inference_only", "hoidini"})
-    EXPECT_EQ(j["summary"][row]["floating_mm"]["n"], 4) << row << ": sequences x seeds";
-  EXPECT_EQ(j["summary"]["hoidini"]["diversity_m"]["n"], 2);
+    EXPECT_EQ(j["summary"][row]["floating_mm"]["n"], 6) << row << ": sequences x seeds";
+  EXPECT_EQ(j["summary"]["hoidini"]["diversity_m"]["n"], 3);
   EXPECT_EQ(j["summary"]["hoidini"]["adherence"]["drink"]["n"], 2) << "the drink sequence, both seeds";
   EXPECT_TRUE(j["summary"]["floating_ratio_hoidini_vs_inference_only"].is_number());
 
@@ -308,6 +325,7 @@ TEST(DnoModes, EvalWritesTheTableAgainstTheData) {
   refused(io + " --split val", "no sequence in split 'val'");
   refused("--data /nonexistent --out " + root + "/bad", "/nonexistent");
   refused("--out " + root + "/bad", "--data DIR and --out DIR are required");
+  refused("--data " + root + "/set,,x --out " + root + "/bad", "--data: an empty directory name");
   EXPECT_TRUE(files_in(root + "/bad").empty());
 }
 

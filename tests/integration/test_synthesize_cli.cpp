@@ -46,6 +46,29 @@ TEST(SynthesizeCli, WritesADatasetWithItsGates) {
   EXPECT_FALSE(fs::exists(dir + ".partial"));
 }
 
+// A held-out object is made only on request; its prompts name its kind and all of its sequences are
+// test (the training library never sees it).
+TEST(SynthesizeCli, HeldOutObjectsAreTestOnlyAndNamedByTheirKind) {
+  const std::string dir = work_dir("synthesize_cli") + "/held_out";
+  fs::remove_all(dir);
+  const CommandResult r = synthesize("--out " + dir + " --per-pair 2 --objects tall_mug,box --actions drink,lift --test 0");
+  ASSERT_TRUE(r.code == 0 || r.code == 3) << r.out;  // exit 3: a gate of so small a set may fail
+  const data::Dataset d = data::Dataset::open(dir);
+  ASSERT_EQ(d.entries().size(), 6u);  // drink: tall_mug; lift: tall_mug, box -> 3 pairs x 2
+  int held_out = 0;
+  for (const auto& e : d.entries()) {
+    if (e.object != "tall_mug") {
+      EXPECT_EQ(e.split, "train") << e.id << ": --test 0 leaves a library object out of test";
+      continue;
+    }
+    ++held_out;
+    EXPECT_EQ(e.split, "test") << e.id;
+    EXPECT_NE(e.prompt.find("the mug"), std::string::npos) << e.prompt;
+    EXPECT_EQ(e.prompt.find("tall"), std::string::npos) << e.prompt;
+  }
+  EXPECT_EQ(held_out, 4);
+}
+
 TEST(SynthesizeCli, BadRequestsFailWithOneLine) {
   const std::string dir = work_dir("synthesize_cli_bad");
   fs::create_directories(dir + "/full");

@@ -59,6 +59,24 @@ TEST(GeometryObjects, TheLibraryHasTheRequiredObjects) {
     EXPECT_TRUE(names.count(n)) << n;
 }
 
+// The held-out objects are variants of training kinds: their prompts use words the model knows.
+TEST(GeometryObjects, HeldOutObjectsAreVariantsOfTrainingKinds) {
+  const nlohmann::json index = index_json();
+  std::set<std::string> training, held_out;
+  for (const auto& o : index["objects"]) {
+    if (!o["held_out"].get<bool>()) {
+      EXPECT_EQ(o["kind"], o["name"]);
+      training.insert(o["name"].get<std::string>());
+    }
+  }
+  for (const auto& o : index["objects"])
+    if (o["held_out"].get<bool>()) {
+      EXPECT_TRUE(training.count(o["kind"].get<std::string>())) << o["name"];
+      held_out.insert(o["name"].get<std::string>());
+    }
+  EXPECT_EQ(held_out, (std::set<std::string>{"tall_mug", "slim_bottle", "tea_box"}));
+}
+
 TEST(GeometryObjects, EachIsAClosedHouseholdObjectAtRest) {
   const nlohmann::json index = index_json();
   ASSERT_GE(index["objects"].size(), 10u);
