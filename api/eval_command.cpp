@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <set>
 
 #include "body/builtin_body.h"
 #include "data/sequence.h"
@@ -197,13 +198,12 @@ EvalResult run_eval(const EvalRequest& req) {
     datasets.push_back(data::Dataset::open(req.data_dir.substr(a, b - a)));
     a = b + 1;
   }
-  const std::vector<std::string> library = library_object_names();
+  std::set<std::string> held_out_objects;
+  for (const LibraryObject& o : library_objects())
+    if (o.held_out) held_out_objects.insert(o.name);
   std::vector<Job> all;
   for (const data::Dataset& d : datasets)
-    for (const data::DatasetEntry& e : d.split(req.split)) {
-      const bool in_library = std::find(library.begin(), library.end(), e.object) != library.end();
-      all.push_back({&d, e, in_library && library_object(e.object).held_out});
-    }
+    for (const data::DatasetEntry& e : d.split(req.split)) all.push_back({&d, e, held_out_objects.count(e.object) > 0});
   const std::vector<Job> entries = pick(all, req.limit);
   HOI_CHECK(!entries.empty(), req.data_dir, ": no sequence in split '", req.split, "'");
 

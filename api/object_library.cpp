@@ -23,6 +23,15 @@ nlohmann::json read_index() {
   }
 }
 
+// An index entry's fields; Error naming the index when one is missing.
+LibraryObject library_entry(const nlohmann::json& o) {
+  try {
+    return {o.at("name").get<std::string>(), o.at("kind").get<std::string>(), o.at("held_out").get<bool>()};
+  } catch (const nlohmann::json::exception& e) {
+    HOI_FAIL(object_library_dir(), "/index.json: ", e.what());
+  }
+}
+
 }  // namespace
 
 std::string object_library_dir() {
@@ -35,12 +44,7 @@ std::vector<LibraryObject> library_objects() {
   HOI_CHECK(index.contains("objects") && index["objects"].is_array(), object_library_dir(),
             "/index.json: no \"objects\" list");
   std::vector<LibraryObject> objects;
-  try {
-    for (const auto& o : index["objects"])
-      objects.push_back({o.at("name").get<std::string>(), o.at("kind").get<std::string>(), o.at("held_out").get<bool>()});
-  } catch (const nlohmann::json::exception& e) {
-    HOI_FAIL(object_library_dir(), "/index.json: ", e.what());
-  }
+  for (const auto& o : index["objects"]) objects.push_back(library_entry(o));
   return objects;
 }
 
@@ -66,8 +70,7 @@ nlohmann::json index_entry(const std::string& name) {
 }  // namespace
 
 LibraryObject library_object(const std::string& name) {
-  const nlohmann::json o = index_entry(name);
-  return {name, o.at("kind").get<std::string>(), o.at("held_out").get<bool>()};
+  return library_entry(index_entry(name));
 }
 
 std::string library_object_path(const std::string& name) {

@@ -57,6 +57,25 @@ bool in_bounds(const Bounds& b, const float* p) {
          p[2] <= b.hi[2];
 }
 
+// Hand A's and hand B's indices of a direction (0 left, 1 right), -1 for the object.
+std::array<int, 2> pair_hands(PenetrationPair pair) {
+  switch (pair) {
+    case PenetrationPair::LeftInObject:
+      return {0, -1};
+    case PenetrationPair::RightInObject:
+      return {1, -1};
+    case PenetrationPair::LeftInRight:
+      return {0, 1};
+    case PenetrationPair::RightInLeft:
+      return {1, 0};
+    case PenetrationPair::ObjectInLeft:
+      return {-1, 0};
+    case PenetrationPair::ObjectInRight:
+      return {-1, 1};
+  }
+  HOI_FAIL("hand penetration: unknown direction");
+}
+
 void check_inputs(const nn::Shape& verts, const nn::Shape& rot, const nn::Shape& trans, int64_t rows) {
   HOI_CHECK(verts.rank == 4 && verts[2] == rows && verts[3] == 3, "hand penetration: vertices ", verts.str(),
             " are not [B, F, ", rows, ", 3] (the loss subset)");
@@ -218,25 +237,19 @@ void HandPenetration::evaluate(View<T> loss, View<T> d_verts, CView<T> verts, CV
     const T* fv = verts.data + item * n * 3;
     const T* r = obj_rot.data + 9 * item;
     const T* t = obj_trans.data + 3 * item;
-    const PenetrationPair pair = hit.pair;
-    const bool hand_in_object = pair == PenetrationPair::LeftInObject || pair == PenetrationPair::RightInObject;
-    const bool object_in_hand = pair == PenetrationPair::ObjectInLeft || pair == PenetrationPair::ObjectInRight;
-    // The point v of A and the closest point q of B; hand B's index when B is a hand.
+    const auto [a_hand, b_hand] = pair_hands(hit.pair);
+    // The point v of A and the closest point q of B.
     double p[3], q[3] = {0, 0, 0};
-    int b_hand = -1;
-    if (object_in_hand) {
+    if (a_hand < 0) {
       const float* o = obj.vertex(hit.point);
       const double rest[3] = {o[0], o[1], o[2]};
       posed(p, rest, r, t);
-      b_hand = pair == PenetrationPair::ObjectInLeft ? 0 : 1;
     } else {
-      const int a = (pair == PenetrationPair::LeftInObject || pair == PenetrationPair::LeftInRight) ? 0 : 1;
       T v[3];
-      hand_point(v, fv, hands_[a], hit.point);
+      hand_point(v, fv, hands_[a_hand], hit.point);
       for (int c = 0; c < 3; ++c) p[c] = double(v[c]);
-      if (!hand_in_object) b_hand = 1 - a;
     }
-    if (hand_in_object) {
+    if (b_hand < 0) {
       const int32_t* f = obj.face(hit.face);
       double rest[3] = {0, 0, 0};
       for (int k = 0; k < 3; ++k)
@@ -259,11 +272,8 @@ void HandPenetration::evaluate(View<T> loss, View<T> d_verts, CView<T> verts, CV
     T* fg = d_verts.data + item * n * 3;
     const double s = w * double(grad_scale) / d;
     const double g[3] = {s * e[0], s * e[1], s * e[2]};  // d(value) / dp; -g to q
-    if (!object_in_hand) {
-      const int a = (pair == PenetrationPair::LeftInObject || pair == PenetrationPair::LeftInRight) ? 0 : 1;
-      add_to_point(fg, hands_[a], hit.point, g);
-    }
-    if (hand_in_object) continue;
+    if (a_hand >= 0) add_to_point(fg, hands_[a_hand], hit.point, g);
+    if (b_hand < 0) continue;
     const HandRows& hb = hands_[b_hand];
     const int32_t* f = hb.faces.data() + 3 * int64_t(hit.face);
     for (int k = 0; k < 3; ++k) {
