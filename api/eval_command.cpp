@@ -212,7 +212,7 @@ EvalResult run_eval(const EvalRequest& req) {
   HOI_CHECK(req.frames > C, "--frames ", req.frames, " leaves no frame to generate after the model's ", C,
             "-frame start (use at least ", C + 1, ")");
   for (const Job& j : entries)
-    HOI_CHECK(j.entry.frames > C, req.data_dir, ": sequence ", j.entry.id, " has ", j.entry.frames,
+    HOI_CHECK(j.entry.frames > C, j.dataset->dir(), ": sequence ", j.entry.id, " has ", j.entry.frames,
               " frames, fewer than the ", C + 1, " a job needs");
   const repr::Normalizer& normalizer = model->normalizer;
   const body::BodyModel body = body::load_builtin_body();
@@ -257,7 +257,7 @@ EvalResult run_eval(const EvalRequest& req) {
       data_row[g].metrics.push_back(metric_values(dm));
       data_row[g].add_adherence(e, data_adherence);
     }
-    json seq_json = {{"id", e.id}, {"prompt", e.prompt}, {"object", e.object}, {"held_out", job.held_out},
+    json seq_json = {{"id", e.id}, {"data_dir", job.dataset->dir()}, {"prompt", e.prompt}, {"object", e.object}, {"held_out", job.held_out},
                      {"frames", F}, {"data", metrics_json(dm)}, {"outputs", json::array()}};
 
     std::vector<std::vector<repr::WorldMotion>> per_mode(modes.size());

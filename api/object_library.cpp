@@ -26,7 +26,8 @@ nlohmann::json read_index() {
 // An index entry's fields; Error naming the index when one is missing.
 LibraryObject library_entry(const nlohmann::json& o) {
   try {
-    return {o.at("name").get<std::string>(), o.at("kind").get<std::string>(), o.at("held_out").get<bool>()};
+    return {o.at("name").get<std::string>(), o.at("kind").get<std::string>(), o.at("file").get<std::string>(),
+            o.at("held_out").get<bool>()};
   } catch (const nlohmann::json::exception& e) {
     HOI_FAIL(object_library_dir(), "/index.json: ", e.what());
   }
@@ -54,27 +55,18 @@ std::vector<std::string> library_object_names() {
   return names;
 }
 
-namespace {
-
-// The index entry of `name`, or Error listing the available names.
-nlohmann::json index_entry(const std::string& name) {
-  const nlohmann::json index = read_index();
+LibraryObject library_object(const std::string& name) {
+  const std::vector<LibraryObject> objects = library_objects();
   std::string available;
-  for (const auto& o : index.at("objects")) {
-    if (o.at("name") == name) return o;
-    available += (available.empty() ? "" : ", ") + o.at("name").get<std::string>();
+  for (const LibraryObject& o : objects) {
+    if (o.name == name) return o;
+    available += (available.empty() ? "" : ", ") + o.name;
   }
   HOI_FAIL("unknown object '", name, "' (available: ", available, ")");
 }
 
-}  // namespace
-
-LibraryObject library_object(const std::string& name) {
-  return library_entry(index_entry(name));
-}
-
 std::string library_object_path(const std::string& name) {
-  return object_library_dir() + "/" + index_entry(name).at("file").get<std::string>();
+  return object_library_dir() + "/" + library_object(name).file;
 }
 
 std::string object_mesh_path(const std::string& object) {

@@ -13,6 +13,7 @@ std::string object_library_dir();
 struct LibraryObject {
   std::string name;
   std::string kind;       // what it is, for prompts and actions ("mug" for the tall_mug)
+  std::string file;       // the mesh file, relative to object_library_dir()
   bool held_out = false;  // kept out of training data: evaluation's unseen shapes
 };
 // The objects index.json lists, in its order. Throws Error when the index is missing or broken.

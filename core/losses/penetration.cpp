@@ -57,7 +57,28 @@ bool in_bounds(const Bounds& b, const float* p) {
          p[2] <= b.hi[2];
 }
 
-// Hand A's and hand B's indices of a direction (0 left, 1 right), -1 for the object.
+// An object point in its rest frame posed by a frame's rotation and translation (R rest + t), and back
+// (R^T (p - t)), in double.
+template <class T>
+void posed(double* out, const double* rest, const T* r, const T* t) {
+  for (int c = 0; c < 3; ++c)
+    out[c] = double(r[3 * c]) * rest[0] + double(r[3 * c + 1]) * rest[1] + double(r[3 * c + 2]) * rest[2] + double(t[c]);
+}
+template <class T>
+void rest_of(double* out, const double* p, const T* r, const T* t) {
+  const double d[3] = {p[0] - double(t[0]), p[1] - double(t[1]), p[2] - double(t[2])};
+  for (int c = 0; c < 3; ++c) out[c] = double(r[c]) * d[0] + double(r[3 + c]) * d[1] + double(r[6 + c]) * d[2];
+}
+
+void check_inputs(const nn::Shape& verts, const nn::Shape& rot, const nn::Shape& trans, int64_t rows) {
+  HOI_CHECK(verts.rank == 4 && verts[2] == rows && verts[3] == 3, "hand penetration: vertices ", verts.str(),
+            " are not [B, F, ", rows, ", 3] (the loss subset)");
+  check_shape(rot, {verts[0], verts[1], 3, 3}, "hand penetration obj_rot");
+  check_shape(trans, {verts[0], verts[1], 3}, "hand penetration obj_trans");
+}
+
+}  // namespace
+
 std::array<int, 2> pair_hands(PenetrationPair pair) {
   switch (pair) {
     case PenetrationPair::LeftInObject:
@@ -75,15 +96,6 @@ std::array<int, 2> pair_hands(PenetrationPair pair) {
   }
   HOI_FAIL("hand penetration: unknown direction");
 }
-
-void check_inputs(const nn::Shape& verts, const nn::Shape& rot, const nn::Shape& trans, int64_t rows) {
-  HOI_CHECK(verts.rank == 4 && verts[2] == rows && verts[3] == 3, "hand penetration: vertices ", verts.str(),
-            " are not [B, F, ", rows, ", 3] (the loss subset)");
-  check_shape(rot, {verts[0], verts[1], 3, 3}, "hand penetration obj_rot");
-  check_shape(trans, {verts[0], verts[1], 3}, "hand penetration obj_trans");
-}
-
-}  // namespace
 
 HandPenetration::HandPenetration(const BodyLossVertices& layout, Mesh object)
     : hands_(layout.hands),
@@ -159,11 +171,10 @@ PenetrationSelection HandPenetration::select(CView<T> verts, CView<T> obj_rot, C
       for (int h = 0; h < 2; ++h)
         for (int32_t i = 0; i < hands_[h].num_points(); ++i) {
           const float* p = pts[h].data() + 3 * i;
-          const double d[3] = {double(p[0]) - double(t[0]), double(p[1]) - double(t[1]),
-                               double(p[2]) - double(t[2])};
-          Vec3f q;
-          for (int c = 0; c < 3; ++c)
-            q[c] = float(double(r[c]) * d[0] + double(r[3 + c]) * d[1] + double(r[6 + c]) * d[2]);
+          const double pw[3] = {p[0], p[1], p[2]};
+          double rest[3];
+          rest_of(rest, pw, r, t);
+          const Vec3f q{float(rest[0]), float(rest[1]), float(rest[2])};
           if (!inside_object(q)) continue;
           record(h == 0 ? PenetrationPair::LeftInObject : PenetrationPair::RightInObject, i,
                  object_.closest_point(q));
@@ -173,9 +184,10 @@ PenetrationSelection HandPenetration::select(CView<T> verts, CView<T> obj_rot, C
       const Mesh& obj = object_.mesh();
       for (int64_t i = 0; i < obj.num_vertices(); ++i) {
         const float* o = obj.vertex(i);
-        for (int c = 0; c < 3; ++c)
-          obj_world[3 * i + c] = float(double(r[3 * c]) * o[0] + double(r[3 * c + 1]) * o[1] +
-                                       double(r[3 * c + 2]) * o[2] + double(t[c]));
+        const double rest[3] = {o[0], o[1], o[2]};
+        double w[3];
+        posed(w, rest, r, t);
+        for (int c = 0; c < 3; ++c) obj_world[3 * i + c] = float(w[c]);
       }
       for (int h = 0; h < 2; ++h) {
         const Bounds box = bounds_of(pts[h]);
@@ -223,15 +235,21 @@ void HandPenetration::evaluate(View<T> loss, View<T> d_verts, CView<T> verts, CV
   const auto slot = [&](const PenetrationHit& h) {
     return (int64_t(h.sample) * frames + h.frame) * kPenetrationPairs + int(h.pair);
   };
-  for (const PenetrationHit& hit : sel.hits) ++inside[slot(hit)];
-  std::vector<double> sum(static_cast<size_t>(batch), 0.0);
   const Mesh& obj = object_.mesh();
-  // An object point (a vertex or a point of a face) posed by the frame's rotation and translation.
-  const auto posed = [](double* out, const double* rest, const T* r, const T* t) {
-    for (int c = 0; c < 3; ++c)
-      out[c] = double(r[3 * c]) * rest[0] + double(r[3 * c + 1]) * rest[1] + double(r[3 * c + 2]) * rest[2] +
-               double(t[c]);
+  // A selection of another object or body layout would index outside these meshes.
+  const auto check_hit = [&](const PenetrationHit& h) {
+    const auto [a, b] = pair_hands(h.pair);
+    const int64_t points = a < 0 ? obj.num_vertices() : hands_[a].num_points();
+    const int64_t faces = b < 0 ? obj.num_faces() : static_cast<int64_t>(hands_[b].faces.size() / 3);
+    HOI_CHECK(h.sample >= 0 && h.sample < batch && h.frame >= 0 && h.frame < frames && h.point >= 0 &&
+                  h.point < points && h.face >= 0 && h.face < faces,
+              "hand penetration: the selection does not belong to this object and body layout");
   };
+  for (const PenetrationHit& hit : sel.hits) {
+    check_hit(hit);
+    ++inside[slot(hit)];
+  }
+  std::vector<double> sum(static_cast<size_t>(batch), 0.0);
   for (const PenetrationHit& hit : sel.hits) {
     const int64_t item = int64_t(hit.sample) * frames + hit.frame;
     const T* fv = verts.data + item * n * 3;

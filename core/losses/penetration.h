@@ -52,6 +52,10 @@ enum class PenetrationPair : uint8_t {
   ObjectInRight = 5
 };
 inline constexpr int kPenetrationPairs = 6;
+static_assert(kPenetrationPairs == int(PenetrationPair::ObjectInRight) + 1, "every direction has a slot");
+
+// Hand A's and hand B's indices of a direction (0 left, 1 right), -1 for the object.
+std::array<int, 2> pair_hands(PenetrationPair pair);
 
 // A point of A found inside B, and the closest point of B's surface (face of B, barycentrics).
 struct PenetrationHit {

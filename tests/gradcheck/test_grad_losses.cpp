@@ -276,11 +276,11 @@ TEST(GradLosses, HandPenetrationFrozenSelection) {
   int by_pair[kPenetrationPairs] = {}, cap_in_face = 0, cap_point = 0;
   for (const PenetrationHit& h : sel.hits) {
     ++by_pair[int(h.pair)];
-    if (h.pair == PenetrationPair::ObjectInLeft || h.pair == PenetrationPair::ObjectInRight) continue;
-    const int a = (h.pair == PenetrationPair::LeftInObject || h.pair == PenetrationPair::LeftInRight) ? 0 : 1;
+    const auto [a, b] = losses::pair_hands(h.pair);
+    if (a < 0) continue;
     cap_point += h.point == static_cast<int32_t>(layout.hands[a].vertices.size());
-    if (h.pair == PenetrationPair::LeftInRight || h.pair == PenetrationPair::RightInLeft) {
-      const auto& hb = layout.hands[1 - a];
+    if (b >= 0) {
+      const auto& hb = layout.hands[b];
       for (int k = 0; k < 3; ++k)
         cap_in_face += hb.faces[3 * h.face + k] == static_cast<int32_t>(hb.vertices.size());
     }

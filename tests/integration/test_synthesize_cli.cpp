@@ -51,14 +51,14 @@ TEST(SynthesizeCli, WritesADatasetWithItsGates) {
 TEST(SynthesizeCli, HeldOutObjectsAreTestOnlyAndNamedByTheirKind) {
   const std::string dir = work_dir("synthesize_cli") + "/held_out";
   fs::remove_all(dir);
-  const CommandResult r = synthesize("--out " + dir + " --per-pair 2 --objects tall_mug,box --actions drink,lift --test 0");
+  const CommandResult r = synthesize("--out " + dir + " --per-pair 2 --objects tall_mug,box --actions drink,lift --val 0 --test 0");
   ASSERT_TRUE(r.code == 0 || r.code == 3) << r.out;  // exit 3: a gate of so small a set may fail
   const data::Dataset d = data::Dataset::open(dir);
   ASSERT_EQ(d.entries().size(), 6u);  // drink: tall_mug; lift: tall_mug, box -> 3 pairs x 2
   int held_out = 0;
   for (const auto& e : d.entries()) {
     if (e.object != "tall_mug") {
-      EXPECT_EQ(e.split, "train") << e.id << ": --test 0 leaves a library object out of test";
+      EXPECT_EQ(e.split, "train") << e.id << ": --val 0 --test 0 put every library object in train";
       continue;
     }
     ++held_out;
