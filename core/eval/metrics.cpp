@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "body/skeleton.h"
+#include "geometry/vec.h"
 #include "nn/check.h"
 
 namespace hoidini::eval {
@@ -31,21 +32,6 @@ double box_distance(const Bounds& b, const Vec3f& p) {
 }
 
 // The object's rest frame: p_rest = R^T (p - t).
-Vec3f to_rest(const float* r, const float* t, const float* p) {
-  const double d[3] = {double(p[0]) - t[0], double(p[1]) - t[1], double(p[2]) - t[2]};
-  Vec3f q;
-  for (int c = 0; c < 3; ++c)
-    q[c] = float(double(r[c]) * d[0] + double(r[3 + c]) * d[1] + double(r[6 + c]) * d[2]);
-  return q;
-}
-
-Vec3d to_world(const float* r, const float* t, const float* p) {
-  Vec3d q;
-  for (int c = 0; c < 3; ++c)
-    q[c] = double(r[3 * c]) * p[0] + double(r[3 * c + 1]) * p[1] + double(r[3 * c + 2]) * p[2] + t[c];
-  return q;
-}
-
 struct FrameResult {
   FrameMetrics m;
   bool hand_contact[2] = {false, false};
@@ -100,7 +86,7 @@ Metrics compute_metrics(const MotionInput& in, const MetricOptions& opt) {
     Vec3d lowest{0, 0, std::numeric_limits<double>::infinity()};
     double lowest_h = std::numeric_limits<double>::infinity();
     for (int64_t i = 0; i < obj.num_vertices(); ++i) {
-      const Vec3d w = to_world(r, t, obj.vertex(i));
+      const Vec3d w = geometry::posed_point(r, t, obj.vertex(i));
       const double h = table.signed_height(w);
       if (h < lowest_h) lowest_h = h, lowest = w;
     }
@@ -110,7 +96,7 @@ Metrics compute_metrics(const MotionInput& in, const MetricOptions& opt) {
     std::vector<double> box_dist(static_cast<size_t>(nv));
     std::vector<Vec3f> rest(static_cast<size_t>(nv));
     for (int64_t v = 0; v < nv; ++v) {
-      rest[v] = to_rest(r, t, bv + 3 * v);
+      rest[v] = geometry::to_f(geometry::rest_point(r, t, bv + 3 * v));
       box_dist[v] = box_distance(obj_box, rest[v]);
     }
     const auto touches = [&](int64_t v) {  // within the contact distance, or inside
@@ -137,7 +123,7 @@ Metrics compute_metrics(const MotionInput& in, const MetricOptions& opt) {
         body_box.hi[c] = std::max(body_box.hi[c], bv[3 * v + c]);
     std::optional<Scene> body_scene;
     for (int64_t i = 0; i < obj.num_vertices(); ++i) {
-      const Vec3d w = to_world(r, t, obj.vertex(i));
+      const Vec3d w = geometry::posed_point(r, t, obj.vertex(i));
       const Vec3f p{float(w[0]), float(w[1]), float(w[2])};
       if (box_distance(body_box, p) > 0) continue;
       if (!body_scene) {

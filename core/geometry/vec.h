@@ -41,4 +41,22 @@ inline Vec3d normalized(const Vec3d& a) {
   return n > 0 ? (1.0 / n) * a : Vec3d{0, 0, 0};
 }
 
+// A point under a rigid pose (r: 3x3 rotation, row-major, acting on column vectors; t: translation),
+// in double whatever the inputs' type: R p + t (rest frame to world) and R^T (p - t) (back).
+template <class T, class P>
+Vec3d posed_point(const T* r, const T* t, const P* p) {
+  Vec3d q;
+  for (int c = 0; c < 3; ++c)
+    q[c] = double(r[3 * c]) * double(p[0]) + double(r[3 * c + 1]) * double(p[1]) + double(r[3 * c + 2]) * double(p[2]) +
+           double(t[c]);
+  return q;
+}
+template <class T, class P>
+Vec3d rest_point(const T* r, const T* t, const P* p) {
+  const double d[3] = {double(p[0]) - double(t[0]), double(p[1]) - double(t[1]), double(p[2]) - double(t[2])};
+  Vec3d q;
+  for (int c = 0; c < 3; ++c) q[c] = double(r[c]) * d[0] + double(r[3 + c]) * d[1] + double(r[6 + c]) * d[2];
+  return q;
+}
+
 }  // namespace hoidini::geometry

@@ -6,6 +6,7 @@
 #include <optional>
 #include <utility>
 
+#include "geometry/vec.h"
 #include "nn/check.h"
 
 namespace hoidini::losses {
@@ -16,6 +17,7 @@ using geometry::Bounds;
 using geometry::ClosestPoint;
 using geometry::Mesh;
 using geometry::Scene;
+using geometry::Vec3d;
 using geometry::Vec3f;
 
 // Point i of a hand in one frame: a vertex row, or the cap at the mean of the rim rows.
@@ -55,19 +57,6 @@ Bounds bounds_of(const std::vector<float>& p) {
 bool in_bounds(const Bounds& b, const float* p) {
   return p[0] >= b.lo[0] && p[0] <= b.hi[0] && p[1] >= b.lo[1] && p[1] <= b.hi[1] && p[2] >= b.lo[2] &&
          p[2] <= b.hi[2];
-}
-
-// An object point in its rest frame posed by a frame's rotation and translation (R rest + t), and back
-// (R^T (p - t)), in double.
-template <class T>
-void posed(double* out, const double* rest, const T* r, const T* t) {
-  for (int c = 0; c < 3; ++c)
-    out[c] = double(r[3 * c]) * rest[0] + double(r[3 * c + 1]) * rest[1] + double(r[3 * c + 2]) * rest[2] + double(t[c]);
-}
-template <class T>
-void rest_of(double* out, const double* p, const T* r, const T* t) {
-  const double d[3] = {p[0] - double(t[0]), p[1] - double(t[1]), p[2] - double(t[2])};
-  for (int c = 0; c < 3; ++c) out[c] = double(r[c]) * d[0] + double(r[3 + c]) * d[1] + double(r[6 + c]) * d[2];
 }
 
 void check_inputs(const nn::Shape& verts, const nn::Shape& rot, const nn::Shape& trans, int64_t rows) {
@@ -170,11 +159,7 @@ PenetrationSelection HandPenetration::select(CView<T> verts, CView<T> obj_rot, C
       const T* t = obj_trans.data + 3 * item;
       for (int h = 0; h < 2; ++h)
         for (int32_t i = 0; i < hands_[h].num_points(); ++i) {
-          const float* p = pts[h].data() + 3 * i;
-          const double pw[3] = {p[0], p[1], p[2]};
-          double rest[3];
-          rest_of(rest, pw, r, t);
-          const Vec3f q{float(rest[0]), float(rest[1]), float(rest[2])};
+          const Vec3f q = geometry::to_f(geometry::rest_point(r, t, pts[h].data() + 3 * i));
           if (!inside_object(q)) continue;
           record(h == 0 ? PenetrationPair::LeftInObject : PenetrationPair::RightInObject, i,
                  object_.closest_point(q));
@@ -183,10 +168,7 @@ PenetrationSelection HandPenetration::select(CView<T> verts, CView<T> obj_rot, C
       // in its bounding box.
       const Mesh& obj = object_.mesh();
       for (int64_t i = 0; i < obj.num_vertices(); ++i) {
-        const float* o = obj.vertex(i);
-        const double rest[3] = {o[0], o[1], o[2]};
-        double w[3];
-        posed(w, rest, r, t);
+        const Vec3d w = geometry::posed_point(r, t, obj.vertex(i));
         for (int c = 0; c < 3; ++c) obj_world[3 * i + c] = float(w[c]);
       }
       for (int h = 0; h < 2; ++h) {
@@ -257,11 +239,9 @@ void HandPenetration::evaluate(View<T> loss, View<T> d_verts, CView<T> verts, CV
     const T* t = obj_trans.data + 3 * item;
     const auto [a_hand, b_hand] = pair_hands(hit.pair);
     // The point v of A and the closest point q of B.
-    double p[3], q[3] = {0, 0, 0};
+    Vec3d p, q{0, 0, 0};
     if (a_hand < 0) {
-      const float* o = obj.vertex(hit.point);
-      const double rest[3] = {o[0], o[1], o[2]};
-      posed(p, rest, r, t);
+      p = geometry::posed_point(r, t, obj.vertex(hit.point));
     } else {
       T v[3];
       hand_point(v, fv, hands_[a_hand], hit.point);
@@ -272,7 +252,7 @@ void HandPenetration::evaluate(View<T> loss, View<T> d_verts, CView<T> verts, CV
       double rest[3] = {0, 0, 0};
       for (int k = 0; k < 3; ++k)
         for (int c = 0; c < 3; ++c) rest[c] += double(hit.bary[k]) * double(obj.vertex(f[k])[c]);
-      posed(q, rest, r, t);
+      q = geometry::posed_point(r, t, rest);
     } else {
       const HandRows& hb = hands_[b_hand];
       const int32_t* f = hb.faces.data() + 3 * int64_t(hit.face);
