@@ -32,6 +32,9 @@ T parse_number(const std::string& opt, const std::string& v, T min) {
   return x;
 }
 
+// Validation and checkpoints of a fine-tune (--init), unless given: the embedded preset's.
+constexpr int64_t kFineTuneInterval = 500;
+
 std::atomic<bool> g_stop{false};
 extern "C" void on_interrupt(int) {
   g_stop = true;
@@ -94,6 +97,8 @@ TrainRequest parse_train_args(const std::vector<std::string>& args) {
       r.out = v;
     } else if (opt == "--score") {
       r.score = v;
+    } else if (opt == "--init") {
+      r.init = v;
     } else if (opt == "--preset") {
       train::training_preset(v);  // names the presets when unknown
       r.preset = v;
@@ -122,6 +127,11 @@ TrainRequest parse_train_args(const std::vector<std::string>& args) {
     return r;
   }
   HOI_CHECK(!r.data.empty() && !r.out.empty(), "--data DIR and --out DIR are required");
+  if (!r.init.empty()) {
+    HOI_CHECK(!r.resume, "--init MODEL starts a run; continue it later with --resume alone");
+    HOI_CHECK(!r.preset, "--init MODEL takes the model's configuration; --preset does not apply");
+    HOI_CHECK(r.steps.has_value(), "--init MODEL needs --steps N (the fine-tune's own steps)");
+  }
   HOI_CHECK(!r.resume || (!r.preset && !r.batch && !r.seed && !r.lr),
             "--preset, --batch, --seed and --lr are fixed by the checkpoint; --resume takes none of them");
   return r;
@@ -174,6 +184,16 @@ bool run_train(const TrainRequest& req) {
     tr = train::Trainer::resume(ckpt, std::move(data));
     std::fprintf(stderr, "resuming %s at step %lld\n", ckpt.c_str(),
                  static_cast<long long>(tr->steps_done()));
+  } else if (!req.init.empty()) {
+    train::TrainOptions o = train::Trainer::model_options(req.init);
+    o.seed += 1;  // fresh draws: the model's own seed would replay its first run's batches
+    if (req.batch) o.batch = *req.batch;
+    if (req.seed) o.seed = *req.seed;
+    if (req.lr) o.lr = *req.lr;
+    run = {"init " + req.init, *req.steps, kFineTuneInterval, kFineTuneInterval};
+    tr = train::Trainer::fine_tune(req.init, std::move(data), o);
+    std::fprintf(stderr, "continuing %s (%s steps before)\n", req.init.c_str(),
+                 std::to_string(tr->prior_steps()).c_str());
   } else {
     train::Preset p = train::training_preset(req.preset.value_or("tiny"));
     if (req.batch) p.train.batch = *req.batch;

@@ -6,6 +6,8 @@
 //   curves.png              the curves of log.csv (scripts/plot_training.py, when matplotlib is there)
 //   model.safetensors       the EMA model (nn/model_file.h), written when the run reaches its steps
 // Ctrl-C stops after the current step with a checkpoint.
+// `hoidini train --init MODEL --steps N` continues a released model file in a fresh run (its config,
+// vocabulary, normaliser and weights; a fresh optimiser; its training options unless given).
 // `hoidini train --score MODEL --data DIR` instead scores a model file on DIR's val split (the
 // run's validation: x0 loss and the repeat-last baseline) and prints one JSON object.
 #pragma once
@@ -20,6 +22,7 @@ namespace hoidini::api {
 struct TrainRequest {
   std::string data, out;
   std::string score;  // a model file to score instead of training (--score)
+  std::string init;   // a model file to continue training from (--init; a fine-tune)
   std::optional<std::string> preset;  // default "tiny" for a fresh run
   std::optional<int64_t> steps, batch, val_every, checkpoint_every;
   std::optional<uint64_t> seed;

@@ -222,6 +222,10 @@ struct Trainer::State {
   std::unique_ptr<nn::Cphoi<float>> net, ema_net;
   int64_t step = 0;
   double seconds = 0;
+  // A fine-tune's starting model: its file name, steps and seconds (zero for a run from scratch).
+  std::string init_model;
+  int64_t prior_steps = 0;
+  double prior_seconds = 0;
   std::vector<double> recent;  // the last kRecentLosses training losses, oldest first
   std::optional<Validation> last_val;
   Batch batch;
@@ -459,11 +463,50 @@ std::unique_ptr<Trainer> Trainer::resume(const std::string& path, TrainingData d
   HOI_CHECK(st->step == st->adam.steps(), path, ": step ", st->step, " disagrees with the optimiser's ",
             st->adam.steps());
   st->seconds = std::stod(get("seconds"));
+  if (meta.count("init_model")) {  // a fine-tune's lineage
+    st->init_model = get("init_model");
+    st->prior_steps = std::stoll(get("prior_steps"));
+    st->prior_seconds = std::stod(get("prior_seconds"));
+  }
   st->recent = f.values<double>("train.recent_losses");
   if (f.find("train.last_validation")) {
     const auto v = f.values<double>("train.last_validation");
     HOI_CHECK(v.size() == 2, path, ": train.last_validation must hold 2 values");
     st->last_val = Validation{v[0], v[1]};
+  }
+  st->finish_setup();
+  return std::unique_ptr<Trainer>(new Trainer(std::move(st)));
+}
+
+TrainOptions Trainer::model_options(const std::string& path) {
+  const nn::ModelFile model = nn::read_model(path);
+  const auto it = model.metadata.find("train_options");
+  HOI_CHECK(it != model.metadata.end(), path, ": the model records no training options to continue from");
+  try {
+    return TrainOptions::from_json(it->second);
+  } catch (const Error& e) {
+    HOI_FAIL(path, ": ", e.what());
+  }
+}
+
+std::unique_ptr<Trainer> Trainer::fine_tune(const std::string& path, TrainingData data, const TrainOptions& o) {
+  o.validate();
+  nn::ModelFile model = nn::read_model(path);
+  auto st = std::make_unique<State>(std::move(data), std::move(model.config), o);
+  st->check_trainable();
+  nn::load_params(model.file, st->params, nn::kNonParameterPrefixes);
+  st->norm = repr::Normalizer::read(model.file);
+  st->init_model = std::filesystem::path(path).filename().string();
+  const auto number = [&](const char* key) {
+    const auto it = model.metadata.find(key);
+    HOI_CHECK(it != model.metadata.end(), path, ": the model's provenance has no '", key, "'");
+    return it->second;
+  };
+  try {
+    st->prior_steps = std::stoll(number("trained_steps"));
+    st->prior_seconds = std::stod(number("train_seconds"));
+  } catch (const std::logic_error&) {
+    HOI_FAIL(path, ": the model's trained_steps or train_seconds is not a number");
   }
   st->finish_setup();
   return std::unique_ptr<Trainer>(new Trainer(std::move(st)));
@@ -487,6 +530,9 @@ double Trainer::step() {
 }
 int64_t Trainer::steps_done() const {
   return s_->step;
+}
+int64_t Trainer::prior_steps() const {
+  return s_->prior_steps;
 }
 bool Trainer::has_validation() const {
   return !s_->val.empty();
@@ -543,6 +589,11 @@ void Trainer::save_checkpoint(const std::string& path) const {
   w.set_metadata("data_fingerprint", s.data.fingerprint());
   w.set_metadata("step", std::to_string(s.step));
   w.set_metadata("seconds", format_double(s.seconds));
+  if (!s.init_model.empty()) {
+    w.set_metadata("init_model", s.init_model);
+    w.set_metadata("prior_steps", std::to_string(s.prior_steps));
+    w.set_metadata("prior_seconds", format_double(s.prior_seconds));
+  }
   // The RNG state: every stream is a function of (seed, step), both stored above.
   w.set_metadata("rng", "counter-based streams of train_options.seed and step");
   nn::add_params(w, s.params, "params.");
@@ -562,12 +613,16 @@ void Trainer::write_model(const std::string& path) const {
   const State& s = *s_;
   nn::SafeTensorsWriter w;
   s.norm->write_to(w);
-  std::map<std::string, std::string> prov = {{"trained_steps", std::to_string(s.step)},
+  std::map<std::string, std::string> prov = {{"trained_steps", std::to_string(s.prior_steps + s.step)},
                                              {"data_fingerprint", s.data.fingerprint()},
                                              {"train_options", s.opt.to_json()},
-                                             {"train_seconds", format_double(s.seconds)},
+                                             {"train_seconds", format_double(s.prior_seconds + s.seconds)},
                                              {"weights", "ema"},
                                              {"final_train_loss", format_double(recent_train_loss())}};
+  if (!s.init_model.empty()) {
+    prov["init_model"] = s.init_model;
+    prov["init_trained_steps"] = std::to_string(s.prior_steps);
+  }
   if (!s.val.empty()) prov["val_baseline_repeat_last"] = format_double(s.baseline);
   if (s.last_val) {
     prov["final_val_loss"] = format_double(s.last_val->live);

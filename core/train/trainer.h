@@ -64,6 +64,13 @@ class Trainer {
                                          const TrainOptions& options);
   // Continues a checkpoint; the data must have the fingerprint it was trained on.
   static std::unique_ptr<Trainer> resume(const std::string& checkpoint, TrainingData data);
+  // Continues a released model file on data: its config, vocabulary, normaliser and EMA weights (live
+  // and EMA start equal), a fresh AdamW (a model file holds no optimiser state) and step 0. The
+  // model's own steps and seconds stay in the provenance (trained_steps counts both runs).
+  static std::unique_ptr<Trainer> fine_tune(const std::string& model, TrainingData data,
+                                            const TrainOptions& options);
+  // The training options recorded in a released model file's provenance (what fine_tune starts from).
+  static TrainOptions model_options(const std::string& model);
   // Scores a released model file (its weights and normaliser) on data's val split exactly as
   // validate() scores a run, with options' seed, batch and val_windows choosing the windows: how a
   // shipped model is checked against data it was not trained on. Throws Error when data has no
@@ -74,6 +81,8 @@ class Trainer {
   // One optimisation step; returns the batch's training loss.
   double step();
   int64_t steps_done() const;
+  // The starting model's steps for a fine-tune (0 for a run from scratch).
+  int64_t prior_steps() const;
 
   // Validation on the fixed windows (eval mode: no dropout, BatchNorm running statistics; fixed t,
   // noise, point clouds and FPS starts per window, so values are comparable across steps and runs).

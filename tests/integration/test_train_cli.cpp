@@ -48,6 +48,10 @@ TEST(TrainCli, BadArgumentsGiveOneLineAndExitTwo) {
       {"--data " + data + " --out " + out + " --batch", "incomplete option '--batch'"},
       {"--data " + data + " --out " + out + " --frobnicate 3", "unknown option '--frobnicate'"},
       {"--data " + data + " --out " + out + " --resume --batch 4", "fixed by the checkpoint"},
+      {"--data " + data + " --out " + out + " --init m.safetensors", "--init MODEL needs --steps N"},
+      {"--data " + data + " --out " + out + " --init m.safetensors --steps 2 --preset tiny",
+       "--preset does not apply"},
+      {"--data " + data + " --out " + out + " --init m.safetensors --steps 2 --resume", "--resume alone"},
   };
   for (const auto& [args, message] : cases) {
     const CommandResult r = train(args);
@@ -107,6 +111,26 @@ TEST(TrainCli, ShortRunWritesItsOutputsAndResumes) {
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["provenance"]["trained_steps"], "6");
   EXPECT_EQ(j["config"]["latent_dim"], 32);  // the tiny preset
+
+  // That model continued for 3 steps in a fresh folder (a fine-tune): the lineage in its provenance.
+  const std::string tuned = work_dir("train_cli") + "/tuned";
+  fs::remove_all(tuned);
+  r = train("--init " + out + "/model.safetensors --data " + dataset() + " --out " + tuned +
+            " --steps 3 --lr 5e-4 --no-plot");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_TRUE(contains(r.out, "(6 steps before)")) << r.out;
+  r = run_command(std::string(HOIDINI_CLI) + " info --model " + tuned + "/model.safetensors");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto t = nlohmann::json::parse(r.out);
+  EXPECT_EQ(t["provenance"]["trained_steps"], "9");
+  EXPECT_EQ(t["provenance"]["init_model"], "model.safetensors");
+  EXPECT_EQ(t["provenance"]["init_trained_steps"], "6");
+  const auto opts = nlohmann::json::parse(t["provenance"]["train_options"].get<std::string>());
+  const auto first = nlohmann::json::parse(j["provenance"]["train_options"].get<std::string>());
+  EXPECT_EQ(opts["lr"], 5e-4);                  // given
+  EXPECT_EQ(opts["batch"], first["batch"]);     // the model's own
+  EXPECT_EQ(opts["seed"], first["seed"].get<int>() + 1);  // fresh draws
+  EXPECT_EQ(t["config"]["latent_dim"], 32);     // the model's configuration
 }
 
 }  // namespace

@@ -115,6 +115,46 @@ TEST(Trainer, CheckpointRefusesOtherDataAndBrokenFiles) {
       contains(error_of([&] { train::Trainer::resume(model, load(other)); }), "not a training checkpoint"));
 }
 
+TEST(Trainer, FineTuneStartsFromTheModelAndKeepsItsLineage) {
+  const train::Preset p = tiny();
+  const std::string model = work_dir("trainer") + "/tune_base.model.safetensors";
+  auto base = train::Trainer::create(load(dataset("tune_a")), p.model, p.train);
+  for (int i = 0; i < 8; ++i) base->step();
+  base->validate();
+  base->write_model(model);
+  EXPECT_EQ(train::Trainer::model_options(model).to_json(), p.train.to_json());
+
+  // On other data: the model's weights (live and EMA), normaliser and vocabulary, step 0.
+  const std::string other = dataset("tune_b", 2);
+  train::TrainOptions o = p.train;
+  o.seed = 7;
+  auto tuned = train::Trainer::fine_tune(model, load(other), o);
+  EXPECT_EQ(tuned->steps_done(), 0);
+  EXPECT_EQ(tuned->prior_steps(), 8);
+  EXPECT_TRUE(same_bits(tuned->params(), base->ema_params()));
+  EXPECT_TRUE(same_bits(tuned->ema_params(), base->ema_params()));
+  EXPECT_EQ(tuned->normalizer().mean(), base->normalizer().mean());
+  EXPECT_EQ(tuned->model_config().to_json(), base->model_config().to_json());
+  // Its validation is the model's score on the same windows.
+  EXPECT_EQ(tuned->validate().live, train::Trainer::score_model(model, load(other), o).loss);
+
+  for (int i = 0; i < 3; ++i) tuned->step();
+  EXPECT_FALSE(same_bits(tuned->params(), base->ema_params()));
+  // The lineage survives a checkpoint and reaches the model file.
+  const std::string ckpt = work_dir("trainer") + "/tune.ckpt.safetensors";
+  tuned->save_checkpoint(ckpt);
+  auto resumed = train::Trainer::resume(ckpt, load(other));
+  EXPECT_EQ(resumed->prior_steps(), 8);
+  resumed->step();
+  const std::string out = work_dir("trainer") + "/tune.model.safetensors";
+  resumed->write_model(out);
+  const nn::ModelFile m = nn::read_model(out);
+  EXPECT_EQ(m.metadata.at("trained_steps"), "12");
+  EXPECT_EQ(m.metadata.at("init_trained_steps"), "8");
+  EXPECT_EQ(m.metadata.at("init_model"), "tune_base.model.safetensors");
+  EXPECT_EQ(m.metadata.at("data_fingerprint"), load(other).fingerprint());
+}
+
 TEST(Trainer, RunWritesLogCheckpointAndALoadableModel) {
   train::Preset p = tiny();
   p.train.val_windows = 4;
