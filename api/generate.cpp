@@ -12,6 +12,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <regex>
+#include <set>
 
 #include "animation.h"
 #include "animation_json.h"
@@ -186,6 +188,19 @@ json dno_json(dno::Mode mode, const dno::PipelineOptions& o, int64_t segments) {
     j["weights"] = weights;
   }
   return j;
+}
+
+// An earlier run's sample files that this run did not write (more samples, --keep-phases) would sit
+// beside its own as if they belonged to it: they go, and nothing else in the folder is touched.
+void remove_stale_samples(const fs::path& dir, const std::vector<std::pair<std::string, std::string>>& written) {
+  static const std::regex sample_file(R"(sample_[0-9]+(_phase[01])?\.(json|glb))");
+  std::set<std::string> keep;
+  for (const auto& f : written) keep.insert(f.first);
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    if (e.is_regular_file() && std::regex_match(name, sample_file) && !keep.count(name)) fs::remove(e.path(), ec);
+  }
 }
 
 // losses.csv: one row per DNO (or guidance) step and sample, the terms unweighted.
@@ -508,6 +523,7 @@ GenerateResult run_generate(const GenerateRequest& req) {
     if (made_dir) fs::remove(dir, ec);
     HOI_FAIL(req.out_dir, ": cannot write the results (", e.what(), ")");
   }
+  remove_stale_samples(dir, files);
   return result;
 }
 

@@ -112,6 +112,18 @@ TEST(Generate, SameInputsGiveIdenticalFiles) {
   }
 }
 
+TEST(Generate, ARerunLeavesOnlyItsOwnSamples) {
+  const std::string dir = fresh_dir("rerun");
+  const std::string args = with_model("--prompt 'a person lifts the mug' --object mug --frames 40 --out " + dir);
+  ASSERT_EQ(generate(args + " --samples 3 --seed 1").code, 0);
+  std::ofstream(dir + "/notes.txt") << "the user's own file\n";
+  std::ofstream(dir + "/sample_0_phase0.json") << "{}\n";  // as from an earlier --keep-phases run
+  ASSERT_EQ(generate(args + " --samples 1 --seed 2").code, 0);
+  EXPECT_EQ(files_in(dir), (std::vector<std::string>{"losses.csv", "notes.txt", "run.json", "sample_0.glb",
+                                                     "sample_0.json"}));
+  EXPECT_EQ(json::parse(read_all(dir + "/sample_0.json"))["provenance"]["seed"], 2);
+}
+
 TEST(Generate, SceneFileAndTableHeight) {
   const std::string dir = fresh_dir("scene");
   const std::string scene = dir + "/scene.json";
