@@ -274,8 +274,10 @@ diffusion::SceneSpec read_scene(const std::string& path, const geometry::Mesh& o
     r.keys(j, "scene", {"table", "object", "start"});
   }
   // The canonical table (geometry::Table::canonical()) unless the file says otherwise.
-  std::array<double, 2> centre{0.0, 0.65}, size{1.0, 0.6};
-  double height = 0.75, yaw = 0;
+  using geometry::Table;
+  std::array<double, 2> centre{Table::kCanonicalCentre[0], Table::kCanonicalCentre[1]},
+      size{Table::kCanonicalSizeX, Table::kCanonicalSizeY};
+  double height = Table::kCanonicalCentre[2], yaw = 0;
   if (j.contains("table")) {
     const json& t = j["table"];
     r.keys(t, "table", {"center", "size", "height", "yaw_deg"});

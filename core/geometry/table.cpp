@@ -43,7 +43,7 @@ Table Table::rectangle(const Vec3d& top_center, double size_x, double size_y, do
                 top_center - hx * u + hy * v});
 }
 
-Table Table::canonical() { return rectangle({0.0, 0.35 + 0.3, 0.75}, 1.0, 0.6, 0.0); }
+Table Table::canonical() { return rectangle(kCanonicalCentre, kCanonicalSizeX, kCanonicalSizeY, 0.0); }
 
 double Table::edge_distance(const Vec3d& x) const {
   const Vec3d p = x - signed_height(x) * n_;

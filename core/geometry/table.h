@@ -17,7 +17,9 @@ class Table {
   // A rectangle of size_x by size_y (along its own axes, yaw-rotated about z) with its top at `height`.
   static Table rectangle(const Vec3d& top_center, double size_x, double size_y, double yaw);
   // DESIGN.md 4's canonical scene: 1.0 m (x) by 0.6 m (y) top at 0.75 m, its near edge 0.35 m ahead
-  // of the body (which stands at the origin facing +y).
+  // of the body (which stands at the origin facing +y): rectangle(kCanonicalCentre, kCanonicalSize..., 0).
+  static constexpr Vec3d kCanonicalCentre{0.0, 0.35 + 0.3, 0.75};
+  static constexpr double kCanonicalSizeX = 1.0, kCanonicalSizeY = 0.6;
   static Table canonical();
 
   const std::array<Vec3d, 4>& corners() const { return c_; }
