@@ -245,6 +245,16 @@ struct Trainer::State {
         grads(params.layout()),
         adam(params.layout(), {o.lr, o.beta1, o.beta2, o.adam_eps, o.weight_decay}) {}
 
+  // A released model file's config, weights and normaliser on `d` (finish_setup still to come).
+  static std::unique_ptr<State> from_model(nn::ModelFile& model, TrainingData d, const TrainOptions& o) {
+    o.validate();
+    auto st = std::make_unique<State>(std::move(d), std::move(model.config), o);
+    st->check_trainable();
+    nn::load_params(model.file, st->params, nn::kNonParameterPrefixes);
+    st->norm = repr::Normalizer::read(model.file);
+    return st;
+  }
+
   static std::vector<int64_t> sequence_frames(const std::vector<data::Sequence>& seqs) {
     std::vector<int64_t> f;
     for (const auto& s : seqs) f.push_back(s.frames());
@@ -490,12 +500,8 @@ TrainOptions Trainer::model_options(const std::string& path) {
 }
 
 std::unique_ptr<Trainer> Trainer::fine_tune(const std::string& path, TrainingData data, const TrainOptions& o) {
-  o.validate();
   nn::ModelFile model = nn::read_model(path);
-  auto st = std::make_unique<State>(std::move(data), std::move(model.config), o);
-  st->check_trainable();
-  nn::load_params(model.file, st->params, nn::kNonParameterPrefixes);
-  st->norm = repr::Normalizer::read(model.file);
+  auto st = State::from_model(model, std::move(data), o);
   st->init_model = std::filesystem::path(path).filename().string();
   const auto number = [&](const char* key) {
     const auto it = model.metadata.find(key);
@@ -513,12 +519,8 @@ std::unique_ptr<Trainer> Trainer::fine_tune(const std::string& path, TrainingDat
 }
 
 ModelScore Trainer::score_model(const std::string& path, TrainingData data, const TrainOptions& o) {
-  o.validate();
   nn::ModelFile model = nn::read_model(path);
-  auto st = std::make_unique<State>(std::move(data), std::move(model.config), o);
-  st->check_trainable();
-  nn::load_params(model.file, st->params, nn::kNonParameterPrefixes);
-  st->norm = repr::Normalizer::read(model.file);
+  auto st = State::from_model(model, std::move(data), o);
   st->finish_setup();
   HOI_CHECK(!st->val.empty(), st->data.dir(), ": the val split has no window of ", st->cfg.frames(),
             " frames to score ", path, " on");
