@@ -240,10 +240,12 @@ EvalResult run_eval(const EvalRequest& req) {
     const MetricScene metric_scene{&body, &object_scene, &loss_scene, &normalizer};
     const diffusion::StartState start = diffusion::start_from_sequence(seq, 0, C, normalizer);
     const nn::CView<float> prefix(start.features.data(), {1, C, D}), tfm(start.decode_tfm.data(), {1, 4, 4});
-    // The data's object pose at the last output frame is the requested goal.
-    dno::GoalTarget goal{F - 1, {}, std::array<double, 9>{}};
+    // The data's object position at the last output frame is the requested goal, location only (as
+    // CHOIS's end-position condition; the error is measured on the position): with the rotation as
+    // well, its geodesic angle in radians outweighed the squared translation in metres and the object
+    // ended 1.3 cm off instead of 0.3 (docs/results.md).
+    dno::GoalTarget goal{F - 1, {}, std::nullopt};
     for (int k = 0; k < 3; ++k) goal.translation[k] = seq.object_trans[(F - 1) * 3 + k];
-    for (int k = 0; k < 9; ++k) (*goal.rotation)[k] = seq.object_rot[(F - 1) * 9 + k];
 
     const data::Sequence window = cut(seq, F);
     const eval::Metrics dm = data::sequence_metrics(body, object_scene, window);
