@@ -31,7 +31,6 @@ double box_distance(const Bounds& b, const Vec3f& p) {
   return std::sqrt(s);
 }
 
-// The object's rest frame: p_rest = R^T (p - t).
 struct FrameResult {
   FrameMetrics m;
   bool hand_contact[2] = {false, false};
