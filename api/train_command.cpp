@@ -185,13 +185,8 @@ bool run_train(const TrainRequest& req) {
     std::fprintf(stderr, "resuming %s at step %lld\n", ckpt.c_str(),
                  static_cast<long long>(tr->steps_done()));
   } else if (!req.init.empty()) {
-    train::TrainOptions o = train::Trainer::model_options(req.init);
-    o.seed += 1;  // fresh draws: the model's own seed would replay its first run's batches
-    if (req.batch) o.batch = *req.batch;
-    if (req.seed) o.seed = *req.seed;
-    if (req.lr) o.lr = *req.lr;
     run = {"init " + req.init, *req.steps, kFineTuneInterval, kFineTuneInterval};
-    tr = train::Trainer::fine_tune(req.init, std::move(data), o);
+    tr = train::Trainer::fine_tune(req.init, std::move(data), {req.batch, req.seed, req.lr});
     std::fprintf(stderr, "continuing %s (%s steps before)\n", req.init.c_str(),
                  std::to_string(tr->prior_steps()).c_str());
   } else {

@@ -488,19 +488,20 @@ std::unique_ptr<Trainer> Trainer::resume(const std::string& path, TrainingData d
   return std::unique_ptr<Trainer>(new Trainer(std::move(st)));
 }
 
-TrainOptions Trainer::model_options(const std::string& path) {
-  const nn::ModelFile model = nn::read_model(path);
-  const auto it = model.metadata.find("train_options");
-  HOI_CHECK(it != model.metadata.end(), path, ": the model records no training options to continue from");
+std::unique_ptr<Trainer> Trainer::fine_tune(const std::string& path, TrainingData data,
+                                            const FineTuneOverrides& overrides) {
+  nn::ModelFile model = nn::read_model(path);
+  const auto recorded = model.metadata.find("train_options");
+  HOI_CHECK(recorded != model.metadata.end(), path, ": the model records no training options to continue from");
+  TrainOptions o;
   try {
-    return TrainOptions::from_json(it->second);
+    o = TrainOptions::from_json(recorded->second);
   } catch (const Error& e) {
     HOI_FAIL(path, ": ", e.what());
   }
-}
-
-std::unique_ptr<Trainer> Trainer::fine_tune(const std::string& path, TrainingData data, const TrainOptions& o) {
-  nn::ModelFile model = nn::read_model(path);
+  o.seed = overrides.seed.value_or(o.seed + 1);
+  o.batch = overrides.batch.value_or(o.batch);
+  o.lr = overrides.lr.value_or(o.lr);
   auto st = State::from_model(model, std::move(data), o);
   st->init_model = std::filesystem::path(path).filename().string();
   const auto number = [&](const char* key) {

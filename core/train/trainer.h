@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -46,6 +47,13 @@ struct TrainOptions {
   static TrainOptions from_json(const std::string& json);
 };
 
+// What a fine-tune may change of the training options a model file records.
+struct FineTuneOverrides {
+  std::optional<int64_t> batch;
+  std::optional<uint64_t> seed;
+  std::optional<double> lr;
+};
+
 struct Validation {
   double live = 0, ema = 0;  // x0 loss of the live and the EMA weights
 };
@@ -67,10 +75,10 @@ class Trainer {
   // Continues a released model file on data: its config, vocabulary, normaliser and EMA weights (live
   // and EMA start equal), a fresh AdamW (a model file holds no optimiser state) and step 0. The
   // model's own steps and seconds stay in the provenance (trained_steps counts both runs).
+  // Training options are the model's own (its provenance) with seed + 1, so the batches are new draws
+  // rather than a replay of its first run's; the overrides replace batch, seed or learning rate.
   static std::unique_ptr<Trainer> fine_tune(const std::string& model, TrainingData data,
-                                            const TrainOptions& options);
-  // The training options recorded in a released model file's provenance (what fine_tune starts from).
-  static TrainOptions model_options(const std::string& model);
+                                            const FineTuneOverrides& overrides = {});
   // Scores a released model file (its weights and normaliser) on data's val split exactly as
   // validate() scores a run, with options' seed, batch and val_windows choosing the windows: how a
   // shipped model is checked against data it was not trained on. Throws Error when data has no

@@ -122,13 +122,17 @@ TEST(Trainer, FineTuneStartsFromTheModelAndKeepsItsLineage) {
   for (int i = 0; i < 8; ++i) base->step();
   base->validate();
   base->write_model(model);
-  EXPECT_EQ(train::Trainer::model_options(model).to_json(), p.train.to_json());
-
-  // On other data: the model's weights (live and EMA), normaliser and vocabulary, step 0.
+  // Its recorded options with seed + 1 (new batches), unless overridden.
   const std::string other = dataset("tune_b", 2);
   train::TrainOptions o = p.train;
+  o.seed += 1;
+  EXPECT_EQ(train::Trainer::fine_tune(model, load(other))->options().to_json(), o.to_json());
   o.seed = 7;
-  auto tuned = train::Trainer::fine_tune(model, load(other), o);
+  o.lr = 3e-5;
+  auto tuned = train::Trainer::fine_tune(model, load(other), {std::nullopt, 7, 3e-5});
+  EXPECT_EQ(tuned->options().to_json(), o.to_json());
+
+  // On other data: the model's weights (live and EMA), normaliser and vocabulary, step 0.
   EXPECT_EQ(tuned->steps_done(), 0);
   EXPECT_EQ(tuned->prior_steps(), 8);
   EXPECT_TRUE(same_bits(tuned->params(), base->ema_params()));
