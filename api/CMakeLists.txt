@@ -17,7 +17,7 @@ set_source_files_properties(object_library.cpp PROPERTIES COMPILE_DEFINITIONS
   HOIDINI_OBJECTS_DEFAULT="${PROJECT_SOURCE_DIR}/assets/objects")
 # `hoidini generate`: the default model in the source tree ($HOIDINI_MODEL overrides it at run time).
 # `hoidini eval`: the modes on held-out sequences against the data (docs/eval.md).
-target_sources(hoidini_api PRIVATE generation.cpp generate.cpp eval_command.cpp)
+target_sources(hoidini_api PRIVATE dno_request.cpp generation.cpp generate.cpp eval_command.cpp)
 set_source_files_properties(eval_command.cpp PROPERTIES COMPILE_DEFINITIONS HOIDINI_VERSION="${PROJECT_VERSION}")
 set_source_files_properties(generate.cpp PROPERTIES COMPILE_DEFINITIONS
   "HOIDINI_MODEL_DEFAULT=\"${PROJECT_SOURCE_DIR}/models/embedded.safetensors\";HOIDINI_VERSION=\"${PROJECT_VERSION}\"")

@@ -180,7 +180,7 @@ EvalResult run_eval(const EvalRequest& req) {
   HOI_CHECK(req.limit >= 1 && req.limit <= 10000, "--sequences must be in [1, 10000], got ", req.limit);
   HOI_CHECK(req.seeds >= 1 && req.seeds <= 16, "--seeds must be in [1, 16], got ", req.seeds);
   HOI_CHECK(req.frames >= 2 && req.frames <= kMaxFrames, "--frames must be in [2, ", kMaxFrames, "], got ", req.frames);
-  check_dno_request(req.dno_steps, req.dno_lr, req.cg_scale);
+  check_dno_request(req.dno);
   std::vector<dno::Mode> modes;
   if (req.modes.empty()) modes.assign(dno::kModes.begin(), dno::kModes.end());
   for (const std::string& name : req.modes) {
@@ -266,7 +266,7 @@ EvalResult run_eval(const EvalRequest& req) {
     for (int64_t seed = 0; seed < req.seeds; ++seed) {
       JobCondition condition(*model, seq.prompt, mesh, 1, static_cast<uint64_t>(seed), 3.0);
       for (size_t m = 0; m < modes.size(); ++m) {
-        const dno::PipelineOptions options = pipeline_options(*model, modes[m], req.dno_steps, req.dno_lr, req.cg_scale);
+        const dno::PipelineOptions options = pipeline_options(*model, modes[m], req.dno);
         const dno::PipelineResult r = dno::run_pipeline(condition.segment_model(), schedule, normalizer, loss_scene,
                                                         prefix, tfm, F, static_cast<uint64_t>(seed), {goal}, options);
         const eval::Metrics om = output_metrics(metric_scene, r.final, 0, nn::CView<float>(start.decode_tfm.data(), {4, 4}),
@@ -333,7 +333,7 @@ EvalResult run_eval(const EvalRequest& req) {
                     std::to_string(entries.size()) + " sequences):\n\n" + table(held_out);
   }
 
-  const json run = {{"command", "eval"},
+  json run = {{"command", "eval"},
                     {"version", HOIDINI_VERSION},
                     {"model", {{"file", fs::path(model->path).filename().string()}, {"fnv1a64", hex64(model->fnv1a64)}}},
                     {"data", req.data_dir},
@@ -342,14 +342,12 @@ EvalResult run_eval(const EvalRequest& req) {
                     {"seeds", req.seeds},
                     {"frames", req.frames},
                     {"modes", std::vector<std::string>(names.begin() + 1, names.end())},
-                    {"dno_steps", req.dno_steps ? json(*req.dno_steps) : json(nullptr)},
-                    {"dno_lr", req.dno_lr ? json(*req.dno_lr) : json(nullptr)},
-                    {"cg_scale", req.cg_scale},
                     {"threads", omp_get_max_threads()},
                     {"summary", result.summary},
                     {"held_out_sequences", held_out_sequences},
                     {"summary_held_out", held_out},
                     {"per_sequence", sequences}};
+  run.update(req.dno.to_json());
   fs::create_directories(out_dir);
   for (const auto& [name, text] : {std::pair<std::string, std::string>{"eval.json", run.dump(2) + "\n"},
                                    std::pair<std::string, std::string>{"eval.md", result.table}}) {

@@ -16,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "dno_request.h"
+
 namespace hoidini::api {
 
 struct EvalRequest {
@@ -25,9 +27,7 @@ struct EvalRequest {
   std::vector<std::string> modes;      // empty: all six
   int64_t seeds = 2;                   // per sequence, 0 .. seeds-1
   int64_t frames = 115;                // output frames (at most the sequence's)
-  std::optional<std::array<int64_t, 2>> dno_steps;
-  std::optional<std::array<double, 2>> dno_lr;
-  double cg_scale = 2.0;
+  DnoRequest dno;
   std::string model;                   // empty: default_model_path()
   std::string out_dir;                 // gets eval.json and eval.md
   std::function<void(int64_t done, int64_t total, const std::string& note)> progress;

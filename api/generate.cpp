@@ -179,7 +179,10 @@ json dno_options_json(const dno::DnoOptions& o) {
 json dno_json(dno::Mode mode, const dno::PipelineOptions& o, int64_t segments) {
   json j = {{"mode", dno::mode_name(mode)}, {"segments", segments}};
   if (dno::runs_phase1(mode)) j["phase1"] = dno_options_json(o.phase1);
-  if (dno::runs_phase2(mode)) j["phase2"] = dno_options_json(o.phase2);
+  if (dno::runs_phase2(mode)) {
+    j["phase2"] = dno_options_json(o.phase2);
+    j["phase2"]["contact_refit_every"] = mode == dno::Mode::NnContacts ? 0 : o.contact_refit_every;
+  }
   if (mode == dno::Mode::ClassifierGuidance) j["cg_scale"] = o.guidance_step;
   if (mode != dno::Mode::InferenceOnly) {
     const std::array<double, dno::kTerms> w = o.weights.by_term();
@@ -350,7 +353,7 @@ GenerateResult run_generate(const GenerateRequest& req) {
     HOI_CHECK(g.frame >= 0 && g.frame < req.frames, "--goal frame ", g.frame,
               " is outside the output's frames [0, ", req.frames, ")");
   const dno::Mode mode = dno::parse_mode(req.mode);
-  check_dno_request(req.dno_steps, req.dno_lr, req.cg_scale);
+  check_dno_request(req.dno);
 
   const std::string model_path = req.model.empty() ? default_model_path() : req.model;
   const std::unique_ptr<GenerationModel> model = load_generation_model(model_path);
@@ -385,7 +388,7 @@ GenerateResult run_generate(const GenerateRequest& req) {
   const Clock::time_point t_samp = Clock::now();
   const diffusion::Schedule schedule = diffusion::Schedule::cosine(cfg.diffusion_steps);
   const dno::LossScene loss_scene(body, mesh, scene.table, loss_points_seed(req.seed));
-  const dno::PipelineOptions popt = pipeline_options(*model, mode, req.dno_steps, req.dno_lr, req.cg_scale);
+  const dno::PipelineOptions popt = pipeline_options(*model, mode, req.dno);
   const int64_t segments = diffusion::rollout_segments(req.frames, C, P), T = cfg.diffusion_steps;
   const int64_t total = segments * (T + work_per_segment(popt, T));
   dno::PipelineHooks hooks;
@@ -431,7 +434,7 @@ GenerateResult run_generate(const GenerateRequest& req) {
     goals.push_back({{"frame", g.frame},
                      {"translation", g.translation},
                      {"quaternion", g.quaternion ? json(*g.quaternion) : json(nullptr)}});
-  const json request = {{"prompt", req.prompt},
+  json request = {{"prompt", req.prompt},
                         {"object", req.object},
                         {"scene_file", req.scene.empty() ? json(nullptr) : json(req.scene)},
                         {"frames", req.frames},
@@ -439,11 +442,9 @@ GenerateResult run_generate(const GenerateRequest& req) {
                         {"seed", req.seed},
                         {"guidance", req.guidance},
                         {"mode", req.mode},
-                        {"dno_steps", req.dno_steps ? json(*req.dno_steps) : json(nullptr)},
-                        {"dno_lr", req.dno_lr ? json(*req.dno_lr) : json(nullptr)},
-                        {"cg_scale", req.cg_scale},
                         {"table_height", req.table_height ? json(*req.table_height) : json(nullptr)},
                         {"goals", goals}};
+  request.update(req.dno.to_json());
   json provenance = {{"command", "generate"},
                      {"version", HOIDINI_VERSION},
                      {"model",

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "diffusion/start_state.h"
+#include "dno_request.h"
 #include "geometry/mesh.h"
 
 namespace hoidini::api {
@@ -43,13 +44,7 @@ struct GenerateRequest {
   std::vector<GoalSpec> goals;
   double guidance = 3.0;  // classifier-free guidance scale (spec 5.9)
   std::string mode = "hoidini";  // dno::parse_mode
-  // DNO steps of phase 1 and phase 2; unset: the profile's (dno::kEmbeddedDnoSteps for the compact-text
-  // embedded profile, else kPaperDnoSteps). single_phase runs phase 1's count.
-  std::optional<std::array<int64_t, 2>> dno_steps;
-  // Peak learning rates of phase 1 and phase 2; unset: the profile's (dno::kPaperDnoLr,
-  // dno::kEmbeddedDnoLr). single_phase runs phase 1's.
-  std::optional<std::array<double, 2>> dno_lr;
-  double cg_scale = 2.0;     // classifier_guidance: x0_hat's step length (dno::PipelineOptions)
+  DnoRequest dno;
   bool keep_phases = false;  // also write sample_<k>_phase0 (and _phase1) .json/.glb
   std::string out_dir;
   // Called after every step (denoiser steps of plain sampling, DNO or guidance steps otherwise):

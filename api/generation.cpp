@@ -75,17 +75,6 @@ JobCondition::JobCondition(GenerationModel& model, const std::string& prompt, co
   segment_model_ = std::make_unique<diffusion::CphoiSegmentModel<float>>(net, mem_, guidance, call_arena_);
 }
 
-void check_dno_request(const std::optional<std::array<int64_t, 2>>& steps,
-                       const std::optional<std::array<double, 2>>& lr, double cg_scale) {
-  if (steps)
-    for (int64_t n : *steps)
-      HOI_CHECK(n >= 1 && n <= kMaxDnoSteps, "--dno-steps: each count must be in [1, ", kMaxDnoSteps, "], got ", n);
-  if (lr)
-    for (double r : *lr) HOI_CHECK(std::isfinite(r) && r > 0 && r <= 10, "--dno-lr: each rate must be in (0, 10], got ", r);
-  HOI_CHECK(std::isfinite(cg_scale) && cg_scale >= 0 && cg_scale <= 100, "--cg-scale must be in [0, 100], got ",
-            cg_scale);
-}
-
 uint64_t loss_points_seed(uint64_t job_seed) { return nn::splitmix64(job_seed ^ 0x6c6f7373ull); }
 
 std::string hex64(uint64_t v) {
@@ -94,13 +83,12 @@ std::string hex64(uint64_t v) {
   return buf;
 }
 
-dno::PipelineOptions pipeline_options(const GenerationModel& model, dno::Mode mode,
-                                      std::optional<std::array<int64_t, 2>> steps,
-                                      std::optional<std::array<double, 2>> lr, double cg_scale) {
+dno::PipelineOptions pipeline_options(const GenerationModel& model, dno::Mode mode, const DnoRequest& request) {
   const bool embedded = model.embedded();
   const int64_t n = embedded ? dno::kEmbeddedDnoSteps : dno::kPaperDnoSteps;
-  const std::array<int64_t, 2> s = steps ? *steps : std::array{n, n};
-  const std::array<double, 2> r = lr ? *lr : (embedded ? dno::kEmbeddedDnoLr : std::array{dno::kPaperDnoLr, dno::kPaperDnoLr});
+  const std::array<int64_t, 2> s = request.steps.value_or(std::array{n, n});
+  const std::array<double, 2> r =
+      request.lr.value_or(embedded ? dno::kEmbeddedDnoLr : std::array{dno::kPaperDnoLr, dno::kPaperDnoLr});
   dno::PipelineOptions o;
   o.mode = mode;
   o.phase1 = dno::phase1_options(s[0]);
@@ -108,7 +96,8 @@ dno::PipelineOptions pipeline_options(const GenerationModel& model, dno::Mode mo
   o.phase1.lr = r[0];
   o.phase2.lr = r[1];
   if (embedded) o.weights.penetration = dno::kEmbeddedPenetrationWeight;
-  o.guidance_step = cg_scale;
+  o.contact_refit_every = request.contact_refit.value_or(embedded ? dno::kEmbeddedContactRefitEvery : 0);
+  o.guidance_step = request.cg_scale;
   return o;
 }
 

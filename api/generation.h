@@ -15,6 +15,7 @@
 #include "body/body_model.h"
 #include "diffusion/sampler.h"
 #include "dno/pipeline.h"
+#include "dno_request.h"
 #include "eval/metrics.h"
 #include "geometry/mesh.h"
 #include "geometry/scene.h"
@@ -58,10 +59,6 @@ class JobCondition {
   std::unique_ptr<diffusion::CphoiSegmentModel<float>> segment_model_;
 };
 
-// The limits of the DNO options a request may set; throws Error naming the option.
-inline constexpr int64_t kMaxDnoSteps = 5000;
-void check_dno_request(const std::optional<std::array<int64_t, 2>>& steps,
-                       const std::optional<std::array<double, 2>>& lr, double cg_scale);
 
 // The seed of a job's phase-1 object points (dno::LossScene) from the job's seed.
 uint64_t loss_points_seed(uint64_t job_seed);
@@ -69,11 +66,9 @@ uint64_t loss_points_seed(uint64_t job_seed);
 // "%016x" of a hash.
 std::string hex64(uint64_t v);
 
-// The pipeline options of a mode for a model's profile: DNO steps and learning rates of phases 1 and 2
-// (unset: the profile's defaults), the classifier-guidance step.
-dno::PipelineOptions pipeline_options(const GenerationModel& model, dno::Mode mode,
-                                      std::optional<std::array<int64_t, 2>> steps,
-                                      std::optional<std::array<double, 2>> lr, double cg_scale);
+// The pipeline options of a mode for a model's profile, with the request's DNO options over the
+// profile's defaults.
+dno::PipelineOptions pipeline_options(const GenerationModel& model, dno::Mode mode, const DnoRequest& request);
 
 // The world scene objects the metrics of a job's outputs need.
 struct MetricScene {

@@ -63,6 +63,16 @@ constexpr const char* kUsage =
     "                      action x object pair; prints its summary and quality gates as JSON, exit 3\n"
     "                      when a gate fails\n";
 
+// The DNO options generate and eval share (api::DnoRequest).
+#define DNO_OPTIONS_HELP                                                                                   \
+  "  --dno-steps P1,P2      DNO steps of phase 1 and phase 2 (default 200,200 for the embedded model,\n"  \
+  "                         350,350 for the paper's)\n"                                                   \
+  "  --dno-lr L1,L2         DNO's peak learning rates of phase 1 and phase 2 (default 0.3,0.3 for the\n"  \
+  "                         embedded model, 0.9,0.9 for the paper's)\n"                                   \
+  "  --cg-scale S           classifier_guidance: step length of x0_hat per sampling step (default 2)\n"   \
+  "  --contact-refit N      phase 2 refits the contact points to the hand's shape every N steps, 0 for\n" \
+  "                         never (default 50 for the embedded model, 0 for the paper's; docs/dno.md)\n"
+
 constexpr const char* kGenerateUsage =
     "usage: hoidini generate --prompt TEXT --object PATH|NAME --out DIR [options]\n"
     "  --prompt TEXT          what the person does with the object\n"
@@ -80,11 +90,7 @@ constexpr const char* kGenerateUsage =
     "                         optimised in phase 1 (docs/dno.md)\n"
     "  --mode M               hoidini (default), inference_only, phase2_only, single_phase, nn_contacts,\n"
     "                         classifier_guidance (docs/dno.md)\n"
-    "  --dno-steps P1,P2      DNO steps of phase 1 and phase 2 (default 200,200 for the embedded model,\n"
-    "                         350,350 for the paper's)\n"
-    "  --dno-lr L1,L2         DNO's peak learning rates of phase 1 and phase 2 (default 0.3,0.3 for the\n"
-    "                         embedded model, 0.9,0.9 for the paper's)\n"
-    "  --cg-scale S           classifier_guidance: step length of x0_hat per sampling step (default 2)\n"
+    DNO_OPTIONS_HELP
     "  --keep-phases          also write sample_<k>_phase0 and sample_<k>_phase1 (.json, .glb)\n"
     "The same binary, thread count, seed and inputs give byte-identical sample files.\n";
 
@@ -261,6 +267,22 @@ bool parse_pair(const std::string& v, std::optional<std::array<T, 2>>& out) {
   return ok;
 }
 
+bool is_dno_option(const std::string& opt) {
+  return opt == "--dno-steps" || opt == "--dno-lr" || opt == "--cg-scale" || opt == "--contact-refit";
+}
+
+// Parses one of the DNO options into r; returns why the value is bad, or "".
+std::string parse_dno_option(const std::string& opt, const std::string& v, hoidini::api::DnoRequest& r) {
+  const std::string got = ", got '" + v + "'";
+  if (opt == "--dno-steps") return parse_pair(v, r.steps) ? "" : "--dno-steps must be two integers P1,P2" + got;
+  if (opt == "--dno-lr") return parse_pair(v, r.lr) ? "" : "--dno-lr must be two numbers L1,L2" + got;
+  if (opt == "--cg-scale") return parse_double(v, r.cg_scale) ? "" : "--cg-scale must be a number" + got;
+  int64_t n = 0;
+  if (!parse_int(v, n)) return "--contact-refit must be an integer" + got;
+  r.contact_refit = n;
+  return "";
+}
+
 constexpr const char* kEvalUsage =
     "usage: hoidini eval --data DIR[,DIR...] --out DIR [options]\n"
     "  --data DIR[,DIR...]    datasets (hoidini synthesize); their held-out sequences are the jobs, and\n"
@@ -271,9 +293,7 @@ constexpr const char* kEvalUsage =
     "  --seeds K              samples per sequence, seeds 0..K-1 (default 2; diversity needs 2)\n"
     "  --frames N             output frames, the 15-frame start included (default 115)\n"
     "  --modes M1,M2,...      the modes (default all six: docs/dno.md)\n"
-    "  --dno-steps P1,P2      DNO steps (default the model's profile's)\n"
-    "  --dno-lr L1,L2         DNO learning rates (default the profile's)\n"
-    "  --cg-scale S           classifier_guidance's step length (default 2)\n"
+    DNO_OPTIONS_HELP
     "  --model PATH           model file (default $HOIDINI_MODEL, else models/embedded.safetensors)\n";
 
 int eval_command(int argc, char** argv) {
@@ -288,9 +308,9 @@ int eval_command(int argc, char** argv) {
       std::printf("%s", kEvalUsage);
       return 0;
     }
-    static const char* const kOptions[] = {"--data",   "--out",   "--split",     "--sequences", "--seeds",   "--frames",
-                                           "--modes",  "--model", "--dno-steps", "--dno-lr",    "--cg-scale"};
-    bool known = false;
+    static const char* const kOptions[] = {"--data", "--out", "--split", "--sequences", "--seeds", "--frames",
+                                           "--modes", "--model"};
+    bool known = is_dno_option(opt);
     for (const char* o : kOptions) known = known || opt == o;
     if (!known) return bad("unknown option '" + opt + "' (see hoidini eval --help)");
     if (i + 1 >= argc) return bad(opt + " needs a value");
@@ -306,12 +326,8 @@ int eval_command(int argc, char** argv) {
       req.model = v;
     } else if (opt == "--modes") {
       req.modes = split_list(v);
-    } else if (opt == "--dno-steps") {
-      if (!parse_pair(v, req.dno_steps)) return bad("--dno-steps must be two integers P1,P2, got '" + v + "'");
-    } else if (opt == "--dno-lr") {
-      if (!parse_pair(v, req.dno_lr)) return bad("--dno-lr must be two numbers L1,L2, got '" + v + "'");
-    } else if (opt == "--cg-scale") {
-      if (!parse_double(v, req.cg_scale)) return bad("--cg-scale must be a number, got '" + v + "'");
+    } else if (is_dno_option(opt)) {
+      if (const std::string why = parse_dno_option(opt, v, req.dno); !why.empty()) return bad(why);
     } else {
       if (!parse_int(v, n)) return bad(opt + " must be an integer, got '" + v + "'");
       (opt == "--sequences" ? req.limit : opt == "--seeds" ? req.seeds : req.frames) = n;
@@ -345,10 +361,10 @@ int generate(int argc, char** argv) {
       req.keep_phases = true;
       continue;
     }
-    static const char* const kOptions[] = {"--prompt",       "--object", "--model",    "--scene",  "--frames",
-                                           "--samples",      "--seed",   "--out",      "--mode",   "--dno-steps",
-                                           "--table-height", "--goal",   "--guidance", "--cg-scale", "--dno-lr"};
-    bool known = false;
+    static const char* const kOptions[] = {"--prompt", "--object", "--model", "--scene",        "--frames",
+                                           "--samples", "--seed",  "--out",   "--table-height", "--goal",
+                                           "--guidance", "--mode"};
+    bool known = is_dno_option(opt);
     for (const char* o : kOptions) known = known || opt == o;
     if (!known) return bad("unknown option '" + opt + "' (see hoidini generate --help)");
     if (i + 1 >= argc) return bad(opt + " needs a value");
@@ -383,15 +399,10 @@ int generate(int argc, char** argv) {
     } else if (opt == "--guidance") {
       if (!parse_double(v, x)) return bad("--guidance must be a number, got '" + v + "'");
       req.guidance = x;
-    } else if (opt == "--cg-scale") {
-      if (!parse_double(v, x)) return bad("--cg-scale must be a number, got '" + v + "'");
-      req.cg_scale = x;
-    } else if (opt == "--dno-lr") {
-      if (!parse_pair(v, req.dno_lr)) return bad("--dno-lr must be two numbers L1,L2, got '" + v + "'");
     } else if (opt == "--mode") {
       req.mode = v;
-    } else if (opt == "--dno-steps") {
-      if (!parse_pair(v, req.dno_steps)) return bad("--dno-steps must be two integers P1,P2, got '" + v + "'");
+    } else if (is_dno_option(opt)) {
+      if (const std::string why = parse_dno_option(opt, v, req.dno); !why.empty()) return bad(why);
     } else {
       try {
         req.goals.push_back(hoidini::api::parse_goal(v));

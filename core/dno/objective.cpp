@@ -5,6 +5,7 @@
 #include <numeric>
 
 #include "body/kinematics.h"
+#include "dno/contact_refit.h"
 #include "geometry/decimate.h"
 #include "geometry/scene.h"
 #include "losses/common.h"
@@ -183,7 +184,8 @@ void nearest_neighbour_contacts(ContactPlan& plan, CView<float> features, CView<
 template <class T>
 SegmentObjective<T>::SegmentObjective(const LossScene& scene, const repr::Normalizer& normalizer,
                                       CView<float> decode_tfm, Objective objective, const LossWeights& weights,
-                                      const std::vector<losses::GoalPose>& goals, const ContactPlan* plan)
+                                      const std::vector<losses::GoalPose>& goals, ContactPlan* plan,
+                                      int64_t refit_every)
     : scene_(scene),
       normalizer_(normalizer),
       decode_tfm_(decode_tfm),
@@ -191,8 +193,30 @@ SegmentObjective<T>::SegmentObjective(const LossScene& scene, const repr::Normal
       weights_(weights.by_term()),
       goals_(goals),
       plan_(plan),
+      refit_every_(refit_every),
       scratch_(size_t{8} << 20) {
   HOI_CHECK(objective != Objective::Human || plan, "DNO: the human-centric objective needs a contact plan");
+  HOI_CHECK(refit_every >= 0, "DNO: the contact refit interval must be >= 0, got ", refit_every);
+}
+
+template <class T>
+void SegmentObjective<T>::refit_plan(CView<T> verts, CView<T> contacts, CView<T> rot, CView<T> trans, int64_t start,
+                                     int64_t n) {
+  const int64_t B = plan_->batch, A = kAnchors, rows = std::min(n, plan_->frames - start);
+  if (rows <= 0) return;
+  const int64_t m = verts.shape[2];
+  std::vector<T> anchors(n * A * 3);
+  for (int64_t b = 0; b < B; ++b) {
+    for (int64_t i = 0; i < n; ++i)
+      for (int a = 0; a < A; ++a)
+        std::copy_n(verts.data + ((b * n + i) * m + scene_.layout.anchors[a]) * 3, 3, anchors.data() + (i * A + a) * 3);
+    const int64_t seg = b * n;  // the segment's rows of sample b
+    refit_contact_points<T>(View<float>(plan_->local_points.data() + (b * plan_->frames + start) * A * 3, {rows, A, 3}),
+                            CView<T>(anchors.data(), {rows, A, 3}),
+                            CView<T>(snapped_targets_.data() + seg * A * 3, {rows, A, 3}),
+                            CView<T>(contacts.data + seg * A, {rows, A}), CView<T>(rot.data + seg * 9, {rows, 3, 3}),
+                            CView<T>(trans.data + seg * 3, {rows, 3}), scene_.contact_view());
+  }
 }
 
 template <class T>
@@ -290,12 +314,21 @@ void SegmentObjective<T>::operator()(CView<T> x, const diffusion::SegmentInput<T
             tl = a.alloc<T>({B, P, A, 3}), targets = a.alloc<T>({B, P, A, 3});
     if (objective_ == Objective::Human) {
       plan_frames(*plan_, S, P, tr.data, tt.data, tc.data, tl.data);
-      // The plan is fixed: snap its points once per segment, not at every step.
+      // The plan is fixed between refits: snap its points once, not at every step.
       if (cached_start_ != S || static_cast<int64_t>(cached_targets_.size()) != targets.numel()) {
         losses::contact_targets<T>(targets, tl, tr, tt, scene_.contact_view());
         cached_targets_.assign(targets.begin(), targets.end());
+        snapped_targets_ = cached_targets_;
         cached_start_ = S;
+        calls_ = 0;
       }
+      if (refit_every_ > 0 && calls_ > 0 && calls_ % refit_every_ == 0) {
+        refit_plan(v4, tc, tr, tt, S, P);
+        plan_frames(*plan_, S, P, tr.data, tt.data, tc.data, tl.data);
+        losses::contact_targets<T>(targets, tl, tr, tt, scene_.contact_view());
+        cached_targets_.assign(targets.begin(), targets.end());
+      }
+      ++calls_;
       std::copy(cached_targets_.begin(), cached_targets_.end(), targets.data);
     } else {
       copy_frames(tr.data, orot.data, B, L, S, P, 9);

@@ -7,7 +7,8 @@
 // Three objectives:
 //   Object  phase 1: object above the table, goal poses, keep the object static without contact;
 //   Human   phase 2: contact with the targets of a fixed ContactPlan (phase 1's contact pairs,
-//           snapped to the object template and posed by phase 1's object), hand penetration against
+//           snapped to the object template and posed by phase 1's object; optionally refit to the
+//           hand's shape every few steps, contact_refit.h), hand penetration against
 //           that posed object and between the hands, arms above and torso beside the table, joint
 //           jitter and foot skate on the segment plus its previous frame (FK, not the features);
 //   Both    single phase and classifier guidance: both lists, the targets rebuilt at every call from
@@ -115,9 +116,11 @@ class SegmentObjective {
  public:
   // scene, normalizer, decode_tfm [B, 4, 4] and plan outlive the objective; plan is required for
   // Human and ignored otherwise; goals are batched over the B samples (object_losses.h), copied.
+  // refit_every > 0 (Human only): every refit_every-th call of a segment re-derives the plan's
+  // active contact points from the hand's shape (contact_refit.h), written into the plan.
   SegmentObjective(const LossScene& scene, const repr::Normalizer& normalizer, CView<float> decode_tfm,
                    Objective objective, const LossWeights& weights, const std::vector<losses::GoalPose>& goals,
-                   const ContactPlan* plan);
+                   ContactPlan* plan, int64_t refit_every = 0);
 
   // x [B, P, 721], the segment's sample (normalised) following frames [0, in.start) of in.history.
   // losses [B] gets each sample's weighted sum, terms [B * kTerms] the unweighted terms, and d_x
@@ -132,11 +135,16 @@ class SegmentObjective {
   Objective objective_;
   std::array<double, kTerms> weights_;
   std::vector<losses::GoalPose> goals_;
-  const ContactPlan* plan_;
+  ContactPlan* plan_;
+  int64_t refit_every_;
+  // Writes the refit points of the segment's frames [start, start + n) into the plan from the body
+  // vertices [B, n, m, 3] and the plan's segment arrays (contacts [B, n, 60], rot, trans).
+  void refit_plan(CView<T> verts, CView<T> contacts, CView<T> rot, CView<T> trans, int64_t start, int64_t n);
   nn::Arena scratch_;  // every per-call array (its blocks stay: no allocation after the first call)
-  // Human: the plan's targets of the segment starting at cached_start_ (constants of the plan).
-  std::vector<T> cached_targets_;
-  int64_t cached_start_ = -1;
+  // Human: the plan's targets of the segment starting at cached_start_ (constants between refits),
+  // phase 1's own snapped targets (what every refit is anchored to) and the calls so far.
+  std::vector<T> cached_targets_, snapped_targets_;
+  int64_t cached_start_ = -1, calls_ = 0;
 };
 
 }  // namespace hoidini::dno

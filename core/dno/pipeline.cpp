@@ -163,7 +163,8 @@ diffusion::Rollout<float> merge(diffusion::Rollout<float> human, const diffusion
 }
 
 // The plan's local points written into the generated frames' features (normalised; the given
-// prefix stays): the nearest-neighbour baseline's output shows the contact points phase 2 was given.
+// prefix stays): the output shows the contact points phase 2 was given (the nearest-neighbour
+// baseline's, or the refit ones).
 void write_local_points(diffusion::Rollout<float>& r, const ContactPlan& plan, const repr::Normalizer& normalizer,
                         int64_t prefix_frames) {
   const int64_t n = repr::kLocalPoints.size, first = repr::kLocalPoints.begin;
@@ -279,9 +280,11 @@ PipelineResult run_pipeline(diffusion::CphoiSegmentModel<float>& model, const di
   const CView<float> phase1(result.phase1->features.data(), {B, n_frames, D});
   result.plan = plan_from_features(phase1, tfm, normalizer);
   if (options.mode == Mode::NnContacts) nearest_neighbour_contacts(*result.plan, phase1, tfm, normalizer, scene);
-  SegmentObjective<float> human(scene, normalizer, tfm, Objective::Human, options.weights, g, &*result.plan);
+  const int64_t refit = options.mode == Mode::NnContacts ? 0 : options.contact_refit_every;
+  SegmentObjective<float> human(scene, normalizer, tfm, Objective::Human, options.weights, g, &*result.plan, refit);
   result.final = merge(p.run("phase2", p.dno("phase2", human, options.phase2)), *result.phase1);
-  if (options.mode == Mode::NnContacts) write_local_points(result.final, *result.plan, normalizer, prefix.shape[1]);
+  if (options.mode == Mode::NnContacts || (refit > 0 && options.phase2.steps > refit))  // the plan's points changed
+    write_local_points(result.final, *result.plan, normalizer, prefix.shape[1]);
   return result;
 }
 

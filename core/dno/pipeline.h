@@ -53,6 +53,9 @@ inline constexpr std::array<double, 2> kEmbeddedDnoLr = {0.3, 0.3};
 // kept the mug's wall 5 mm inside the fingers in every lifted frame; 0.5 halves the depth and trades
 // some contact distance for it (measured, docs/dno.md).
 inline constexpr double kEmbeddedPenetrationWeight = 0.5;
+// The embedded profile refits its blurred contact points to the hand's shape every 50 phase-2 steps
+// (PipelineOptions::contact_refit_every; docs/dno.md); the paper profile keeps the fixed points.
+inline constexpr int64_t kEmbeddedContactRefitEvery = 50;
 
 // A requested object pose at one absolute frame (the mesh frame's), for every sample.
 struct GoalTarget {
@@ -78,6 +81,10 @@ struct PipelineOptions {
   Mode mode = Mode::Hoidini;
   DnoOptions phase1 = phase1_options(kPaperDnoSteps), phase2 = phase2_options(kPaperDnoSteps);
   LossWeights weights;
+  // Phase 2 re-derives the plan's active contact points from the hand's shape every this many steps
+  // of a segment (contact_refit.h; 0: the reference's fixed points). Not in nn_contacts, whose points
+  // define the baseline.
+  int64_t contact_refit_every = 0;
   // Classifier guidance: per sampling step x0_hat takes `guidance_iterations` normalised gradient
   // steps of guidance_step / guidance_iterations each (feature units of the normalised space).
   double guidance_step = 2.0;

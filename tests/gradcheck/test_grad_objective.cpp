@@ -5,6 +5,8 @@
 // can reach is active (asserted), so a term whose gradient is dropped or mis-wired fails the check.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "body/builtin_body.h"
 #include "diffusion/start_state.h"
 #include "dno/objective.h"
@@ -99,12 +101,13 @@ TEST(GradObjective, ObjectCentricTermsThroughDecoding) {
   EXPECT_EQ(check_at(eval, s.x), "");
 }
 
-TEST(GradObjective, HumanCentricTermsThroughKinematicsAndSkinning) {
-  // A table over the standing body's hands (arms below its top) next to the object's.
-  const geometry::Table low = geometry::Table::rectangle({0.0, 0.1, 0.95}, 1.2, 0.6, 0.0);
-  ObjectiveSetup s(geometry::Table::canonical());
-  // Legs as in the start (no noise on their rotations, the root's height or its tilt), so that the
-  // feet stay planted while the root's velocity slides them: foot skate.
+// A table over the standing body's hands (arms below its top) next to the object's.
+geometry::Table low_table() { return geometry::Table::rectangle({0.0, 0.1, 0.95}, 1.2, 0.6, 0.0); }
+
+// The human-centric setup: legs as in the start (no noise on their rotations, the root's height or
+// its tilt), so that the feet stay planted while the root's velocity slides them (foot skate), and
+// the plan: the buffer itself with the left hand's anchors in contact.
+dno::ContactPlan human_setup(ObjectiveSetup& s) {
   for (int64_t f = 0; f < P; ++f) {
     for (int64_t j : {0, 1, 2, 4, 5, 7, 8, 10, 11})
       for (int k = 0; k < 6; ++k) {
@@ -113,14 +116,18 @@ TEST(GradObjective, HumanCentricTermsThroughKinematicsAndSkinning) {
       }
     s.x[f * D + repr::kRootHeight.begin] = s.start.features[(C - 1) * D + repr::kRootHeight.begin];
   }
-  const dno::LossScene scene(s.body, s.box, low, 1);
-  // The plan: the buffer itself with the left hand's anchors in contact at a box corner region.
   std::vector<float> features(s.history.begin(), s.history.end());
   for (int64_t f = 0; f < P; ++f)
     for (int64_t i = 0; i < D; ++i) features[(C + f) * D + i] = float(s.x[f * D + i]);
   for (int64_t f = 0; f < C + P; ++f)
     for (int a = 0; a < A; ++a) features[f * D + repr::kContacts.begin + a] = a < A / 2 ? 0.9f : 0.1f;
-  dno::ContactPlan plan = dno::plan_from_features(CView<float>(features.data(), {1, C + P, D}), s.decode_tfm(), s.identity);
+  return dno::plan_from_features(CView<float>(features.data(), {1, C + P, D}), s.decode_tfm(), s.identity);
+}
+
+TEST(GradObjective, HumanCentricTermsThroughKinematicsAndSkinning) {
+  ObjectiveSetup s(geometry::Table::canonical());
+  const dno::LossScene scene(s.body, s.box, low_table(), 1);
+  dno::ContactPlan plan = human_setup(s);
   const std::vector<losses::GoalPose> goals;
   dno::SegmentObjective<double> objective(scene, s.identity, s.decode_tfm(), dno::Objective::Human, {}, goals, &plan);
   Evaluation eval{objective, s.input(), {}, {}, {}};
@@ -131,11 +138,54 @@ TEST(GradObjective, HumanCentricTermsThroughKinematicsAndSkinning) {
   EXPECT_EQ(check_at(eval, s.x), "");
 }
 
+// The contact refit (dno/contact_refit.h) rewrites the plan's active points of the segment, only
+// from the refit call on, with reachable template vertices; its points are constants of the
+// backward, and a refit at the same body gives the same points, so the gradient check holds there.
+TEST(GradObjective, ContactRefitRewritesThePlansActivePointsAndKeepsTheGradient) {
+  ObjectiveSetup s(geometry::Table::canonical());
+  const dno::LossScene scene(s.body, s.box, low_table(), 1);
+  dno::ContactPlan plan = human_setup(s);
+  const dno::ContactPlan before = plan;
+  const std::vector<losses::GoalPose> goals;
+  dno::SegmentObjective<double> objective(scene, s.identity, s.decode_tfm(), dno::Objective::Human, {}, goals, &plan,
+                                          /*refit_every=*/1);
+  Evaluation eval{objective, s.input(), {}, {}, {}};
+  eval(s.x);
+  EXPECT_EQ(plan.local_points, before.local_points) << "the first call of a segment does not refit";
+  const double fixed_contact = eval.terms[dno::kContact];
+  eval(s.x);
+  EXPECT_NE(eval.terms[dno::kContact], fixed_contact) << "the refit changed the targets";
+  const std::vector<float>& reachable = scene.contact_vertices;
+  const auto is_reachable = [&](const float* p) {
+    for (size_t v = 0; v < reachable.size(); v += 3)
+      if (std::equal(p, p + 3, reachable.begin() + v)) return true;
+    return false;
+  };
+  int64_t moved = 0;
+  for (int64_t f = 0; f < C + P; ++f)
+    for (int a = 0; a < A; ++a) {
+      const int64_t i = (f * A + a) * 3;
+      const bool changed = !std::equal(plan.local_points.begin() + i, plan.local_points.begin() + i + 3,
+                                       before.local_points.begin() + i);
+      if (f < C || a >= A / 2) {
+        EXPECT_FALSE(changed) << "frame " << f << " anchor " << a << ": not the segment's, or not active";
+      } else {
+        moved += changed;
+        EXPECT_TRUE(is_reachable(plan.local_points.data() + i)) << "frame " << f << " anchor " << a;
+      }
+    }
+  EXPECT_GT(moved, 0);
+  const std::vector<float> refit = plan.local_points;
+  eval(s.x);
+  EXPECT_EQ(plan.local_points, refit) << "a refit at the same body gives the same points";
+  EXPECT_EQ(check_at(eval, s.x), "");
+}
+
 // Samples are independent: a batch of two gives each sample's losses, terms and gradient as two
 // single-sample calls do (strides of every [B, L, ...] buffer, both objectives).
 TEST(GradObjective, BatchOfTwoEqualsTwoSingleSamples) {
   ObjectiveSetup s(geometry::Table::canonical());
-  const dno::LossScene scene(s.body, s.box, geometry::Table::rectangle({0.0, 0.1, 0.95}, 1.2, 0.6, 0.0), 1);
+  const dno::LossScene scene(s.body, s.box, low_table(), 1);
   std::vector<double> x2 = s.x;  // sample 1: another noise draw
   nn::Rng rng(11);
   for (double& v : x2) v += 0.01 * rng.normal();
@@ -144,7 +194,7 @@ TEST(GradObjective, BatchOfTwoEqualsTwoSingleSamples) {
   for (int64_t f = 0; f < C + P; ++f)
     for (int64_t i = 0; i < D; ++i)
       features[f * D + i] = f < C ? float(s.history[f * D + i]) : float(s.x[(f - C) * D + i]);
-  const dno::ContactPlan one =
+  dno::ContactPlan one =
       dno::plan_from_features(CView<float>(features.data(), {1, C + P, D}), s.decode_tfm(), s.identity);
   dno::ContactPlan two = one;  // the same plan for both samples
   two.batch = 2;

@@ -104,6 +104,21 @@ TEST(DnoModes, HoidiniMergesPhaseTwosBodyWithPhaseOnesObject) {
   EXPECT_EQ(dno["phase2"]["decorrelate"], 10);
 }
 
+// The contact refit reaches the output: its object points are phase 2's refit ones where a refit
+// ran (same anchors on), phase 1's where none did.
+TEST(DnoModes, ContactRefitWritesItsPointsIntoTheOutput) {
+  const std::string refit = run_mode("refit", "--dno-steps 2,6 --contact-refit 3 --keep-phases");
+  const std::string fixed = run_mode("fixed", "--dno-steps 2,6 --contact-refit 0 --keep-phases");
+  const json r = read_json(refit + "/sample_0.json"), f = read_json(fixed + "/sample_0.json"),
+             p1 = read_json(fixed + "/sample_0_phase1.json");
+  EXPECT_EQ(read_json(refit + "/sample_0_phase1.json")["contacts"], p1["contacts"]) << "phase 1 is the same";
+  EXPECT_EQ(f["contacts"]["object_points"], p1["contacts"]["object_points"]);
+  EXPECT_EQ(r["contacts"]["on"], p1["contacts"]["on"]);
+  EXPECT_NE(r["contacts"]["object_points"], p1["contacts"]["object_points"]);
+  EXPECT_EQ(r["provenance"]["dno"]["phase2"]["contact_refit_every"], 3);
+  EXPECT_EQ(f["provenance"]["dno"]["phase2"]["contact_refit_every"], 0);
+}
+
 TEST(DnoModes, Phase2OnlyKeepsPhaseZerosObject) {
   const std::string dir = run_mode("phase2_only", "--mode phase2_only --dno-steps 1,4 --keep-phases");
   const json fin = read_json(dir + "/sample_0.json"), p0 = read_json(dir + "/sample_0_phase0.json");
@@ -222,7 +237,7 @@ api::GenerateRequest request(const std::string& out) {
   r.prompt = "a person picks up the mug and drinks from it";
   r.object = "mug";
   r.frames = 215;
-  r.dno_steps = std::array<int64_t, 2>{3, 2};
+  r.dno.steps = std::array<int64_t, 2>{3, 2};
   r.out_dir = out;
   return r;
 }
@@ -250,7 +265,7 @@ TEST(DnoModes, ProgressNamesPhaseSegmentStepAndLoss) {
 TEST(DnoModes, CancelStopsWithinOneStepAndWritesNothing) {
   const std::string dir = fresh_dir("dno_modes", "cancel") + "/out";
   api::GenerateRequest r = request(dir);
-  r.dno_steps = std::array<int64_t, 2>{50, 50};
+  r.dno.steps = std::array<int64_t, 2>{50, 50};
   bool cancel = false;
   int64_t after_cancel = 0;
   r.progress = [&](int64_t done, int64_t, const std::string&) {
@@ -291,6 +306,7 @@ TEST(DnoModes, EvalWritesTheTableAgainstTheData) {
   EXPECT_EQ(j["sequences"], 3);
   EXPECT_EQ(j["held_out_sequences"], 1);
   EXPECT_EQ(j["modes"], json({"inference_only", "hoidini"}));
+  EXPECT_EQ(j["contact_refit"], nullptr) << "the profile's";
   ASSERT_EQ(j["per_sequence"].size(), 3u);
   int held_out = 0;
   for (const json& s : j["per_sequence"])
@@ -321,6 +337,7 @@ TEST(DnoModes, EvalWritesTheTableAgainstTheData) {
   refused(io + " --modes hoidini,fast", "unknown mode 'fast'");
   refused(io + " --modes hoidini,hoidini", "listed twice");
   refused(io + " --dno-steps 0,1", "--dno-steps: each count must be in [1, 5000]");
+  refused(io + " --contact-refit x", "--contact-refit must be an integer");
   refused(io + " --frames 10", "--frames 10 leaves no frame to generate");
   refused(io + " --split val", "no sequence in split 'val'");
   refused("--data /nonexistent --out " + root + "/bad", "/nonexistent");

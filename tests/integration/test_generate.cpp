@@ -183,6 +183,8 @@ TEST(Generate, BadRequestsFailWithOneLineAndNoFiles) {
   expect_refused(with_model(p + "--object mug --dno-steps 0,10"), "--dno-steps: each count must be in [1, 5000]");
   expect_refused(with_model(p + "--object mug --dno-lr 0.3,-1"), "--dno-lr: each rate must be in (0, 10]");
   expect_refused(with_model(p + "--object mug --cg-scale x"), "--cg-scale must be a number");
+  expect_refused(with_model(p + "--object mug --contact-refit -5"), "--contact-refit must be in [0, 5000]");
+  expect_refused(with_model(p + "--object mug --contact-refit often"), "--contact-refit must be an integer");
   expect_refused(with_model(p + "--object mug --table-height 3"), "table height");
   expect_refused(with_model(p + "--object mug --scene /nonexistent/scene.json"), "/nonexistent/scene.json");
   expect_refused(with_model(p + "--object mug --bogus 1"), "unknown option '--bogus'");
