@@ -333,20 +333,21 @@ EvalResult run_eval(const EvalRequest& req) {
                     std::to_string(entries.size()) + " sequences):\n\n" + table(held_out);
   }
 
-  json run = {{"command", "eval"},
-                    {"version", HOIDINI_VERSION},
-                    {"model", {{"file", fs::path(model->path).filename().string()}, {"fnv1a64", hex64(model->fnv1a64)}}},
-                    {"data", req.data_dir},
-                    {"split", req.split},
-                    {"sequences", entries.size()},
-                    {"seeds", req.seeds},
-                    {"frames", req.frames},
-                    {"modes", std::vector<std::string>(names.begin() + 1, names.end())},
-                    {"threads", omp_get_max_threads()},
-                    {"summary", result.summary},
-                    {"held_out_sequences", held_out_sequences},
-                    {"summary_held_out", held_out},
-                    {"per_sequence", sequences}};
+  json run = {
+      {"command", "eval"},
+      {"version", HOIDINI_VERSION},
+      {"model", {{"file", fs::path(model->path).filename().string()}, {"fnv1a64", hex64(model->fnv1a64)}}},
+      {"data", req.data_dir},
+      {"split", req.split},
+      {"sequences", entries.size()},
+      {"seeds", req.seeds},
+      {"frames", req.frames},
+      {"modes", std::vector<std::string>(names.begin() + 1, names.end())},
+      {"threads", omp_get_max_threads()},
+      {"summary", result.summary},
+      {"held_out_sequences", held_out_sequences},
+      {"summary_held_out", held_out},
+      {"per_sequence", sequences}};
   run.update(req.dno.to_json());
   fs::create_directories(out_dir);
   for (const auto& [name, text] : {std::pair<std::string, std::string>{"eval.json", run.dump(2) + "\n"},

@@ -8,11 +8,9 @@
 // hand holds it) and the diversity across seeds.
 #pragma once
 
-#include <array>
 #include <cstdint>
 #include <functional>
 #include <nlohmann/json.hpp>
-#include <optional>
 #include <string>
 #include <vector>
 

@@ -435,15 +435,15 @@ GenerateResult run_generate(const GenerateRequest& req) {
                      {"translation", g.translation},
                      {"quaternion", g.quaternion ? json(*g.quaternion) : json(nullptr)}});
   json request = {{"prompt", req.prompt},
-                        {"object", req.object},
-                        {"scene_file", req.scene.empty() ? json(nullptr) : json(req.scene)},
-                        {"frames", req.frames},
-                        {"samples", req.samples},
-                        {"seed", req.seed},
-                        {"guidance", req.guidance},
-                        {"mode", req.mode},
-                        {"table_height", req.table_height ? json(*req.table_height) : json(nullptr)},
-                        {"goals", goals}};
+                  {"object", req.object},
+                  {"scene_file", req.scene.empty() ? json(nullptr) : json(req.scene)},
+                  {"frames", req.frames},
+                  {"samples", req.samples},
+                  {"seed", req.seed},
+                  {"guidance", req.guidance},
+                  {"mode", req.mode},
+                  {"table_height", req.table_height ? json(*req.table_height) : json(nullptr)},
+                  {"goals", goals}};
   request.update(req.dno.to_json());
   json provenance = {{"command", "generate"},
                      {"version", HOIDINI_VERSION},

@@ -83,7 +83,8 @@ std::string hex64(uint64_t v) {
   return buf;
 }
 
-dno::PipelineOptions pipeline_options(const GenerationModel& model, dno::Mode mode, const DnoRequest& request) {
+dno::PipelineOptions pipeline_options(const GenerationModel& model, dno::Mode mode,
+                                      const DnoRequest& request) {
   const bool embedded = model.embedded();
   const int64_t n = embedded ? dno::kEmbeddedDnoSteps : dno::kPaperDnoSteps;
   const std::array<int64_t, 2> s = request.steps.value_or(std::array{n, n});
@@ -144,6 +145,7 @@ nlohmann::json metrics_json(const eval::Metrics& m) {
           {"floating_frames", m.floating_frames},
           {"contact_distance_mm", m.contact_distance_mm},
           {"active_anchors", m.active_anchors},
+          {"anchor_surface_mm", m.anchor_surface_mm},
           {"goal_error_cm", m.goal_error_cm},
           {"goal_frames", m.goal_frames},
           {"foot_skate_cm", m.foot_skate_cm},

@@ -4,11 +4,9 @@
 // metrics of an output sample.
 #pragma once
 
-#include <array>
 #include <cstdint>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -59,7 +57,6 @@ class JobCondition {
   std::unique_ptr<diffusion::CphoiSegmentModel<float>> segment_model_;
 };
 
-
 // The seed of a job's phase-1 object points (dno::LossScene) from the job's seed.
 uint64_t loss_points_seed(uint64_t job_seed);
 
@@ -68,7 +65,8 @@ std::string hex64(uint64_t v);
 
 // The pipeline options of a mode for a model's profile, with the request's DNO options over the
 // profile's defaults.
-dno::PipelineOptions pipeline_options(const GenerationModel& model, dno::Mode mode, const DnoRequest& request);
+dno::PipelineOptions pipeline_options(const GenerationModel& model, dno::Mode mode,
+                                      const DnoRequest& request);
 
 // The world scene objects the metrics of a job's outputs need.
 struct MetricScene {

@@ -186,7 +186,8 @@ bool run_train(const TrainRequest& req) {
                  static_cast<long long>(tr->steps_done()));
   } else if (!req.init.empty()) {
     run = {"init " + req.init, *req.steps, kFineTuneInterval, kFineTuneInterval};
-    tr = train::Trainer::fine_tune(req.init, std::move(data), {req.batch, req.seed, req.lr});
+    tr = train::Trainer::fine_tune(req.init, std::move(data),
+                                   {.batch = req.batch, .seed = req.seed, .lr = req.lr});
     std::fprintf(stderr, "continuing %s (%s steps before)\n", req.init.c_str(),
                  std::to_string(tr->prior_steps()).c_str());
   } else {

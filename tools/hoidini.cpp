@@ -64,7 +64,7 @@ constexpr const char* kUsage =
     "                      when a gate fails\n";
 
 // The DNO options generate and eval share (api::DnoRequest).
-#define DNO_OPTIONS_HELP                                                                                   \
+#define DNO_OPTIONS_HELP                                                                                  \
   "  --dno-steps P1,P2      DNO steps of phase 1 and phase 2 (default 200,200 for the embedded model,\n"  \
   "                         350,350 for the paper's)\n"                                                   \
   "  --dno-lr L1,L2         DNO's peak learning rates of phase 1 and phase 2 (default 0.3,0.3 for the\n"  \
@@ -89,8 +89,7 @@ constexpr const char* kGenerateUsage =
     "                         an object goal pose (mesh frame) at a generated output frame (repeatable),\n"
     "                         optimised in phase 1 (docs/dno.md)\n"
     "  --mode M               hoidini (default), inference_only, phase2_only, single_phase, nn_contacts,\n"
-    "                         classifier_guidance (docs/dno.md)\n"
-    DNO_OPTIONS_HELP
+    "                         classifier_guidance (docs/dno.md)\n" DNO_OPTIONS_HELP
     "  --keep-phases          also write sample_<k>_phase0 and sample_<k>_phase1 (.json, .glb)\n"
     "The same binary, thread count, seed and inputs give byte-identical sample files.\n";
 
@@ -274,7 +273,8 @@ bool is_dno_option(const std::string& opt) {
 // Parses one of the DNO options into r; returns why the value is bad, or "".
 std::string parse_dno_option(const std::string& opt, const std::string& v, hoidini::api::DnoRequest& r) {
   const std::string got = ", got '" + v + "'";
-  if (opt == "--dno-steps") return parse_pair(v, r.steps) ? "" : "--dno-steps must be two integers P1,P2" + got;
+  if (opt == "--dno-steps")
+    return parse_pair(v, r.steps) ? "" : "--dno-steps must be two integers P1,P2" + got;
   if (opt == "--dno-lr") return parse_pair(v, r.lr) ? "" : "--dno-lr must be two numbers L1,L2" + got;
   if (opt == "--cg-scale") return parse_double(v, r.cg_scale) ? "" : "--cg-scale must be a number" + got;
   int64_t n = 0;
@@ -292,8 +292,7 @@ constexpr const char* kEvalUsage =
     "  --sequences N          at most N sequences, round-robin over objects (default 16)\n"
     "  --seeds K              samples per sequence, seeds 0..K-1 (default 2; diversity needs 2)\n"
     "  --frames N             output frames, the 15-frame start included (default 115)\n"
-    "  --modes M1,M2,...      the modes (default all six: docs/dno.md)\n"
-    DNO_OPTIONS_HELP
+    "  --modes M1,M2,...      the modes (default all six: docs/dno.md)\n" DNO_OPTIONS_HELP
     "  --model PATH           model file (default $HOIDINI_MODEL, else models/embedded.safetensors)\n";
 
 int eval_command(int argc, char** argv) {
@@ -308,8 +307,8 @@ int eval_command(int argc, char** argv) {
       std::printf("%s", kEvalUsage);
       return 0;
     }
-    static const char* const kOptions[] = {"--data", "--out", "--split", "--sequences", "--seeds", "--frames",
-                                           "--modes", "--model"};
+    static const char* const kOptions[] = {"--data",  "--out",    "--split", "--sequences",
+                                           "--seeds", "--frames", "--modes", "--model"};
     bool known = is_dno_option(opt);
     for (const char* o : kOptions) known = known || opt == o;
     if (!known) return bad("unknown option '" + opt + "' (see hoidini eval --help)");
@@ -361,9 +360,9 @@ int generate(int argc, char** argv) {
       req.keep_phases = true;
       continue;
     }
-    static const char* const kOptions[] = {"--prompt", "--object", "--model", "--scene",        "--frames",
-                                           "--samples", "--seed",  "--out",   "--table-height", "--goal",
-                                           "--guidance", "--mode"};
+    static const char* const kOptions[] = {"--prompt",       "--object",  "--model",    "--scene",
+                                           "--frames",       "--samples", "--seed",     "--out",
+                                           "--table-height", "--goal",    "--guidance", "--mode"};
     bool known = is_dno_option(opt);
     for (const char* o : kOptions) known = known || opt == o;
     if (!known) return bad("unknown option '" + opt + "' (see hoidini generate --help)");

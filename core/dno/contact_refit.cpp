@@ -16,16 +16,17 @@ template <class T>
 void refit_contact_points(nn::View<float> local_points, nn::CView<T> anchors, nn::CView<T> snapped,
                           nn::CView<T> contacts, nn::CView<T> rot, nn::CView<T> trans,
                           nn::CView<float> contact_vertices) {
-  HOI_CHECK(contacts.shape.rank == 2 && contacts.shape[1] == kAnchors, "contact refit: contacts must be [R, 60], got ",
-            contacts.shape.str());
+  HOI_CHECK(contacts.shape.rank == 2 && contacts.shape[1] == kAnchors,
+            "contact refit: contacts must be [R, 60], got ", contacts.shape.str());
   const int64_t R = contacts.shape[0];
   nn::check_shape(local_points.shape, nn::Shape{R, kAnchors, 3}, "contact refit local points");
   nn::check_shape(anchors.shape, nn::Shape{R, kAnchors, 3}, "contact refit anchors");
   nn::check_shape(snapped.shape, nn::Shape{R, kAnchors, 3}, "contact refit snapped targets");
   nn::check_shape(rot.shape, nn::Shape{R, 3, 3}, "contact refit object rotations");
   nn::check_shape(trans.shape, nn::Shape{R, 3}, "contact refit object translations");
-  HOI_CHECK(contact_vertices.shape.rank == 2 && contact_vertices.shape[1] == 3 && contact_vertices.shape[0] > 0,
-            "contact refit: contact vertices must be [M, 3], got ", contact_vertices.shape.str());
+  HOI_CHECK(
+      contact_vertices.shape.rank == 2 && contact_vertices.shape[1] == 3 && contact_vertices.shape[0] > 0,
+      "contact refit: contact vertices must be [M, 3], got ", contact_vertices.shape.str());
   using Vec = Eigen::Vector3d;
   const auto point = [](const T* p) { return Vec(double(p[0]), double(p[1]), double(p[2])); };
 #pragma omp parallel for schedule(dynamic)
@@ -53,12 +54,17 @@ void refit_contact_points(nn::View<float> local_points, nn::CView<T> anchors, nn
           cov += (point(anchors.data + 3 * (r * kAnchors + active[i])) - src_mean) *
                  (point(snapped.data + 3 * (r * kAnchors + active[i])) - dst_mean).transpose();
         const Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
-        Eigen::Matrix3d flip = Eigen::Matrix3d::Identity();
-        flip(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1 : 1;  // no reflection
-        turn = svd.matrixV() * flip * svd.matrixU().transpose();
+        // Targets on a line (or snapped onto one vertex) leave the roll about it to the SVD's whim.
+        if (svd.singularValues()(1) > 1e-2 * svd.singularValues()(0)) {
+          Eigen::Matrix3d flip = Eigen::Matrix3d::Identity();
+          flip(2, 2) =
+              (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1 : 1;  // no reflection
+          turn = svd.matrixV() * flip * svd.matrixU().transpose();
+        }
       }
       for (int i = 0; i < n; ++i) {
-        const Vec carried = turn * (point(anchors.data + 3 * (r * kAnchors + active[i])) - src_mean) + dst_mean;
+        const Vec carried =
+            turn * (point(anchors.data + 3 * (r * kAnchors + active[i])) - src_mean) + dst_mean;
         const Vec rest = obj_rot.transpose() * (carried - obj_trans);
         const double p[3] = {rest[0], rest[1], rest[2]};
         std::copy_n(contact_vertices.data + 3 * losses::nearest_vertex(p, contact_vertices), 3,
@@ -68,9 +74,11 @@ void refit_contact_points(nn::View<float> local_points, nn::CView<T> anchors, nn
   }
 }
 
-template void refit_contact_points<float>(nn::View<float>, nn::CView<float>, nn::CView<float>, nn::CView<float>,
-                                          nn::CView<float>, nn::CView<float>, nn::CView<float>);
-template void refit_contact_points<double>(nn::View<float>, nn::CView<double>, nn::CView<double>, nn::CView<double>,
-                                           nn::CView<double>, nn::CView<double>, nn::CView<float>);
+template void refit_contact_points<float>(nn::View<float>, nn::CView<float>, nn::CView<float>,
+                                          nn::CView<float>, nn::CView<float>, nn::CView<float>,
+                                          nn::CView<float>);
+template void refit_contact_points<double>(nn::View<float>, nn::CView<double>, nn::CView<double>,
+                                           nn::CView<double>, nn::CView<double>, nn::CView<double>,
+                                           nn::CView<float>);
 
 }  // namespace hoidini::dno

@@ -1,11 +1,12 @@
-// Hand-shaped contact points for phase 2 (docs/decisions.md "Contact refit").
+// Hand-shaped contact points for phase 2 (docs/dno.md "Contact refit").
 //
 // The embedded model's contact points of one frame are blurred towards the object's centre, so
 // their snapped targets form no layout a hand can take: with a rigidly perfect hand placement the
 // anchors would still stay about 12 mm from them (docs/results.md), and the contact term stalls
 // there. The refit keeps where the plan puts the hand and lets the hand's own shape say where each
 // finger lands: per sample, frame and hand, the rigid motion that best carries the hand's current
-// active anchors onto their snapped targets (Kabsch; translation only below 3 active anchors), then
+// active anchors onto their snapped targets (Kabsch; translation only below 3 active anchors or for
+// targets on a line), then
 // each carried anchor's nearest reachable template vertex. Anchored to the plan's own targets at
 // every refit, so the points cannot drift with the hand.
 #pragma once

@@ -183,9 +183,9 @@ void nearest_neighbour_contacts(ContactPlan& plan, CView<float> features, CView<
 
 template <class T>
 SegmentObjective<T>::SegmentObjective(const LossScene& scene, const repr::Normalizer& normalizer,
-                                      CView<float> decode_tfm, Objective objective, const LossWeights& weights,
-                                      const std::vector<losses::GoalPose>& goals, ContactPlan* plan,
-                                      int64_t refit_every)
+                                      CView<float> decode_tfm, Objective objective,
+                                      const LossWeights& weights, const std::vector<losses::GoalPose>& goals,
+                                      ContactPlan* plan, int64_t refit_every)
     : scene_(scene),
       normalizer_(normalizer),
       decode_tfm_(decode_tfm),
@@ -197,25 +197,28 @@ SegmentObjective<T>::SegmentObjective(const LossScene& scene, const repr::Normal
       scratch_(size_t{8} << 20) {
   HOI_CHECK(objective != Objective::Human || plan, "DNO: the human-centric objective needs a contact plan");
   HOI_CHECK(refit_every >= 0, "DNO: the contact refit interval must be >= 0, got ", refit_every);
+  HOI_CHECK(refit_every == 0 || objective == Objective::Human,
+            "DNO: only the human-centric objective refits contacts");
 }
 
 template <class T>
-void SegmentObjective<T>::refit_plan(CView<T> verts, CView<T> contacts, CView<T> rot, CView<T> trans, int64_t start,
-                                     int64_t n) {
+void SegmentObjective<T>::refit_plan(CView<T> verts, CView<T> contacts, CView<T> rot, CView<T> trans,
+                                     int64_t start, int64_t n) {
   const int64_t B = plan_->batch, A = kAnchors, rows = std::min(n, plan_->frames - start);
   if (rows <= 0) return;
   const int64_t m = verts.shape[2];
-  std::vector<T> anchors(n * A * 3);
+  const View<T> anchors = scratch_.alloc<T>({n, A, 3});  // within the calling operator()'s scope
   for (int64_t b = 0; b < B; ++b) {
     for (int64_t i = 0; i < n; ++i)
       for (int a = 0; a < A; ++a)
-        std::copy_n(verts.data + ((b * n + i) * m + scene_.layout.anchors[a]) * 3, 3, anchors.data() + (i * A + a) * 3);
+        std::copy_n(verts.data + ((b * n + i) * m + scene_.layout.anchors[a]) * 3, 3,
+                    anchors.data + (i * A + a) * 3);
     const int64_t seg = b * n;  // the segment's rows of sample b
-    refit_contact_points<T>(View<float>(plan_->local_points.data() + (b * plan_->frames + start) * A * 3, {rows, A, 3}),
-                            CView<T>(anchors.data(), {rows, A, 3}),
-                            CView<T>(snapped_targets_.data() + seg * A * 3, {rows, A, 3}),
-                            CView<T>(contacts.data + seg * A, {rows, A}), CView<T>(rot.data + seg * 9, {rows, 3, 3}),
-                            CView<T>(trans.data + seg * 3, {rows, 3}), scene_.contact_view());
+    refit_contact_points<T>(
+        View<float>(plan_->local_points.data() + (b * plan_->frames + start) * A * 3, {rows, A, 3}),
+        CView<T>(anchors.data, {rows, A, 3}), CView<T>(snapped_targets_.data() + seg * A * 3, {rows, A, 3}),
+        CView<T>(contacts.data + seg * A, {rows, A}), CView<T>(rot.data + seg * 9, {rows, 3, 3}),
+        CView<T>(trans.data + seg * 3, {rows, 3}), scene_.contact_view());
   }
 }
 

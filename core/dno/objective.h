@@ -90,7 +90,8 @@ struct LossScene {
 // when none qualifies.
 std::vector<float> reachable_vertices(const geometry::Mesh& mesh);
 
-// What phase 2 realises, per sample and absolute frame: phase 1's object pose and contact pairs.
+// What phase 2 realises, per sample and absolute frame: phase 1's object pose and contact pairs (the
+// local points refit to the hand during phase 2 when the objective refits, contact_refit.h).
 struct ContactPlan {
   int64_t batch = 0, frames = 0;
   std::vector<float> object_rot;    // [B, frames, 3, 3]
@@ -116,11 +117,12 @@ class SegmentObjective {
  public:
   // scene, normalizer, decode_tfm [B, 4, 4] and plan outlive the objective; plan is required for
   // Human and ignored otherwise; goals are batched over the B samples (object_losses.h), copied.
-  // refit_every > 0 (Human only): every refit_every-th call of a segment re-derives the plan's
-  // active contact points from the hand's shape (contact_refit.h), written into the plan.
+  // refit_every > 0 (Human only): after every refit_every calls of a segment the plan's active
+  // contact points of its frames are re-derived from the hand's shape (contact_refit.h) and
+  // written into the plan.
   SegmentObjective(const LossScene& scene, const repr::Normalizer& normalizer, CView<float> decode_tfm,
-                   Objective objective, const LossWeights& weights, const std::vector<losses::GoalPose>& goals,
-                   ContactPlan* plan, int64_t refit_every = 0);
+                   Objective objective, const LossWeights& weights,
+                   const std::vector<losses::GoalPose>& goals, ContactPlan* plan, int64_t refit_every = 0);
 
   // x [B, P, 721], the segment's sample (normalised) following frames [0, in.start) of in.history.
   // losses [B] gets each sample's weighted sum, terms [B * kTerms] the unweighted terms, and d_x

@@ -245,6 +245,8 @@ PipelineResult run_pipeline(diffusion::CphoiSegmentModel<float>& model, const di
   options.phase2.validate();
   HOI_CHECK(std::isfinite(options.guidance_step) && options.guidance_step >= 0,
             "classifier guidance: the step must be a finite non-negative number");
+  HOI_CHECK(options.contact_refit_every >= 0, "DNO: the contact refit interval must be >= 0, got ",
+            options.contact_refit_every);
   PipelineResult result;
   result.goals = job_goals(prefix, decode_tfm, normalizer, n_frames, goals);
   Pipeline p(model, schedule, normalizer, scene, prefix, decode_tfm, n_frames, seed, options, hooks, result);
@@ -281,9 +283,11 @@ PipelineResult run_pipeline(diffusion::CphoiSegmentModel<float>& model, const di
   result.plan = plan_from_features(phase1, tfm, normalizer);
   if (options.mode == Mode::NnContacts) nearest_neighbour_contacts(*result.plan, phase1, tfm, normalizer, scene);
   const int64_t refit = options.mode == Mode::NnContacts ? 0 : options.contact_refit_every;
-  SegmentObjective<float> human(scene, normalizer, tfm, Objective::Human, options.weights, g, &*result.plan, refit);
+  SegmentObjective<float> human(scene, normalizer, tfm, Objective::Human, options.weights, g, &*result.plan,
+                                refit);
   result.final = merge(p.run("phase2", p.dno("phase2", human, options.phase2)), *result.phase1);
-  if (options.mode == Mode::NnContacts || (refit > 0 && options.phase2.steps > refit))  // the plan's points changed
+  if (options.mode == Mode::NnContacts ||
+      (refit > 0 && options.phase2.steps > refit))  // the plan's points changed
     write_local_points(result.final, *result.plan, normalizer, prefix.shape[1]);
   return result;
 }

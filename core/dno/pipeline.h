@@ -111,7 +111,7 @@ struct PipelineResult {
   diffusion::Rollout<float> final;
   diffusion::Rollout<float> phase0;
   std::optional<diffusion::Rollout<float>> phase1;  // modes with a plan
-  std::optional<ContactPlan> plan;                  // what phase 2 realised (modes with a plan)
+  std::optional<ContactPlan> plan;  // what phase 2 realised, refits included (modes with a plan)
   std::vector<losses::GoalPose> goals;
   std::vector<PipelineProgress> log;  // every step, in order
   std::vector<std::pair<std::string, double>> seconds;  // per phase

@@ -170,16 +170,22 @@ Metrics compute_metrics(const MotionInput& in, const MetricOptions& opt) {
   if (m.floating_frames) m.floating_mm = float_sum / double(m.floating_frames);
 
   if (!in.contacts.empty()) {
-    double sum = 0;
+    double sum = 0, surface_sum = 0;
     for (int64_t f = 0; f < frames; ++f)
       for (int a = 0; a < body::kAnchors; ++a) {
         if (!(in.contacts.data[f * body::kAnchors + a] > float(opt.contact_threshold))) continue;
         const float* p = in.body_vertices.data + 3 * (nv * f + body.anchors[a]);
         const float* q = in.targets.data + 3 * (f * body::kAnchors + a);
         sum += norm(Vec3d{double(p[0]) - q[0], double(p[1]) - q[1], double(p[2]) - q[2]});
+        const Vec3f rest =
+            geometry::to_f(geometry::rest_point(in.object_rot.data + 9 * f, in.object_trans.data + 3 * f, p));
+        surface_sum += std::sqrt(double(in.object->closest_point(rest).sq_dist));
         ++m.active_anchors;
       }
-    if (m.active_anchors) m.contact_distance_mm = 1000 * sum / double(m.active_anchors);
+    if (m.active_anchors) {
+      m.contact_distance_mm = 1000 * sum / double(m.active_anchors);
+      m.anchor_surface_mm = 1000 * surface_sum / double(m.active_anchors);
+    }
   }
 
   if (in.goals) {

@@ -15,6 +15,9 @@
 //   from a body vertex to the object's surface.
 // - contact distance (mm): the mean distance of the active anchors (contact > contact_threshold)
 //   to their targets.
+// - anchor-surface distance (mm): the mean unsigned distance of the same active anchors to the
+//   object's surface: how close the hand is wherever the targets are (they may be refit to the
+//   hand, dno/contact_refit.h).
 // - goal error (cm): the mean over the goal frames of the object's translation error.
 // - foot skate (cm, CHOIS's definition after NeMF): for the ankles (H = 8 cm) and the toe joints
 //   left_foot / right_foot (H = 4 cm), heights above the floor (the toe joints' lowest z), the sum
@@ -75,6 +78,7 @@ struct Metrics {
   int64_t resting_frames = 0;
   double contact_distance_mm = 0;
   int64_t active_anchors = 0;  // (frame, anchor) pairs in contact_distance_mm
+  double anchor_surface_mm = 0;
   double goal_error_cm = 0;
   int64_t goal_frames = 0;
   double foot_skate_cm = 0;

@@ -492,7 +492,8 @@ std::unique_ptr<Trainer> Trainer::fine_tune(const std::string& path, TrainingDat
                                             const FineTuneOverrides& overrides) {
   nn::ModelFile model = nn::read_model(path);
   const auto recorded = model.metadata.find("train_options");
-  HOI_CHECK(recorded != model.metadata.end(), path, ": the model records no training options to continue from");
+  HOI_CHECK(recorded != model.metadata.end(), path,
+            ": the model records no training options to continue from");
   TrainOptions o;
   try {
     o = TrainOptions::from_json(recorded->second);

@@ -102,7 +102,9 @@ TEST(GradObjective, ObjectCentricTermsThroughDecoding) {
 }
 
 // A table over the standing body's hands (arms below its top) next to the object's.
-geometry::Table low_table() { return geometry::Table::rectangle({0.0, 0.1, 0.95}, 1.2, 0.6, 0.0); }
+geometry::Table low_table() {
+  return geometry::Table::rectangle({0.0, 0.1, 0.95}, 1.2, 0.6, 0.0);
+}
 
 // The human-centric setup: legs as in the start (no noise on their rotations, the root's height or
 // its tilt), so that the feet stay planted while the root's velocity slides them (foot skate), and
@@ -147,7 +149,8 @@ TEST(GradObjective, ContactRefitRewritesThePlansActivePointsAndKeepsTheGradient)
   dno::ContactPlan plan = human_setup(s);
   const dno::ContactPlan before = plan;
   const std::vector<losses::GoalPose> goals;
-  dno::SegmentObjective<double> objective(scene, s.identity, s.decode_tfm(), dno::Objective::Human, {}, goals, &plan,
+  dno::SegmentObjective<double> objective(scene, s.identity, s.decode_tfm(), dno::Objective::Human, {}, goals,
+                                          &plan,
                                           /*refit_every=*/1);
   Evaluation eval{objective, s.input(), {}, {}, {}};
   eval(s.x);

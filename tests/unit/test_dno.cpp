@@ -172,19 +172,23 @@ TEST(Dno, ContactRefitCarriesTheHandsLayoutOntoThePlan) {
   const int A = body::kAnchors;
   // The object's pose: about z by 0.6 rad, then moved.
   const double c = std::cos(0.6), s = std::sin(0.6);
-  const std::vector<float> rot = {float(c), float(-s), 0, float(s), float(c), 0, 0, 0, 1}, trans = {0.3f, -0.2f, 0.8f};
+  const std::vector<float> rot = {float(c), float(-s), 0, float(s), float(c), 0, 0, 0, 1},
+                           trans = {0.3f, -0.2f, 0.8f};
   const auto world = [&](const float* p, float* out) {
-    for (int i = 0; i < 3; ++i) out[i] = rot[3 * i] * p[0] + rot[3 * i + 1] * p[1] + rot[3 * i + 2] * p[2] + trans[i];
+    for (int i = 0; i < 3; ++i)
+      out[i] = rot[3 * i] * p[0] + rot[3 * i + 1] * p[1] + rot[3 * i + 2] * p[2] + trans[i];
   };
   std::vector<float> contacts(A, 0.1f), snapped(A * 3, 0.f), anchors(A * 3, 0.f), local(A * 3, 7.f);
   // Left hand: five active anchors whose snapped targets are template vertices, and a hand holding
   // exactly that layout, turned by 0.9 rad about (0.3, 0.5, 0.8) and moved 23 cm.
   const int left[5] = {3, 10, 50, 77, 120};
-  const Eigen::Matrix3f turn = Eigen::AngleAxisf(0.9f, Eigen::Vector3f(0.3f, 0.5f, 0.8f).normalized()).matrix();
+  const Eigen::Matrix3f turn =
+      Eigen::AngleAxisf(0.9f, Eigen::Vector3f(0.3f, 0.5f, 0.8f).normalized()).matrix();
   for (int k = 0; k < 5; ++k) {
     contacts[k] = 0.9f;
     world(verts.data + 3 * left[k], snapped.data() + 3 * k);
-    const Eigen::Vector3f moved = turn * Eigen::Map<Eigen::Vector3f>(snapped.data() + 3 * k) + Eigen::Vector3f(0.1f, 0.2f, -0.05f);
+    const Eigen::Vector3f moved =
+        turn * Eigen::Map<Eigen::Vector3f>(snapped.data() + 3 * k) + Eigen::Vector3f(0.1f, 0.2f, -0.05f);
     std::copy_n(moved.data(), 3, anchors.data() + 3 * k);
   }
   // Right hand: two active anchors (too few for a rotation): the pair turned 90 degrees about z
@@ -201,11 +205,13 @@ TEST(Dno, ContactRefitCarriesTheHandsLayoutOntoThePlan) {
     float* p = anchors.data() + 3 * (30 + k);
     p[0] = mid[0] - (q[1] - mid[1]), p[1] = mid[1] + (q[0] - mid[0]), p[2] = q[2];
   }
-  dno::refit_contact_points<float>(View<float>(local.data(), {1, A, 3}), CView<float>(anchors.data(), {1, A, 3}),
-                                   CView<float>(snapped.data(), {1, A, 3}), CView<float>(contacts.data(), {1, A}),
-                                   CView<float>(rot.data(), {1, 3, 3}), CView<float>(trans.data(), {1, 3}), verts);
+  dno::refit_contact_points<float>(
+      View<float>(local.data(), {1, A, 3}), CView<float>(anchors.data(), {1, A, 3}),
+      CView<float>(snapped.data(), {1, A, 3}), CView<float>(contacts.data(), {1, A}),
+      CView<float>(rot.data(), {1, 3, 3}), CView<float>(trans.data(), {1, 3}), verts);
   for (int k = 0; k < 5; ++k)
-    for (int i = 0; i < 3; ++i) EXPECT_EQ(local[3 * k + i], verts.data[3 * left[k] + i]) << "left anchor " << k;
+    for (int i = 0; i < 3; ++i)
+      EXPECT_EQ(local[3 * k + i], verts.data[3 * left[k] + i]) << "left anchor " << k;
   for (int k = 0; k < 2; ++k) {
     const float* p = anchors.data() + 3 * (30 + k);
     double rest[3];
@@ -213,12 +219,14 @@ TEST(Dno, ContactRefitCarriesTheHandsLayoutOntoThePlan) {
       rest[i] = rot[i] * (p[0] - trans[0]) + rot[3 + i] * (p[1] - trans[1]) + rot[6 + i] * (p[2] - trans[2]);
     const int64_t want = losses::nearest_vertex(rest, verts);
     EXPECT_NE(want, right[k]);  // the refit moved it
-    for (int i = 0; i < 3; ++i) EXPECT_EQ(local[3 * (30 + k) + i], verts.data[3 * want + i]) << "right anchor " << k;
+    for (int i = 0; i < 3; ++i)
+      EXPECT_EQ(local[3 * (30 + k) + i], verts.data[3 * want + i]) << "right anchor " << k;
   }
   // Inactive anchors keep their points.
   for (int a = 0; a < A; ++a)
-    if (contacts[a] < 0.5f)
+    if (contacts[a] < 0.5f) {
       for (int i = 0; i < 3; ++i) EXPECT_EQ(local[3 * a + i], 7.f);
+    }
 }
 
 TEST(Dno, ModesParseByName) {

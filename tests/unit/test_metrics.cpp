@@ -140,6 +140,23 @@ TEST(Metrics, PenetrationFloatingRestingContactsAndGoal) {
   EXPECT_NEAR(r.floating_mm, 11.0, 1e-3);
   EXPECT_EQ(r.active_anchors, 7);
   EXPECT_NEAR(r.contact_distance_mm, (6 * 2.0 + 4.0) / 7, 1e-3);
+  // The same anchors' unsigned distance to the cube's surface, from the cube's own geometry.
+  const auto to_cube = [&](int f, const float* p) {
+    const float* rot = m.rot.data() + 9 * f;
+    const float* t = m.trans.data() + 3 * f;
+    double outside = 0, inside = -1e9;
+    for (int i = 0; i < 3; ++i) {  // R^T (p - t), minus the half size
+      const double e =
+          std::abs(rot[i] * (p[0] - t[0]) + rot[3 + i] * (p[1] - t[1]) + rot[6 + i] * (p[2] - t[2])) - 0.01;
+      outside += e > 0 ? e * e : 0;
+      inside = std::max(inside, e);
+    }
+    return outside > 0 ? std::sqrt(outside) : -inside;
+  };
+  double surface = to_cube(1, anchor(1, 40));
+  for (int a = 30; a < 36; ++a) surface += to_cube(0, anchor(0, a));
+  ASSERT_GT(surface, 0.001);
+  EXPECT_NEAR(r.anchor_surface_mm, 1000 * surface / 7, 2e-3);
   EXPECT_EQ(r.goal_frames, 2);
   EXPECT_NEAR(r.goal_error_cm, 2.5, 1e-4);
   // Hand contact (within 5 mm or inside): right hand at frames 0 and 1.
