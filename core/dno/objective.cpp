@@ -330,6 +330,7 @@ void SegmentObjective<T>::operator()(CView<T> x, const diffusion::SegmentInput<T
         plan_frames(*plan_, S, P, tr.data, tt.data, tc.data, tl.data);
         losses::contact_targets<T>(targets, tl, tr, tt, scene_.contact_view());
         cached_targets_.assign(targets.begin(), targets.end());
+        ++refits_;
       }
       ++calls_;
       std::copy(cached_targets_.begin(), cached_targets_.end(), targets.data);

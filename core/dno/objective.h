@@ -129,6 +129,8 @@ class SegmentObjective {
   // [B, P, 721] the gradient of the sum of losses (written).
   void operator()(CView<T> x, const diffusion::SegmentInput<T>& in, std::vector<double>& losses,
                   std::vector<double>& terms, View<T> d_x);
+  // The contact refits done so far, over every segment.
+  int64_t refits() const { return refits_; }
 
  private:
   const LossScene& scene_;
@@ -146,7 +148,7 @@ class SegmentObjective {
   // Human: the plan's targets of the segment starting at cached_start_ (constants between refits),
   // phase 1's own snapped targets (what every refit is anchored to) and the calls so far.
   std::vector<T> cached_targets_, snapped_targets_;
-  int64_t cached_start_ = -1, calls_ = 0;
+  int64_t cached_start_ = -1, calls_ = 0, refits_ = 0;
 };
 
 }  // namespace hoidini::dno

@@ -286,8 +286,7 @@ PipelineResult run_pipeline(diffusion::CphoiSegmentModel<float>& model, const di
   SegmentObjective<float> human(scene, normalizer, tfm, Objective::Human, options.weights, g, &*result.plan,
                                 refit);
   result.final = merge(p.run("phase2", p.dno("phase2", human, options.phase2)), *result.phase1);
-  if (options.mode == Mode::NnContacts ||
-      (refit > 0 && options.phase2.steps > refit))  // the plan's points changed
+  if (options.mode == Mode::NnContacts || human.refits() > 0)  // the plan's points changed
     write_local_points(result.final, *result.plan, normalizer, prefix.shape[1]);
   return result;
 }

@@ -155,9 +155,11 @@ TEST(GradObjective, ContactRefitRewritesThePlansActivePointsAndKeepsTheGradient)
   Evaluation eval{objective, s.input(), {}, {}, {}};
   eval(s.x);
   EXPECT_EQ(plan.local_points, before.local_points) << "the first call of a segment does not refit";
+  EXPECT_EQ(objective.refits(), 0);
   const double fixed_contact = eval.terms[dno::kContact];
   eval(s.x);
   EXPECT_NE(eval.terms[dno::kContact], fixed_contact) << "the refit changed the targets";
+  EXPECT_EQ(objective.refits(), 1);
   const std::vector<float>& reachable = scene.contact_vertices;
   const auto is_reachable = [&](const float* p) {
     for (size_t v = 0; v < reachable.size(); v += 3)
@@ -185,7 +187,8 @@ TEST(GradObjective, ContactRefitRewritesThePlansActivePointsAndKeepsTheGradient)
 }
 
 // Samples are independent: a batch of two gives each sample's losses, terms and gradient as two
-// single-sample calls do (strides of every [B, L, ...] buffer, both objectives).
+// single-sample calls do (strides of every [B, L, ...] buffer, both objectives), and each sample's
+// contact refit as alone.
 TEST(GradObjective, BatchOfTwoEqualsTwoSingleSamples) {
   ObjectiveSetup s(geometry::Table::canonical());
   const dno::LossScene scene(s.body, s.box, low_table(), 1);
@@ -242,6 +245,34 @@ TEST(GradObjective, BatchOfTwoEqualsTwoSingleSamples) {
       EXPECT_GT(scale, 0);
     }
   }
+  // The contact refit in a batch: each sample's points come from its own hand, as when alone.
+  std::vector<double> x(2 * P * D), d2(2 * P * D), l2, t2;
+  std::copy(xs[0].begin(), xs[0].end(), x.begin());
+  std::copy(xs[1].begin(), xs[1].end(), x.begin() + P * D);
+  // A sphere of 642 vertices, so that the two hands' refit points can differ (the box has 8).
+  const dno::LossScene round(s.body, icosphere(0.04f, 3), low_table(), 1);
+  const std::vector<losses::GoalPose> none;
+  dno::ContactPlan refit2 = two;
+  dno::SegmentObjective<double> batch(round, s.identity, CView<float>(tfm2.data(), {2, 4, 4}), dno::Objective::Human,
+                                      {}, none, &refit2, /*refit_every=*/1);
+  for (int call = 0; call < 2; ++call)  // the second call refits
+    batch(CView<double>(x.data(), {2, P, D}), {0, C, {}, {}, CView<double>(hist2.data(), {2, C + P, D})}, l2, t2,
+          View<double>(d2.data(), {2, P, D}));
+  const int64_t per = one.frames * A * 3;
+  for (int b = 0; b < 2; ++b) {
+    dno::ContactPlan mine = one;
+    dno::SegmentObjective<double> single(round, s.identity, s.decode_tfm(), dno::Objective::Human, {}, none, &mine, 1);
+    std::vector<double> d1(P * D), l1, t1;
+    for (int call = 0; call < 2; ++call)
+      single(CView<double>(xs[b].data(), {1, P, D}), s.input(), l1, t1, View<double>(d1.data(), {1, P, D}));
+    EXPECT_NE(mine.local_points, one.local_points) << "sample " << b << ": the refit moved points";
+    EXPECT_TRUE(std::equal(mine.local_points.begin(), mine.local_points.end(), refit2.local_points.begin() + b * per))
+        << "sample " << b;
+    EXPECT_NEAR(l2[b], l1[0], 1e-12 * (1 + std::abs(l1[0]))) << "sample " << b;
+  }
+  EXPECT_FALSE(std::equal(refit2.local_points.begin(), refit2.local_points.begin() + per,
+                          refit2.local_points.begin() + per))
+      << "the two hands gave the same points: the comparison above proves nothing";
 }
 
 }  // namespace
