@@ -181,7 +181,7 @@ json dno_json(dno::Mode mode, const dno::PipelineOptions& o, int64_t segments) {
   if (dno::runs_phase1(mode)) j["phase1"] = dno_options_json(o.phase1);
   if (dno::runs_phase2(mode)) {
     j["phase2"] = dno_options_json(o.phase2);
-    j["phase2"]["contact_refit_every"] = mode == dno::Mode::NnContacts ? 0 : o.contact_refit_every;
+    j["phase2"]["contact_refit_every"] = o.phase2_refit_every();
   }
   if (mode == dno::Mode::ClassifierGuidance) j["cg_scale"] = o.guidance_step;
   if (mode != dno::Mode::InferenceOnly) {

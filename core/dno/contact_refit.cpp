@@ -31,28 +31,23 @@ void refit_contact_points(nn::View<float> local_points, nn::CView<T> anchors, nn
   const auto point = [](const T* p) { return Vec(double(p[0]), double(p[1]), double(p[2])); };
 #pragma omp parallel for schedule(dynamic)
   for (int64_t r = 0; r < R; ++r) {
-    const Eigen::Matrix3d obj_rot =
-        Eigen::Map<const Eigen::Matrix<T, 3, 3, Eigen::RowMajor>>(rot.data + 9 * r).template cast<double>();
-    const Vec obj_trans = point(trans.data + 3 * r);
     for (int hand = 0; hand < 2; ++hand) {
       int active[kAnchorsPerHand], n = 0;
+      Vec src[kAnchorsPerHand], dst[kAnchorsPerHand];  // the active anchors and their snapped targets
       for (int k = 0; k < kAnchorsPerHand; ++k) {
-        const int a = hand * kAnchorsPerHand + k;
-        if (contacts.data[r * kAnchors + a] > T(losses::kContactThreshold)) active[n++] = a;
+        const int64_t a = r * kAnchors + hand * kAnchorsPerHand + k;
+        if (!(contacts.data[a] > T(losses::kContactThreshold))) continue;
+        src[n] = point(anchors.data + 3 * a), dst[n] = point(snapped.data + 3 * a);
+        active[n++] = int(a - r * kAnchors);
       }
       if (n == 0) continue;
       Vec src_mean = Vec::Zero(), dst_mean = Vec::Zero();
-      for (int i = 0; i < n; ++i) {
-        src_mean += point(anchors.data + 3 * (r * kAnchors + active[i]));
-        dst_mean += point(snapped.data + 3 * (r * kAnchors + active[i]));
-      }
+      for (int i = 0; i < n; ++i) src_mean += src[i], dst_mean += dst[i];
       src_mean /= n, dst_mean /= n;
       Eigen::Matrix3d turn = Eigen::Matrix3d::Identity();
       if (n >= 3) {  // fewer points leave the rotation undetermined
         Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-        for (int i = 0; i < n; ++i)
-          cov += (point(anchors.data + 3 * (r * kAnchors + active[i])) - src_mean) *
-                 (point(snapped.data + 3 * (r * kAnchors + active[i])) - dst_mean).transpose();
+        for (int i = 0; i < n; ++i) cov += (src[i] - src_mean) * (dst[i] - dst_mean).transpose();
         const Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
         // Targets on a line (or snapped onto one vertex) leave the roll about it to the SVD's whim.
         if (svd.singularValues()(1) > 1e-2 * svd.singularValues()(0)) {
@@ -63,12 +58,10 @@ void refit_contact_points(nn::View<float> local_points, nn::CView<T> anchors, nn
         }
       }
       for (int i = 0; i < n; ++i) {
-        const Vec carried =
-            turn * (point(anchors.data + 3 * (r * kAnchors + active[i])) - src_mean) + dst_mean;
-        const Vec rest = obj_rot.transpose() * (carried - obj_trans);
-        const double p[3] = {rest[0], rest[1], rest[2]};
-        std::copy_n(contact_vertices.data + 3 * losses::nearest_vertex(p, contact_vertices), 3,
-                    local_points.data + 3 * (r * kAnchors + active[i]));
+        const Vec carried = turn * (src[i] - src_mean) + dst_mean;
+        const int64_t v = losses::nearest_rest_vertex(carried.data(), rot.data + 9 * r, trans.data + 3 * r,
+                                                      contact_vertices);
+        std::copy_n(contact_vertices.data + 3 * v, 3, local_points.data + 3 * (r * kAnchors + active[i]));
       }
     }
   }

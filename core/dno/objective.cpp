@@ -170,12 +170,9 @@ void nearest_neighbour_contacts(ContactPlan& plan, CView<float> features, CView<
       const float* r = plan.object_rot.data() + (b * F + f) * 9;
       const float* t = plan.object_trans.data() + (b * F + f) * 3;
       for (int a = 0; a < kAnchors; ++a) {
-        // The anchor in the object's rest frame: R^T (x - t).
         const float* x = verts.data() + (f * kAnchors + a) * 3;
-        const double d[3] = {double(x[0]) - t[0], double(x[1]) - t[1], double(x[2]) - t[2]};
-        double p[3];
-        for (int c = 0; c < 3; ++c) p[c] = r[c] * d[0] + r[3 + c] * d[1] + r[6 + c] * d[2];
-        std::copy_n(tmpl.data + 3 * losses::nearest_vertex(p, tmpl), 3, plan.local_points.begin() + ((b * F + f) * kAnchors + a) * 3);
+        std::copy_n(tmpl.data + 3 * losses::nearest_rest_vertex(x, r, t, tmpl), 3,
+                    plan.local_points.begin() + ((b * F + f) * kAnchors + a) * 3);
       }
     }
   }

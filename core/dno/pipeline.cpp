@@ -281,10 +281,10 @@ PipelineResult run_pipeline(diffusion::CphoiSegmentModel<float>& model, const di
   }
   const CView<float> phase1(result.phase1->features.data(), {B, n_frames, D});
   result.plan = plan_from_features(phase1, tfm, normalizer);
-  if (options.mode == Mode::NnContacts) nearest_neighbour_contacts(*result.plan, phase1, tfm, normalizer, scene);
-  const int64_t refit = options.mode == Mode::NnContacts ? 0 : options.contact_refit_every;
+  if (options.mode == Mode::NnContacts)
+    nearest_neighbour_contacts(*result.plan, phase1, tfm, normalizer, scene);
   SegmentObjective<float> human(scene, normalizer, tfm, Objective::Human, options.weights, g, &*result.plan,
-                                refit);
+                                options.phase2_refit_every());
   result.final = merge(p.run("phase2", p.dno("phase2", human, options.phase2)), *result.phase1);
   if (options.mode == Mode::NnContacts || human.refits() > 0)  // the plan's points changed
     write_local_points(result.final, *result.plan, normalizer, prefix.shape[1]);

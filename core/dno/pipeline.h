@@ -85,6 +85,8 @@ struct PipelineOptions {
   // of a segment (contact_refit.h; 0: the reference's fixed points). Not in nn_contacts, whose points
   // define the baseline.
   int64_t contact_refit_every = 0;
+  // The interval phase 2 runs with: contact_refit_every, 0 in nn_contacts.
+  int64_t phase2_refit_every() const { return mode == Mode::NnContacts ? 0 : contact_refit_every; }
   // Classifier guidance: per sampling step x0_hat takes `guidance_iterations` normalised gradient
   // steps of guidance_step / guidance_iterations each (feature units of the normalised space).
   double guidance_step = 2.0;

@@ -14,6 +14,18 @@ inline constexpr double kContactThreshold = 0.4;
 // The row of vertices [V, 3] (V > 0) nearest to p (squared distance in double; the first on ties).
 int64_t nearest_vertex(const double p[3], CView<float> vertices);
 
+// The rest-frame vertex [V, 3] nearest to the world point x of an object posed by rot [3, 3] (column
+// convention, row-major) and trans [3]: nearest_vertex of R^T (x - t).
+template <class R, class X>
+int64_t nearest_rest_vertex(const X* x, const R* rot, const R* trans, CView<float> vertices) {
+  const double d[3] = {double(x[0]) - double(trans[0]), double(x[1]) - double(trans[1]),
+                       double(x[2]) - double(trans[2])};
+  double p[3];
+  for (int c = 0; c < 3; ++c)
+    p[c] = double(rot[c]) * d[0] + double(rot[3 + c]) * d[1] + double(rot[6 + c]) * d[2];
+  return nearest_vertex(p, vertices);
+}
+
 // The world target of every anchor: its rest-frame contact point snapped to the nearest vertex of the
 // object template (the 3000-face mesh), posed by the object: targets [B, F, 60, 3] from local_points
 // [B, F, 60, 3], rot [B, F, 3, 3], trans [B, F, 3] and template_vertices [V, 3].
