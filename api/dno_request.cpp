@@ -11,7 +11,8 @@ nlohmann::json DnoRequest::to_json() const {
   return {{"dno_steps", steps ? json(*steps) : json(nullptr)},
           {"dno_lr", lr ? json(*lr) : json(nullptr)},
           {"cg_scale", cg_scale},
-          {"contact_refit", contact_refit ? json(*contact_refit) : json(nullptr)}};
+          {"contact_refit", contact_refit ? json(*contact_refit) : json(nullptr)},
+          {"grasp_refine", grasp_refine ? json(*grasp_refine) : json(nullptr)}};
 }
 
 void check_dno_request(const DnoRequest& r) {
@@ -27,6 +28,9 @@ void check_dno_request(const DnoRequest& r) {
   if (r.contact_refit)
     HOI_CHECK(*r.contact_refit >= 0 && *r.contact_refit <= kMaxDnoSteps, "--contact-refit must be in [0, ",
               kMaxDnoSteps, "], got ", *r.contact_refit);
+  if (r.grasp_refine)
+    HOI_CHECK(*r.grasp_refine >= 0 && *r.grasp_refine <= kMaxDnoSteps, "--grasp-refine must be in [0, ",
+              kMaxDnoSteps, "], got ", *r.grasp_refine);
 }
 
 }  // namespace hoidini::api

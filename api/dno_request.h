@@ -18,6 +18,8 @@ struct DnoRequest {
   double cg_scale = 2.0;  // classifier_guidance: x0_hat's step length (dno::PipelineOptions)
   // Phase 2's contact refit interval in steps, 0 for none (dno::kEmbeddedContactRefitEvery, paper 0).
   std::optional<int64_t> contact_refit;
+  // Phase 3's steps, 0 for none (dno::kEmbeddedGraspRefineSteps, paper 0).
+  std::optional<int64_t> grasp_refine;
   nlohmann::json to_json() const;  // unset options as null
 };
 

@@ -28,11 +28,14 @@ namespace {
 using nlohmann::json;
 namespace fs = std::filesystem;
 constexpr int64_t D = repr::kFeatureDim, J = body::kJoints, A = body::kAnchors;
-const char* const kMetricNames[] = {"penetration_mm", "floating_mm",   "contact_distance_mm",
-                                    "goal_error_cm",  "foot_skate_cm", "jitter"};
+constexpr size_t kMetrics = 7;
+const char* const kMetricNames[kMetrics] = {
+    "penetration_mm", "floating_mm", "contact_distance_mm", "anchor_surface_mm", "goal_error_cm",
+    "foot_skate_cm",  "jitter"};
 
-std::array<double, 6> metric_values(const eval::Metrics& m) {
-  return {m.penetration_mm, m.floating_mm, m.contact_distance_mm, m.goal_error_cm, m.foot_skate_cm, m.jitter};
+std::array<double, kMetrics> metric_values(const eval::Metrics& m) {
+  return {m.penetration_mm, m.floating_mm, m.contact_distance_mm, m.anchor_surface_mm, m.goal_error_cm,
+          m.foot_skate_cm,  m.jitter};
 }
 
 // Prompt adherence (scripts/measure_prompts.py's definitions): the least distance from the head to
@@ -106,7 +109,7 @@ data::Sequence cut(const data::Sequence& s, int64_t F) {
 
 // What is gathered per row of the table (a mode, or the data).
 struct Row {
-  std::vector<std::array<double, 6>> metrics;
+  std::vector<std::array<double, kMetrics>> metrics;
   int64_t drink_n = 0, drink_ok = 0, pour_n = 0, pour_ok = 0, hand_n = 0, hand_ok = 0;
   std::vector<double> diversity;  // per sequence: the mean distance over seed pairs
   void add_adherence(const data::DatasetEntry& e, const Adherence& a) {
@@ -126,7 +129,7 @@ json mean_std(const std::vector<double>& v) {
 
 json row_json(const Row& r) {
   json j = json::object();
-  for (size_t k = 0; k < 6; ++k) {
+  for (size_t k = 0; k < kMetrics; ++k) {
     std::vector<double> v;
     for (const auto& m : r.metrics) v.push_back(m[k]);
     j[kMetricNames[k]] = mean_std(v);
@@ -312,15 +315,19 @@ EvalResult run_eval(const EvalRequest& req) {
     return j;
   };
   const auto table = [&](const json& sum) {
-    std::string t = "| | penetration (mm) | floating (mm) | contact (mm) | goal (cm) | foot skate (cm) | jitter (m/s³) | "
-                    "drink | pour | hand | diversity (m) |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+    std::string t =
+        "| | penetration (mm) | floating (mm) | contact (mm) | anchor-surface (mm) | goal (cm) | "
+        "foot skate (cm) | jitter (m/s³) | drink | pour | hand | diversity (m) |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const std::string& n : names) {
       const json& r = sum[n];
       t += "| " + n + " | " + cell(r["penetration_mm"]) + " | " + cell(r["floating_mm"]) + " | " +
            (n == "data" ? "–" : cell(r["contact_distance_mm"])) + " | " +
+           (n == "data" ? "–" : cell(r["anchor_surface_mm"])) + " | " +
            (n == "data" ? "–" : cell(r["goal_error_cm"], 2)) + " | " + cell(r["foot_skate_cm"], 2) + " | " +
-           cell(r["jitter"], 0) + " | " + fraction(r["adherence"]["drink"]) + " | " + fraction(r["adherence"]["pour"]) +
-           " | " + fraction(r["adherence"]["hand"]) + " | " + cell(r["diversity_m"], 3) + " |\n";
+           cell(r["jitter"], 0) + " | " + fraction(r["adherence"]["drink"]) + " | " +
+           fraction(r["adherence"]["pour"]) + " | " + fraction(r["adherence"]["hand"]) + " | " +
+           cell(r["diversity_m"], 3) + " |\n";
     }
     return t;
   };

@@ -183,6 +183,14 @@ json dno_json(dno::Mode mode, const dno::PipelineOptions& o, int64_t segments) {
     j["phase2"] = dno_options_json(o.phase2);
     j["phase2"]["contact_refit_every"] = o.phase2_refit_every();
   }
+  if (o.phase3_steps() > 0) {
+    const dno::GraspRefineOptions& g = o.grasp_refine;
+    j["phase3"] = {{"steps", o.phase3_steps()},
+                   {"lr", g.lr},
+                   {"warmup", g.warmup},
+                   {"penetration_weight", g.penetration_weight},
+                   {"refit_every", g.refit_every}};
+  }
   if (mode == dno::Mode::ClassifierGuidance) j["cg_scale"] = o.guidance_step;
   if (mode != dno::Mode::InferenceOnly) {
     const std::array<double, dno::kTerms> w = o.weights.by_term();
@@ -390,7 +398,7 @@ GenerateResult run_generate(const GenerateRequest& req) {
   const dno::LossScene loss_scene(body, mesh, scene.table, loss_points_seed(req.seed));
   const dno::PipelineOptions popt = pipeline_options(*model, mode, req.dno);
   const int64_t segments = diffusion::rollout_segments(req.frames, C, P), T = cfg.diffusion_steps;
-  const int64_t total = segments * (T + work_per_segment(popt, T));
+  const int64_t total = segments * (T + work_per_segment(popt, T)) + popt.phase3_steps();
   dno::PipelineHooks hooks;
   hooks.cancelled = req.cancelled;
   int64_t done = 0;

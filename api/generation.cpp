@@ -98,6 +98,7 @@ dno::PipelineOptions pipeline_options(const GenerationModel& model, dno::Mode mo
   o.phase2.lr = r[1];
   if (embedded) o.weights.penetration = dno::kEmbeddedPenetrationWeight;
   o.contact_refit_every = request.contact_refit.value_or(embedded ? dno::kEmbeddedContactRefitEvery : 0);
+  o.grasp_refine.steps = request.grasp_refine.value_or(embedded ? dno::kEmbeddedGraspRefineSteps : 0);
   o.guidance_step = request.cg_scale;
   return o;
 }

@@ -71,7 +71,10 @@ constexpr const char* kUsage =
   "                         embedded model, 0.9,0.9 for the paper's)\n"                                   \
   "  --cg-scale S           classifier_guidance: step length of x0_hat per sampling step (default 2)\n"   \
   "  --contact-refit N      phase 2 refits the contact points to the hand's shape every N steps, 0 for\n" \
-  "                         never (default 50 for the embedded model, 0 for the paper's; docs/dno.md)\n"
+  "                         never (default 50 for the embedded model, 0 for the paper's; docs/dno.md)\n"  \
+  "  --grasp-refine N       phase 3 (hoidini, phase2_only): N steps of the grasp refinement of the\n"     \
+  "                         arms and fingers, 0 for none (default 300 for the embedded model, 0 for\n"    \
+  "                         the paper's; docs/dno.md)\n"
 
 constexpr const char* kGenerateUsage =
     "usage: hoidini generate --prompt TEXT --object PATH|NAME --out DIR [options]\n"
@@ -267,7 +270,8 @@ bool parse_pair(const std::string& v, std::optional<std::array<T, 2>>& out) {
 }
 
 bool is_dno_option(const std::string& opt) {
-  return opt == "--dno-steps" || opt == "--dno-lr" || opt == "--cg-scale" || opt == "--contact-refit";
+  return opt == "--dno-steps" || opt == "--dno-lr" || opt == "--cg-scale" || opt == "--contact-refit" ||
+         opt == "--grasp-refine";
 }
 
 // Parses one of the DNO options into r; returns why the value is bad, or "".
@@ -277,9 +281,11 @@ std::string parse_dno_option(const std::string& opt, const std::string& v, hoidi
     return parse_pair(v, r.steps) ? "" : "--dno-steps must be two integers P1,P2" + got;
   if (opt == "--dno-lr") return parse_pair(v, r.lr) ? "" : "--dno-lr must be two numbers L1,L2" + got;
   if (opt == "--cg-scale") return parse_double(v, r.cg_scale) ? "" : "--cg-scale must be a number" + got;
+  // The two counts left of is_dno_option's list.
+  std::optional<int64_t>& count = opt == "--contact-refit" ? r.contact_refit : r.grasp_refine;
   int64_t n = 0;
-  if (!parse_int(v, n)) return "--contact-refit must be an integer" + got;
-  r.contact_refit = n;
+  if (!parse_int(v, n)) return opt + " must be an integer" + got;
+  count = n;
   return "";
 }
 

@@ -7,8 +7,9 @@
 // finger lands: per sample, frame and hand, the rigid motion that best carries the hand's current
 // active anchors onto their snapped targets (Kabsch; translation only below 3 active anchors or for
 // targets on a line), then
-// each carried anchor's nearest reachable template vertex. Anchored to the plan's own targets at
-// every refit, so the points cannot drift with the hand.
+// each carried anchor's nearest reachable template vertex. Phase 2 anchors every refit to the
+// plan's own targets, so its points cannot drift with the hand; phase 3 (grasp_refine.h) lets them
+// follow it, passing the anchors as their own targets.
 #pragma once
 
 #include <cstdint>
@@ -20,7 +21,8 @@ namespace hoidini::dno {
 // local_points [R, 60, 3] (object rest frame) is overwritten for the active anchors (contacts
 // [R, 60] above losses::kContactThreshold) of every row: anchors [R, 60, 3] are the body's anchors
 // (world), snapped [R, 60, 3] the plan's snapped world targets, rot [R, 3, 3] / trans [R, 3] the
-// object's pose, contact_vertices [M, 3] the reachable template vertices (LossScene).
+// object's pose, contact_vertices [M, 3] the reachable template vertices (LossScene). The anchors
+// themselves as `snapped` give each active anchor's own nearest reachable vertex.
 template <class T>
 void refit_contact_points(nn::View<float> local_points, nn::CView<T> anchors, nn::CView<T> snapped,
                           nn::CView<T> contacts, nn::CView<T> rot, nn::CView<T> trans,

@@ -182,7 +182,7 @@ template <class T>
 SegmentObjective<T>::SegmentObjective(const LossScene& scene, const repr::Normalizer& normalizer,
                                       CView<float> decode_tfm, Objective objective,
                                       const LossWeights& weights, const std::vector<losses::GoalPose>& goals,
-                                      ContactPlan* plan, int64_t refit_every)
+                                      ContactPlan* plan, int64_t refit_every, RefitTargets refit)
     : scene_(scene),
       normalizer_(normalizer),
       decode_tfm_(decode_tfm),
@@ -191,6 +191,7 @@ SegmentObjective<T>::SegmentObjective(const LossScene& scene, const repr::Normal
       goals_(goals),
       plan_(plan),
       refit_every_(refit_every),
+      refit_targets_(refit),
       scratch_(size_t{8} << 20) {
   HOI_CHECK(objective != Objective::Human || plan, "DNO: the human-centric objective needs a contact plan");
   HOI_CHECK(refit_every >= 0, "DNO: the contact refit interval must be >= 0, got ", refit_every);
@@ -211,9 +212,14 @@ void SegmentObjective<T>::refit_plan(CView<T> verts, CView<T> contacts, CView<T>
         std::copy_n(verts.data + ((b * n + i) * m + scene_.layout.anchors[a]) * 3, 3,
                     anchors.data + (i * A + a) * 3);
     const int64_t seg = b * n;  // the segment's rows of sample b
+    // NearestToHand passes the hand's anchors as their own targets: the fit is then the identity
+    // and each anchor gets its own nearest point.
+    const CView<T> hand(anchors.data, {rows, A, 3});
     refit_contact_points<T>(
-        View<float>(plan_->local_points.data() + (b * plan_->frames + start) * A * 3, {rows, A, 3}),
-        CView<T>(anchors.data, {rows, A, 3}), CView<T>(snapped_targets_.data() + seg * A * 3, {rows, A, 3}),
+        View<float>(plan_->local_points.data() + (b * plan_->frames + start) * A * 3, {rows, A, 3}), hand,
+        refit_targets_ == RefitTargets::NearestToHand
+            ? hand
+            : CView<T>(snapped_targets_.data() + seg * A * 3, {rows, A, 3}),
         CView<T>(contacts.data + seg * A, {rows, A}), CView<T>(rot.data + seg * 9, {rows, 3, 3}),
         CView<T>(trans.data + seg * 3, {rows, 3}), scene_.contact_view());
   }

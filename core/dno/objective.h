@@ -112,17 +112,22 @@ void nearest_neighbour_contacts(ContactPlan& plan, CView<float> features, CView<
 
 enum class Objective { Object, Human, Both };
 
+// Where a contact refit puts the active points (contact_refit.h): the plan's layout carried by the
+// hand's (phase 2), or each active anchor's own nearest reachable vertex (phase 3, grasp_refine.h).
+enum class RefitTargets { PlanLayout, NearestToHand };
+
 template <class T>
 class SegmentObjective {
  public:
   // scene, normalizer, decode_tfm [B, 4, 4] and plan outlive the objective; plan is required for
   // Human and ignored otherwise; goals are batched over the B samples (object_losses.h), copied.
   // refit_every > 0 (Human only): after every refit_every calls of a segment the plan's active
-  // contact points of its frames are re-derived from the hand's shape (contact_refit.h) and
-  // written into the plan.
+  // contact points of its frames are re-derived from the hand (contact_refit.h, as `refit` says)
+  // and written into the plan.
   SegmentObjective(const LossScene& scene, const repr::Normalizer& normalizer, CView<float> decode_tfm,
                    Objective objective, const LossWeights& weights,
-                   const std::vector<losses::GoalPose>& goals, ContactPlan* plan, int64_t refit_every = 0);
+                   const std::vector<losses::GoalPose>& goals, ContactPlan* plan, int64_t refit_every = 0,
+                   RefitTargets refit = RefitTargets::PlanLayout);
 
   // x [B, P, 721], the segment's sample (normalised) following frames [0, in.start) of in.history.
   // losses [B] gets each sample's weighted sum, terms [B * kTerms] the unweighted terms, and d_x
@@ -141,12 +146,14 @@ class SegmentObjective {
   std::vector<losses::GoalPose> goals_;
   ContactPlan* plan_;
   int64_t refit_every_;
+  RefitTargets refit_targets_;
   // Writes the refit points of the segment's frames [start, start + n) into the plan from the body
   // vertices [B, n, m, 3] and the plan's segment arrays (contacts [B, n, 60], rot, trans).
   void refit_plan(CView<T> verts, CView<T> contacts, CView<T> rot, CView<T> trans, int64_t start, int64_t n);
   nn::Arena scratch_;  // every per-call array (its blocks stay: no allocation after the first call)
   // Human: the plan's targets of the segment starting at cached_start_ (constants between refits),
-  // phase 1's own snapped targets (what every refit is anchored to) and the calls so far.
+  // the plan's own snapped targets at the segment's first call (what a PlanLayout refit is anchored
+  // to) and the calls so far.
   std::vector<T> cached_targets_, snapped_targets_;
   int64_t cached_start_ = -1, calls_ = 0, refits_ = 0;
 };

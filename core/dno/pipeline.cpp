@@ -131,6 +131,23 @@ class Pipeline {
     };
   }
 
+  // Phase 3 on the final rollout, timed and reported as "phase3" (one segment: the generated frames).
+  // Returns the refits done.
+  int64_t refine(diffusion::Rollout<float>& r, const LossWeights& weights,
+                 const std::vector<losses::GoalPose>& goals, ContactPlan& plan,
+                 const GraspRefineOptions& options) {
+    const Clock::time_point t0 = Clock::now();
+    GraspRefineHooks h;
+    h.cancelled = hooks_.cancelled;
+    h.progress = [&](const DnoStep& s, const std::vector<double>& terms) {
+      report({"phase3", 0, 1, s.step, s.steps, s.lr, s.task, terms, s.diff, s.decorrelation});
+    };
+    const int64_t refits =
+        refine_grasp(r, prefix_.shape[1], scene_, normalizer_, decode_tfm_, weights, goals, plan, options, h);
+    result_.seconds.emplace_back("phase3", std::chrono::duration<double>(Clock::now() - t0).count());
+    return refits;
+  }
+
   int64_t segments() const {
     return diffusion::rollout_segments(rollout_.n_frames, model_.context_len(), model_.pred_len());
   }
@@ -247,6 +264,7 @@ PipelineResult run_pipeline(diffusion::CphoiSegmentModel<float>& model, const di
             "classifier guidance: the step must be a finite non-negative number");
   HOI_CHECK(options.contact_refit_every >= 0, "DNO: the contact refit interval must be >= 0, got ",
             options.contact_refit_every);
+  options.grasp_refine.validate();
   PipelineResult result;
   result.goals = job_goals(prefix, decode_tfm, normalizer, n_frames, goals);
   Pipeline p(model, schedule, normalizer, scene, prefix, decode_tfm, n_frames, seed, options, hooks, result);
@@ -286,8 +304,10 @@ PipelineResult run_pipeline(diffusion::CphoiSegmentModel<float>& model, const di
   SegmentObjective<float> human(scene, normalizer, tfm, Objective::Human, options.weights, g, &*result.plan,
                                 options.phase2_refit_every());
   result.final = merge(p.run("phase2", p.dno("phase2", human, options.phase2)), *result.phase1);
-  if (options.mode == Mode::NnContacts || human.refits() > 0)  // the plan's points changed
-    write_local_points(result.final, *result.plan, normalizer, prefix.shape[1]);
+  bool moved = options.mode == Mode::NnContacts || human.refits() > 0;  // the plan's points changed
+  if (options.phase3_steps() > 0)
+    moved = p.refine(result.final, options.weights, g, *result.plan, options.grasp_refine) > 0 || moved;
+  if (moved) write_local_points(result.final, *result.plan, normalizer, prefix.shape[1]);
   return result;
 }
 

@@ -5,7 +5,8 @@
 //   plan     phase 1's contact pairs and object trajectory, fixed (objective.h ContactPlan);
 //   phase 2  DNO per segment with the human-centric losses towards the plan, restarted from the
 //            same seeded noise (spec 10.2);
-//   merge    body features from phase 2, object and contact features from phase 1.
+//   merge    body features from phase 2, object and contact features from phase 1;
+//   phase 3  (ours, optional) the grasp refinement of the arms and fingers (grasp_refine.h).
 //
 // Modes (docs/dno.md): hoidini (the above), inference_only (phase 0), phase2_only (phase 1 is phase
 // 0), single_phase (one DNO pass, both loss lists, own targets), nn_contacts (the plan's local
@@ -23,6 +24,7 @@
 
 #include "diffusion/chain_grad.h"
 #include "diffusion/sampler.h"
+#include "dno/grasp_refine.h"
 #include "dno/objective.h"
 #include "dno/optimizer.h"
 
@@ -56,6 +58,9 @@ inline constexpr double kEmbeddedPenetrationWeight = 0.5;
 // The embedded profile refits its blurred contact points to the hand's shape every 50 phase-2 steps
 // (PipelineOptions::contact_refit_every; docs/dno.md); the paper profile keeps the fixed points.
 inline constexpr int64_t kEmbeddedContactRefitEvery = 50;
+// The embedded profile's phase-3 steps (grasp_refine.h; about 8 s for a 115-frame job on 2 cores,
+// docs/dno.md); the paper profile runs no phase 3.
+inline constexpr int64_t kEmbeddedGraspRefineSteps = 300;
 
 // A requested object pose at one absolute frame (the mesh frame's), for every sample.
 struct GoalTarget {
@@ -87,6 +92,13 @@ struct PipelineOptions {
   int64_t contact_refit_every = 0;
   // The interval phase 2 runs with: contact_refit_every, 0 in nn_contacts.
   int64_t phase2_refit_every() const { return mode == Mode::NnContacts ? 0 : contact_refit_every; }
+  // Phase 3 after the merge (steps 0: none). Like the refit, not in nn_contacts, whose points define
+  // the baseline.
+  GraspRefineOptions grasp_refine;
+  // The steps phase 3 runs: grasp_refine.steps in hoidini and phase2_only, else 0.
+  int64_t phase3_steps() const {
+    return runs_phase2(mode) && mode != Mode::NnContacts ? grasp_refine.steps : 0;
+  }
   // Classifier guidance: per sampling step x0_hat takes `guidance_iterations` normalised gradient
   // steps of guidance_step / guidance_iterations each (feature units of the normalised space).
   double guidance_step = 2.0;
@@ -96,7 +108,7 @@ struct PipelineOptions {
 
 // One optimisation (or guidance) step of one segment, for every sample.
 struct PipelineProgress {
-  std::string phase;  // "phase1", "phase2", "single", "guidance"
+  std::string phase;  // "phase1", "phase2", "phase3", "single", "guidance"
   int64_t segment = 0, segments = 0, step = 0, steps = 0;
   double lr = 0;                // 0 for guidance
   std::vector<double> loss;     // [B] weighted task loss
@@ -113,7 +125,7 @@ struct PipelineResult {
   diffusion::Rollout<float> final;
   diffusion::Rollout<float> phase0;
   std::optional<diffusion::Rollout<float>> phase1;  // modes with a plan
-  std::optional<ContactPlan> plan;  // what phase 2 realised, refits included (modes with a plan)
+  std::optional<ContactPlan> plan;  // what phases 2 and 3 realised, refits included (modes with a plan)
   std::vector<losses::GoalPose> goals;
   std::vector<PipelineProgress> log;  // every step, in order
   std::vector<std::pair<std::string, double>> seconds;  // per phase

@@ -6,12 +6,16 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "body/builtin_body.h"
 #include "diffusion/start_state.h"
+#include "dno/grasp_refine.h"
 #include "dno/objective.h"
 #include "dno/pipeline.h"
+#include "losses/contact.h"
 #include "repr/features.h"
+#include "repr/world_motion.h"
 #include "support/gradcheck.h"
 #include "support/meshes.h"
 
@@ -273,6 +277,112 @@ TEST(GradObjective, BatchOfTwoEqualsTwoSingleSamples) {
   EXPECT_FALSE(std::equal(refit2.local_points.begin(), refit2.local_points.begin() + per,
                           refit2.local_points.begin() + per))
       << "the two hands gave the same points: the comparison above proves nothing";
+}
+
+// Phase 3's refit (RefitTargets::NearestToHand): each active anchor's new point is the reachable
+// template vertex nearest to that anchor itself, not to the plan's layout carried by the hand.
+TEST(GradObjective, NearestToHandRefitPutsEachActiveAnchorOnItsOwnNearestVertex) {
+  ObjectiveSetup s(geometry::Table::canonical());
+  const dno::LossScene round(s.body, icosphere(0.04f, 3), low_table(), 1);
+  const dno::ContactPlan start = human_setup(s);
+  // The anchors of the segment's body (world), as the objective poses it.
+  std::vector<float> features(s.history.begin(), s.history.end());
+  for (int64_t i = 0; i < P * D; ++i) features[C * D + i] = float(s.x[i]);
+  const body::SkinSet anchor_set(s.body, std::vector<int32_t>(s.body.anchors.begin(), s.body.anchors.end()));
+  const std::vector<float> anchors =
+      repr::world_motion(CView<float>(features.data(), {C + P, D}), CView<float>(s.tfm.data(), {4, 4}),
+                         s.identity, s.body, &anchor_set)
+          .vertices;
+  const CView<float> tmpl = round.contact_view();
+  // How much farther the plan's point of an active anchor is than the anchor's nearest vertex (m).
+  const auto worst_excess = [&](const dno::ContactPlan& plan) {
+    double worst = 0;
+    for (int64_t f = C; f < C + P; ++f)
+      for (int a = 0; a < A / 2; ++a) {
+        const float* x = anchors.data() + (f * A + a) * 3;
+        const float *r = plan.object_rot.data() + f * 9, *t = plan.object_trans.data() + f * 3;
+        const auto dist = [&](const float* q) {  // anchor to the rest-frame point q, posed
+          double d2 = 0;
+          for (int i = 0; i < 3; ++i) {
+            const double w = r[3 * i] * q[0] + r[3 * i + 1] * q[1] + r[3 * i + 2] * q[2] + t[i];
+            d2 += (w - x[i]) * (w - x[i]);
+          }
+          return std::sqrt(d2);
+        };
+        const double best = dist(tmpl.data + 3 * losses::nearest_rest_vertex(x, r, t, tmpl));
+        worst = std::max(worst, dist(plan.local_points.data() + (f * A + a) * 3) - best);
+      }
+    return worst;
+  };
+  const std::vector<losses::GoalPose> none;
+  for (dno::RefitTargets rule : {dno::RefitTargets::NearestToHand, dno::RefitTargets::PlanLayout}) {
+    dno::ContactPlan plan = start;
+    dno::SegmentObjective<double> objective(round, s.identity, s.decode_tfm(), dno::Objective::Human, {},
+                                            none, &plan, /*refit_every=*/1, rule);
+    Evaluation eval{objective, s.input(), {}, {}, {}};
+    eval(s.x);
+    eval(s.x);  // the refit
+    ASSERT_EQ(objective.refits(), 1);
+    if (rule == dno::RefitTargets::NearestToHand)
+      EXPECT_LT(worst_excess(plan), 1e-5) << "every active anchor's point is its nearest vertex";
+    else
+      EXPECT_GT(worst_excess(plan), 1e-3) << "the layout's points are not: the check above can fail";
+  }
+}
+
+// Phase 3 (dno/grasp_refine.h) changes only the arms' and fingers' rotations of the generated
+// frames, and brings the active anchors to the object's surface.
+TEST(GradObjective, GraspRefineMovesOnlyTheArmsAndFingersOntoTheSurface) {
+  ObjectiveSetup s(geometry::Table::canonical());
+  const dno::LossScene round(s.body, icosphere(0.04f, 3), low_table(), 1);
+  dno::ContactPlan plan = human_setup(s);
+  diffusion::Rollout<float> r;
+  r.batch = 1, r.frames = C + P, r.segments = 1;
+  r.features.assign(s.history.begin(), s.history.end());
+  for (int64_t i = 0; i < P * D; ++i) r.features[C * D + i] = float(s.x[i]);
+  const std::vector<float> before = r.features;
+  dno::GraspRefineOptions o;
+  o.steps = 40, o.refit_every = 10;
+  const std::vector<losses::GoalPose> none;
+  int64_t reports = 0;
+  const dno::GraspRefineHooks hooks{[&](const dno::DnoStep&, const std::vector<double>& terms) {
+                                      ++reports;
+                                      EXPECT_EQ(terms.size(), size_t(dno::kTerms));
+                                    },
+                                    {}};
+  EXPECT_EQ(dno::refine_grasp(r, C, round, s.identity, s.decode_tfm(), {}, none, plan, o, hooks), 3)
+      << "refits";
+  EXPECT_EQ(reports, 40);
+  int64_t changed = 0;
+  for (int64_t f = 0; f < C + P; ++f)
+    for (int64_t c = 0; c < D; ++c) {
+      const bool moved = r.features[f * D + c] != before[f * D + c];
+      if (f < C || !dno::grasp_refine_column(c))
+        EXPECT_FALSE(moved) << "frame " << f << " column " << c;
+      else
+        changed += moved;
+    }
+  EXPECT_GT(changed, 0);
+  EXPECT_FALSE(dno::grasp_refine_column(repr::kPoses.begin + 6 * body::kHead));
+  EXPECT_TRUE(dno::grasp_refine_column(repr::kPoses.begin + 6 * body::kRightWrist + 5));
+  // The active anchors come nearer the sphere's surface (a figure the targets do not enter).
+  const body::SkinSet anchor_set(s.body, std::vector<int32_t>(s.body.anchors.begin(), s.body.anchors.end()));
+  const auto surface_distance = [&](const std::vector<float>& features) {
+    const std::vector<float> x =
+        repr::world_motion(CView<float>(features.data(), {C + P, D}), CView<float>(s.tfm.data(), {4, 4}),
+                           s.identity, s.body, &anchor_set)
+            .vertices;
+    double sum = 0;
+    int64_t n = 0;
+    for (int64_t f = C; f < C + P; ++f)
+      for (int a = 0; a < A / 2; ++a, ++n) {
+        const float *p = x.data() + (f * A + a) * 3, *t = plan.object_trans.data() + f * 3;
+        sum += std::abs(std::hypot(p[0] - t[0], p[1] - t[1], p[2] - t[2]) - 0.04);
+      }
+    return sum / double(n);
+  };
+  const double d0 = surface_distance(before), d1 = surface_distance(r.features);
+  EXPECT_LT(d1, 0.8 * d0) << d0 << " m -> " << d1 << " m";
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 //   hoidini              body from phase 2, object and contacts from phase 1 (the merge), and the
 //                        phases optimise their own loss lists (losses.csv);
 //   phase2_only          its object is phase 0's;
+//   phase 3              only the arms' and fingers' rotations change (hoidini, phase2_only);
 //   single_phase         one pass with both loss lists;
 //   nn_contacts          its contact points are the (reachable) template vertices nearest to the
 //                        phase-1 body's anchors, in the object's rest frame of the phase-1 pose
@@ -70,7 +71,7 @@ double num(const std::map<std::string, std::string>& row, const std::string& col
 
 TEST(DnoModes, InferenceOnlyIsPhaseZeroByteForByte) {
   const std::string plain = run_mode("plain", "--mode inference_only");
-  const std::string full = run_mode("full", "--mode hoidini --dno-steps 2,2 --keep-phases");
+  const std::string full = run_mode("full", "--mode hoidini --dno-steps 2,2 --grasp-refine 2 --keep-phases");
   EXPECT_EQ(read_all(plain + "/sample_0.glb"), read_all(full + "/sample_0_phase0.glb"));
   EXPECT_NE(read_all(plain + "/sample_0.glb"), read_all(full + "/sample_0.glb")) << "DNO changed nothing";
   EXPECT_EQ(read_csv(plain + "/losses.csv").size(), 0u) << "no optimisation, no rows";
@@ -78,7 +79,7 @@ TEST(DnoModes, InferenceOnlyIsPhaseZeroByteForByte) {
 }
 
 TEST(DnoModes, HoidiniMergesPhaseTwosBodyWithPhaseOnesObject) {
-  const std::string dir = run_mode("hoidini", "--dno-steps 4,5 --keep-phases");
+  const std::string dir = run_mode("hoidini", "--dno-steps 4,5 --grasp-refine 3 --keep-phases");
   const json fin = read_json(dir + "/sample_0.json"), p1 = read_json(dir + "/sample_0_phase1.json"),
              p0 = read_json(dir + "/sample_0_phase0.json");
   EXPECT_EQ(fin["object"], p1["object"]);
@@ -86,10 +87,11 @@ TEST(DnoModes, HoidiniMergesPhaseTwosBodyWithPhaseOnesObject) {
   EXPECT_NE(fin["root_translation"], p1["root_translation"]) << "the body is phase 2's";
   EXPECT_NE(p1["object"], p0["object"]) << "phase 1 optimised the object";
   const auto rows = read_csv(dir + "/losses.csv");
-  ASSERT_EQ(rows.size(), 9u) << "4 phase-1 and 5 phase-2 steps, one sample";
-  for (const auto& r : rows) {
+  ASSERT_EQ(rows.size(), 12u) << "4 phase-1, 5 phase-2 and 3 phase-3 steps, one sample";
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const auto& r = rows[i];
     const bool phase1 = r.at("phase") == "phase1";
-    EXPECT_TRUE(phase1 || r.at("phase") == "phase2");
+    EXPECT_EQ(r.at("phase"), i < 4 ? "phase1" : i < 9 ? "phase2" : "phase3");
     EXPECT_EQ(num(r, "segment"), 0);
     const double object_terms = num(r, "goal") + num(r, "static") + num(r, "object_table");
     const double human_terms = num(r, "contact") + num(r, "jitter");
@@ -102,13 +104,50 @@ TEST(DnoModes, HoidiniMergesPhaseTwosBodyWithPhaseOnesObject) {
   EXPECT_EQ(dno["phase2"]["steps"], 5);
   EXPECT_EQ(dno["phase2"]["perturb_scale"], 1e-5);
   EXPECT_EQ(dno["phase2"]["decorrelate"], 10);
+  EXPECT_EQ(dno["phase3"]["steps"], 3);
+  EXPECT_EQ(dno["phase3"]["penetration_weight"], 2.0);
+}
+
+// Phase 3, the grasp refinement (dno/grasp_refine.h): against the same job without it, only the
+// arms' and fingers' rotations change (shoulders, elbows, wrists, fingers: joints 16..51), the
+// contact labels stay, the points follow the hand (a refit after step 50), and the contact term
+// falls towards fixed targets.
+TEST(DnoModes, GraspRefineChangesOnlyTheArmsAndFingers) {
+  const json without =
+      read_json(run_mode("no_refine", "--dno-steps 2,4 --grasp-refine 0") + "/sample_0.json");
+  const std::string dir = run_mode("refine", "--dno-steps 2,4 --grasp-refine 60");
+  const json with = read_json(dir + "/sample_0.json");
+  EXPECT_EQ(with["root_translation"], without["root_translation"]);
+  EXPECT_EQ(with["object"], without["object"]);
+  EXPECT_EQ(with["contacts"]["on"], without["contacts"]["on"]);
+  EXPECT_NE(with["contacts"]["object_points"], without["contacts"]["object_points"])
+      << "the refit moved points";
+  const json &rw = with["joint_rotations"]["axis_angle"], &ro = without["joint_rotations"]["axis_angle"];
+  int64_t moved = 0;
+  for (size_t f = 0; f < rw.size(); ++f)
+    for (int j = 0; j < body::kJoints; ++j)
+      if (j < 16)
+        EXPECT_EQ(rw[f][j], ro[f][j]) << "frame " << f << " joint " << j;
+      else
+        moved += rw[f][j] != ro[f][j];
+  EXPECT_GT(moved, 0);
+  std::vector<std::map<std::string, std::string>> phase3;
+  for (const auto& r : read_csv(dir + "/losses.csv"))
+    if (r.at("phase") == "phase3") phase3.push_back(r);
+  ASSERT_EQ(phase3.size(), 60u);
+  // Steps 1 and 50 share the targets (the refit comes after step 50).
+  EXPECT_LT(num(phase3[49], "contact"), num(phase3[0], "contact"));
+  EXPECT_EQ(with["provenance"]["dno"]["phase3"]["steps"], 60);
+  EXPECT_FALSE(without["provenance"]["dno"].contains("phase3"));
 }
 
 // The contact refit reaches the output: its object points are phase 2's refit ones where a refit
 // ran (same anchors on), phase 1's where none did.
 TEST(DnoModes, ContactRefitWritesItsPointsIntoTheOutput) {
-  const std::string refit = run_mode("refit", "--dno-steps 2,6 --contact-refit 3 --keep-phases");
-  const std::string fixed = run_mode("fixed", "--dno-steps 2,6 --contact-refit 0 --keep-phases");
+  const std::string refit =
+      run_mode("refit", "--dno-steps 2,6 --contact-refit 3 --grasp-refine 0 --keep-phases");
+  const std::string fixed =
+      run_mode("fixed", "--dno-steps 2,6 --contact-refit 0 --grasp-refine 0 --keep-phases");
   const json r = read_json(refit + "/sample_0.json"), f = read_json(fixed + "/sample_0.json"),
              p1 = read_json(fixed + "/sample_0_phase1.json");
   EXPECT_EQ(read_json(refit + "/sample_0_phase1.json")["contacts"], p1["contacts"]) << "phase 1 is the same";
@@ -120,11 +159,14 @@ TEST(DnoModes, ContactRefitWritesItsPointsIntoTheOutput) {
 }
 
 TEST(DnoModes, Phase2OnlyKeepsPhaseZerosObject) {
-  const std::string dir = run_mode("phase2_only", "--mode phase2_only --dno-steps 1,4 --keep-phases");
+  const std::string dir =
+      run_mode("phase2_only", "--mode phase2_only --dno-steps 1,4 --grasp-refine 2 --keep-phases");
   const json fin = read_json(dir + "/sample_0.json"), p0 = read_json(dir + "/sample_0_phase0.json");
   EXPECT_EQ(fin["object"], p0["object"]);
   EXPECT_NE(fin["root_translation"], p0["root_translation"]);
-  for (const auto& r : read_csv(dir + "/losses.csv")) EXPECT_EQ(r.at("phase"), "phase2");
+  const auto rows = read_csv(dir + "/losses.csv");
+  ASSERT_EQ(rows.size(), 6u);
+  for (size_t i = 0; i < rows.size(); ++i) EXPECT_EQ(rows[i].at("phase"), i < 4 ? "phase2" : "phase3");
 }
 
 TEST(DnoModes, SinglePhaseOptimisesBothListsAtOnce) {
@@ -193,8 +235,9 @@ TEST(DnoModes, NearestNeighbourContactsAreTheTemplateVerticesNearestToPhaseOnesA
     }
   }
   EXPECT_GT(checked, 0);
-  // The contact values stay phase 1's.
+  // The contact values stay phase 1's; phase 3 would move the baseline's points, so it does not run.
   EXPECT_EQ(fin["contacts"]["on"], p1["contacts"]["on"]);
+  EXPECT_FALSE(fin["provenance"]["dno"].contains("phase3"));
 }
 
 TEST(DnoModes, ClassifierGuidanceLowersTheLossAgainstPlainSampling) {
@@ -218,7 +261,7 @@ TEST(DnoModes, ClassifierGuidanceLowersTheLossAgainstPlainSampling) {
 // table, 22 cm to the left of where the object starts) is met within 1 cm. The object is phase 1's
 // (the merge), so phase 2 runs only a few steps here.
 TEST(DnoModes, RequestedGoalIsMetWithinOneCentimetre) {
-  const std::string dir = run_mode("goal", "--goal 114:-0.05,0.5,0.76 --dno-steps 200,2");
+  const std::string dir = run_mode("goal", "--goal 114:-0.05,0.5,0.76 --dno-steps 200,2 --grasp-refine 0");
   const json j = read_json(dir + "/sample_0.json");
   const json& t = j["object"]["translation"][114];
   const double err = std::hypot(t[0].get<double>() + 0.05, t[1].get<double>() - 0.5, t[2].get<double>() - 0.76);
@@ -238,6 +281,7 @@ api::GenerateRequest request(const std::string& out) {
   r.object = "mug";
   r.frames = 215;
   r.dno.steps = std::array<int64_t, 2>{3, 2};
+  r.dno.grasp_refine = 2;
   r.out_dir = out;
   return r;
 }
@@ -252,14 +296,16 @@ TEST(DnoModes, ProgressNamesPhaseSegmentStepAndLoss) {
     notes.push_back(note);
   };
   api::run_generate(r);
-  // Per segment: 8 denoiser steps of phase 0, then 3 phase-1 and 2 phase-2 DNO steps.
-  EXPECT_EQ(last_total, 2 * (8 + 3 + 2));
+  // Per segment: 8 denoiser steps of phase 0, then 3 phase-1 and 2 phase-2 DNO steps; then the 2
+  // steps of phase 3 over both segments' frames.
+  EXPECT_EQ(last_total, 2 * (8 + 3 + 2) + 2);
   EXPECT_EQ(last_done, last_total);
-  ASSERT_EQ(notes.size(), 26u);
+  ASSERT_EQ(notes.size(), 28u);
   EXPECT_EQ(notes[0], "phase0 seg 1/2 step 1/8");
   EXPECT_EQ(notes[15], "phase0 seg 2/2 step 8/8");
   EXPECT_EQ(notes[16].rfind("phase1 seg 1/2 step 1/3 loss ", 0), 0u) << notes[16];
-  EXPECT_EQ(notes.back().rfind("phase2 seg 2/2 step 2/2 loss ", 0), 0u) << notes.back();
+  EXPECT_EQ(notes[25].rfind("phase2 seg 2/2 step 2/2 loss ", 0), 0u) << notes[25];
+  EXPECT_EQ(notes.back().rfind("phase3 seg 1/1 step 2/2 loss ", 0), 0u) << notes.back();
 }
 
 TEST(DnoModes, CancelStopsWithinOneStepAndWritesNothing) {
@@ -294,12 +340,13 @@ TEST(DnoModes, EvalWritesTheTableAgainstTheData) {
   const CommandResult held = run_command(std::string(HOIDINI_CLI) + " synthesize --out " + root +
                                          "/held --per-pair 1 --objects tall_mug --actions lift");
   ASSERT_TRUE(held.code == 0 || held.code == 3) << held.out;
-  const CommandResult r =
-      run_command(std::string(HOIDINI_CLI) + " eval --data " + root + "/set," + root + "/held --out " + root +
-                  "/out --sequences 3 --seeds 2 --modes inference_only,hoidini --dno-steps 2,2");
+  const CommandResult r = run_command(
+      std::string(HOIDINI_CLI) + " eval --data " + root + "/set," + root + "/held --out " + root +
+      "/out --sequences 3 --seeds 2 --modes inference_only,hoidini --dno-steps 2,2 --grasp-refine 2");
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("| data |"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("| hoidini |"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("| contact (mm) | anchor-surface (mm) |"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("Held-out objects (1 of 3 sequences)"), std::string::npos) << r.out;
   EXPECT_EQ(read_all(root + "/out/eval.md"), r.out.substr(r.out.find("| |"), read_all(root + "/out/eval.md").size()));
   const json j = read_json(root + "/out/eval.json");
@@ -307,6 +354,7 @@ TEST(DnoModes, EvalWritesTheTableAgainstTheData) {
   EXPECT_EQ(j["held_out_sequences"], 1);
   EXPECT_EQ(j["modes"], json({"inference_only", "hoidini"}));
   EXPECT_EQ(j["contact_refit"], nullptr) << "the profile's";
+  EXPECT_EQ(j["grasp_refine"], 2);
   ASSERT_EQ(j["per_sequence"].size(), 3u);
   int held_out = 0;
   for (const json& s : j["per_sequence"])
@@ -338,6 +386,7 @@ TEST(DnoModes, EvalWritesTheTableAgainstTheData) {
   refused(io + " --modes hoidini,hoidini", "listed twice");
   refused(io + " --dno-steps 0,1", "--dno-steps: each count must be in [1, 5000]");
   refused(io + " --contact-refit x", "--contact-refit must be an integer");
+  refused(io + " --grasp-refine -1", "--grasp-refine must be in [0, 5000]");
   refused(io + " --frames 10", "--frames 10 leaves no frame to generate");
   refused(io + " --split val", "no sequence in split 'val'");
   refused("--data /nonexistent --out " + root + "/bad", "/nonexistent");

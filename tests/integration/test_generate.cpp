@@ -97,15 +97,13 @@ TEST(Generate, WritesValidSamplesStartingAtTheStartState) {
 
 TEST(Generate, SameInputsGiveIdenticalFiles) {
   const std::string a = fresh_dir("a"), b = fresh_dir("b"), c = fresh_dir("c");
-  // With both DNO phases (a few steps: the noise optimisation must be deterministic too).
-  const std::string args =
-      with_model("--prompt 'the person drinks from a cup' --object mug --dno-steps 3,3 --seed 11 --out ");
-  ASSERT_EQ(generate(args + a).code, 0);
-  ASSERT_EQ(generate(args + b).code, 0);
-  ASSERT_EQ(generate(with_model("--prompt 'the person drinks from a cup' --object mug --dno-steps 3,3 --seed 12 --out " +
-                                c))
-                .code,
-            0);
+  // With both DNO phases and phase 3 (a few steps: the optimisations must be deterministic too).
+  const std::string job =
+      "--prompt 'the person drinks from a cup' --object mug --dno-steps 3,3 --grasp-refine 5 ";
+  ASSERT_EQ(generate(with_model(job + "--seed 11 --out " + a)).code, 0);
+  ASSERT_EQ(generate(with_model(job + "--seed 11 --out " + b)).code, 0);
+  ASSERT_EQ(generate(with_model(job + "--seed 12 --out " + c)).code, 0);
+  EXPECT_EQ(json::parse(read_all(a + "/sample_0.json"))["provenance"]["dno"]["phase3"]["steps"], 5);
   for (const char* f : {"sample_0.json", "sample_0.glb", "losses.csv"}) {
     EXPECT_EQ(read_all(a + "/" + f), read_all(b + "/" + f)) << f;
     EXPECT_NE(read_all(a + "/" + f), read_all(c + "/" + f)) << f << ": another seed";
@@ -185,6 +183,8 @@ TEST(Generate, BadRequestsFailWithOneLineAndNoFiles) {
   expect_refused(with_model(p + "--object mug --cg-scale x"), "--cg-scale must be a number");
   expect_refused(with_model(p + "--object mug --contact-refit -5"), "--contact-refit must be in [0, 5000]");
   expect_refused(with_model(p + "--object mug --contact-refit often"), "--contact-refit must be an integer");
+  expect_refused(with_model(p + "--object mug --grasp-refine 5001"), "--grasp-refine must be in [0, 5000]");
+  expect_refused(with_model(p + "--object mug --grasp-refine some"), "--grasp-refine must be an integer");
   expect_refused(with_model(p + "--object mug --table-height 3"), "table height");
   expect_refused(with_model(p + "--object mug --scene /nonexistent/scene.json"), "/nonexistent/scene.json");
   expect_refused(with_model(p + "--object mug --bogus 1"), "unknown option '--bogus'");
