@@ -21,7 +21,8 @@ void refit_contact_points(nn::View<float> local_points, nn::CView<T> anchors, nn
   const int64_t R = contacts.shape[0];
   nn::check_shape(local_points.shape, nn::Shape{R, kAnchors, 3}, "contact refit local points");
   nn::check_shape(anchors.shape, nn::Shape{R, kAnchors, 3}, "contact refit anchors");
-  nn::check_shape(snapped.shape, nn::Shape{R, kAnchors, 3}, "contact refit snapped targets");
+  const bool fit = !snapped.empty();
+  if (fit) nn::check_shape(snapped.shape, nn::Shape{R, kAnchors, 3}, "contact refit snapped targets");
   nn::check_shape(rot.shape, nn::Shape{R, 3, 3}, "contact refit object rotations");
   nn::check_shape(trans.shape, nn::Shape{R, 3}, "contact refit object translations");
   HOI_CHECK(
@@ -37,10 +38,17 @@ void refit_contact_points(nn::View<float> local_points, nn::CView<T> anchors, nn
       for (int k = 0; k < kAnchorsPerHand; ++k) {
         const int64_t a = r * kAnchors + hand * kAnchorsPerHand + k;
         if (!(contacts.data[a] > T(losses::kContactThreshold))) continue;
-        src[n] = point(anchors.data + 3 * a), dst[n] = point(snapped.data + 3 * a);
+        src[n] = point(anchors.data + 3 * a), dst[n] = fit ? point(snapped.data + 3 * a) : src[n];
         active[n++] = int(a - r * kAnchors);
       }
-      if (n == 0) continue;
+      if (n == 0 || !fit) {  // no fit: the carried anchors are the anchors
+        for (int i = 0; i < n; ++i)
+          std::copy_n(
+              contact_vertices.data + 3 * losses::nearest_rest_vertex(src[i].data(), rot.data + 9 * r,
+                                                                      trans.data + 3 * r, contact_vertices),
+              3, local_points.data + 3 * (r * kAnchors + active[i]));
+        continue;
+      }
       Vec src_mean = Vec::Zero(), dst_mean = Vec::Zero();
       for (int i = 0; i < n; ++i) src_mean += src[i], dst_mean += dst[i];
       src_mean /= n, dst_mean /= n;

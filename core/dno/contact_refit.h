@@ -9,7 +9,7 @@
 // targets on a line), then
 // each carried anchor's nearest reachable template vertex. Phase 2 anchors every refit to the
 // plan's own targets, so its points cannot drift with the hand; phase 3 (grasp_refine.h) lets them
-// follow it, passing the anchors as their own targets.
+// follow it, passing no targets.
 #pragma once
 
 #include <cstdint>
@@ -21,8 +21,8 @@ namespace hoidini::dno {
 // local_points [R, 60, 3] (object rest frame) is overwritten for the active anchors (contacts
 // [R, 60] above losses::kContactThreshold) of every row: anchors [R, 60, 3] are the body's anchors
 // (world), snapped [R, 60, 3] the plan's snapped world targets, rot [R, 3, 3] / trans [R, 3] the
-// object's pose, contact_vertices [M, 3] the reachable template vertices (LossScene). The anchors
-// themselves as `snapped` give each active anchor's own nearest reachable vertex.
+// object's pose, contact_vertices [M, 3] the reachable template vertices (LossScene). An empty
+// `snapped` fits nothing: each active anchor gets its own nearest reachable vertex (phase 3).
 template <class T>
 void refit_contact_points(nn::View<float> local_points, nn::CView<T> anchors, nn::CView<T> snapped,
                           nn::CView<T> contacts, nn::CView<T> rot, nn::CView<T> trans,

@@ -212,13 +212,12 @@ void SegmentObjective<T>::refit_plan(CView<T> verts, CView<T> contacts, CView<T>
         std::copy_n(verts.data + ((b * n + i) * m + scene_.layout.anchors[a]) * 3, 3,
                     anchors.data + (i * A + a) * 3);
     const int64_t seg = b * n;  // the segment's rows of sample b
-    // NearestToHand passes the hand's anchors as their own targets: the fit is then the identity
-    // and each anchor gets its own nearest point.
-    const CView<T> hand(anchors.data, {rows, A, 3});
+    // NearestToHand passes no targets: each anchor gets its own nearest point.
     refit_contact_points<T>(
-        View<float>(plan_->local_points.data() + (b * plan_->frames + start) * A * 3, {rows, A, 3}), hand,
+        View<float>(plan_->local_points.data() + (b * plan_->frames + start) * A * 3, {rows, A, 3}),
+        CView<T>(anchors.data, {rows, A, 3}),
         refit_targets_ == RefitTargets::NearestToHand
-            ? hand
+            ? CView<T>()
             : CView<T>(snapped_targets_.data() + seg * A * 3, {rows, A, 3}),
         CView<T>(contacts.data + seg * A, {rows, A}), CView<T>(rot.data + seg * 9, {rows, 3, 3}),
         CView<T>(trans.data + seg * 3, {rows, 3}), scene_.contact_view());

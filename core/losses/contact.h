@@ -3,6 +3,7 @@
 
 #include <cstdint>
 
+#include "geometry/vec.h"
 #include "losses/body_vertices.h"
 #include "losses/common.h"
 
@@ -18,12 +19,7 @@ int64_t nearest_vertex(const double p[3], CView<float> vertices);
 // convention, row-major) and trans [3]: nearest_vertex of R^T (x - t).
 template <class R, class X>
 int64_t nearest_rest_vertex(const X* x, const R* rot, const R* trans, CView<float> vertices) {
-  const double d[3] = {double(x[0]) - double(trans[0]), double(x[1]) - double(trans[1]),
-                       double(x[2]) - double(trans[2])};
-  double p[3];
-  for (int c = 0; c < 3; ++c)
-    p[c] = double(rot[c]) * d[0] + double(rot[3 + c]) * d[1] + double(rot[6 + c]) * d[2];
-  return nearest_vertex(p, vertices);
+  return nearest_vertex(geometry::rest_point(rot, trans, x).data(), vertices);
 }
 
 // The world target of every anchor: its rest-frame contact point snapped to the nearest vertex of the

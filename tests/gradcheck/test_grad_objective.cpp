@@ -13,6 +13,7 @@
 #include "dno/grasp_refine.h"
 #include "dno/objective.h"
 #include "dno/pipeline.h"
+#include "geometry/vec.h"
 #include "losses/contact.h"
 #include "repr/features.h"
 #include "repr/world_motion.h"
@@ -302,12 +303,8 @@ TEST(GradObjective, NearestToHandRefitPutsEachActiveAnchorOnItsOwnNearestVertex)
         const float* x = anchors.data() + (f * A + a) * 3;
         const float *r = plan.object_rot.data() + f * 9, *t = plan.object_trans.data() + f * 3;
         const auto dist = [&](const float* q) {  // anchor to the rest-frame point q, posed
-          double d2 = 0;
-          for (int i = 0; i < 3; ++i) {
-            const double w = r[3 * i] * q[0] + r[3 * i + 1] * q[1] + r[3 * i + 2] * q[2] + t[i];
-            d2 += (w - x[i]) * (w - x[i]);
-          }
-          return std::sqrt(d2);
+          const geometry::Vec3d w = geometry::posed_point(r, t, q);
+          return std::hypot(w[0] - x[0], w[1] - x[1], w[2] - x[2]);
         };
         const double best = dist(tmpl.data + 3 * losses::nearest_rest_vertex(x, r, t, tmpl));
         worst = std::max(worst, dist(plan.local_points.data() + (f * A + a) * 3) - best);
