@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "body/skeleton.h"
+#include "dno/contact_hold.h"
 #include "repr/features.h"
 
 namespace hoidini::dno {
@@ -30,14 +31,17 @@ bool grasp_refine_column(int64_t c) {
   return (c - repr::kPoses.begin) / 6 >= kFirstRefinedJoint;
 }
 
-int64_t refine_grasp(diffusion::Rollout<float>& r, int64_t prefix_frames, const LossScene& scene,
-                     const repr::Normalizer& normalizer, CView<float> decode_tfm, LossWeights weights,
-                     const std::vector<losses::GoalPose>& goals, ContactPlan& plan,
-                     const GraspRefineOptions& options, const GraspRefineHooks& hooks) {
+GraspRefineReport refine_grasp(diffusion::Rollout<float>& r, int64_t prefix_frames, const LossScene& scene,
+                               const repr::Normalizer& normalizer, CView<float> decode_tfm,
+                               LossWeights weights, const std::vector<losses::GoalPose>& goals,
+                               ContactPlan& plan, const GraspRefineOptions& options,
+                               const GraspRefineHooks& hooks) {
   options.validate();
   HOI_CHECK(options.steps >= 1, "grasp refinement: steps must be at least 1, got ", options.steps);
   const int64_t B = r.batch, L = r.frames, C = prefix_frames, P = L - C;
   HOI_CHECK(C >= 1 && P >= 1, "grasp refinement: ", L, " frames with a prefix of ", C);
+  GraspRefineReport report;
+  report.held_frames = hold_lifted_frames(plan, C, scene.object_template, scene.table);
   weights.penetration = options.penetration_weight;
   SegmentObjective<float> objective(scene, normalizer, decode_tfm, Objective::Human, weights, goals, &plan,
                                     options.refit_every, RefitTargets::NearestToHand);
@@ -65,7 +69,8 @@ int64_t refine_grasp(diffusion::Rollout<float>& r, int64_t prefix_frames, const 
   const DnoResult<float> res = optimize<float>(CView<float>(x0.data(), {B, P, D}), task, o, h);
   for (int64_t b = 0; b < B; ++b)
     std::copy_n(res.z.begin() + b * P * D, P * D, r.features.begin() + (b * L + C) * D);
-  return objective.refits();
+  report.refits = objective.refits();
+  return report;
 }
 
 }  // namespace hoidini::dno

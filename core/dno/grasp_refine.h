@@ -8,7 +8,8 @@
 // refit_every steps each active anchor's target becomes its own nearest reachable object vertex
 // (RefitTargets::NearestToHand), and a stronger penetration weight pushes the hand out of the
 // object, so the hand settles on the surface where it is. Which anchors touch, and when, stays the
-// plan's.
+// plan's, except that lifted frames without contact first take the nearest frame's grasp
+// (contact_hold.h).
 //
 // It runs DNO's own optimiser (optimizer.h: warm-up + cosine Adam, per-sample gradient
 // normalisation) on the features, without perturbation, decorrelation (the noise's regularisers) or
@@ -46,13 +47,19 @@ struct GraspRefineHooks {
   std::function<bool()> cancelled;  // before every step; true throws diffusion::Cancelled
 };
 
+struct GraspRefineReport {
+  int64_t held_frames = 0;  // lifted frames given a grasp (contact_hold.h), over all samples
+  int64_t refits = 0;
+};
+
 // Refines frames [prefix_frames, r.frames) of every sample of r in place (options.steps >= 1), with
 // the Human objective of `weights` (its penetration weight replaced) and `goals` towards `plan`
-// (covering r's frames), whose active points it refits to the hand every options.refit_every
-// steps. Returns the refits done.
-int64_t refine_grasp(diffusion::Rollout<float>& r, int64_t prefix_frames, const LossScene& scene,
-                     const repr::Normalizer& normalizer, CView<float> decode_tfm, LossWeights weights,
-                     const std::vector<losses::GoalPose>& goals, ContactPlan& plan,
-                     const GraspRefineOptions& options, const GraspRefineHooks& hooks = {});
+// (covering r's frames), which it first holds over lifted frames (hold_lifted_frames) and whose
+// active points it refits to the hand every options.refit_every steps.
+GraspRefineReport refine_grasp(diffusion::Rollout<float>& r, int64_t prefix_frames, const LossScene& scene,
+                               const repr::Normalizer& normalizer, CView<float> decode_tfm,
+                               LossWeights weights, const std::vector<losses::GoalPose>& goals,
+                               ContactPlan& plan, const GraspRefineOptions& options,
+                               const GraspRefineHooks& hooks = {});
 
 }  // namespace hoidini::dno

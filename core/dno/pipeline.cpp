@@ -132,20 +132,19 @@ class Pipeline {
   }
 
   // Phase 3 on the final rollout, timed and reported as "phase3" (one segment: the generated frames).
-  // Returns the refits done.
-  int64_t refine(diffusion::Rollout<float>& r, const LossWeights& weights,
-                 const std::vector<losses::GoalPose>& goals, ContactPlan& plan,
-                 const GraspRefineOptions& options) {
+  GraspRefineReport refine(diffusion::Rollout<float>& r, const LossWeights& weights,
+                           const std::vector<losses::GoalPose>& goals, ContactPlan& plan,
+                           const GraspRefineOptions& options) {
     const Clock::time_point t0 = Clock::now();
     GraspRefineHooks h;
     h.cancelled = hooks_.cancelled;
     h.progress = [&](const DnoStep& s, const std::vector<double>& terms) {
       report({"phase3", 0, 1, s.step, s.steps, s.lr, s.task, terms, s.diff, s.decorrelation});
     };
-    const int64_t refits =
+    const GraspRefineReport done =
         refine_grasp(r, prefix_.shape[1], scene_, normalizer_, decode_tfm_, weights, goals, plan, options, h);
     result_.seconds.emplace_back("phase3", std::chrono::duration<double>(Clock::now() - t0).count());
-    return refits;
+    return done;
   }
 
   int64_t segments() const {
@@ -179,18 +178,22 @@ diffusion::Rollout<float> merge(diffusion::Rollout<float> human, const diffusion
   return human;
 }
 
-// The plan's local points written into the generated frames' features (normalised; the given
-// prefix stays): the output shows the contact points phase 2 was given (the nearest-neighbour
-// baseline's, or the refit ones).
-void write_local_points(diffusion::Rollout<float>& r, const ContactPlan& plan, const repr::Normalizer& normalizer,
-                        int64_t prefix_frames) {
-  const int64_t n = repr::kLocalPoints.size, first = repr::kLocalPoints.begin;
+// The plan's local points and contact values written into the generated frames' features
+// (normalised; the given prefix stays): the output shows the contacts phases 2 and 3 were given (the
+// nearest-neighbour baseline's points, the refit ones, phase 3's held frames).
+void write_plan_contacts(diffusion::Rollout<float>& r, const ContactPlan& plan,
+                         const repr::Normalizer& normalizer, int64_t prefix_frames) {
   const std::vector<float>&mean = normalizer.mean(), &sd = normalizer.stddev();
+  const auto write = [&](int64_t row, repr::FeatureRange range, const std::vector<float>& values) {
+    for (int64_t i = 0; i < range.size; ++i) {
+      const int64_t c = range.begin + i;
+      r.features[row * D + c] = (values[row * range.size + i] - mean[c]) / sd[c];
+    }
+  };
   for (int64_t b = 0; b < r.batch; ++b)
     for (int64_t f = prefix_frames; f < r.frames; ++f) {
-      const int64_t row = b * r.frames + f;
-      for (int64_t i = 0; i < n; ++i)
-        r.features[row * D + first + i] = (plan.local_points[row * n + i] - mean[first + i]) / sd[first + i];
+      write(b * r.frames + f, repr::kLocalPoints, plan.local_points);
+      write(b * r.frames + f, repr::kContacts, plan.contacts);
     }
 }
 
@@ -304,10 +307,13 @@ PipelineResult run_pipeline(diffusion::CphoiSegmentModel<float>& model, const di
   SegmentObjective<float> human(scene, normalizer, tfm, Objective::Human, options.weights, g, &*result.plan,
                                 options.phase2_refit_every());
   result.final = merge(p.run("phase2", p.dno("phase2", human, options.phase2)), *result.phase1);
-  bool moved = options.mode == Mode::NnContacts || human.refits() > 0;  // the plan's points changed
-  if (options.phase3_steps() > 0)
-    moved = p.refine(result.final, options.weights, g, *result.plan, options.grasp_refine) > 0 || moved;
-  if (moved) write_local_points(result.final, *result.plan, normalizer, prefix.shape[1]);
+  bool moved = options.mode == Mode::NnContacts || human.refits() > 0;  // the plan's contacts changed
+  if (options.phase3_steps() > 0) {
+    const GraspRefineReport done =
+        p.refine(result.final, options.weights, g, *result.plan, options.grasp_refine);
+    moved = moved || done.held_frames > 0 || done.refits > 0;
+  }
+  if (moved) write_plan_contacts(result.final, *result.plan, normalizer, prefix.shape[1]);
   return result;
 }
 

@@ -81,15 +81,7 @@ Metrics compute_metrics(const MotionInput& in, const MetricOptions& opt) {
     const float* t = in.object_trans.data + 3 * f;
     const float* bv = in.body_vertices.data + 3 * nv * f;
 
-    // Resting: the lowest object vertex, inside the footprint, at most the tolerance above the top.
-    Vec3d lowest{0, 0, std::numeric_limits<double>::infinity()};
-    double lowest_h = std::numeric_limits<double>::infinity();
-    for (int64_t i = 0; i < obj.num_vertices(); ++i) {
-      const Vec3d w = geometry::posed_point(r, t, obj.vertex(i));
-      const double h = table.signed_height(w);
-      if (h < lowest_h) lowest_h = h, lowest = w;
-    }
-    out.m.resting = lowest_h <= opt.table_tolerance && table.inside_footprint(lowest);
+    out.m.resting = table.at_table_height(obj, r, t, opt.table_tolerance);
 
     // Body vertices in the object's rest frame, with their distance to its bounding box.
     std::vector<double> box_dist(static_cast<size_t>(nv));

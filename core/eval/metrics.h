@@ -42,7 +42,7 @@ namespace hoidini::eval {
 
 struct MetricOptions {
   double fps = 20;
-  double table_tolerance = 0.005;   // m, the "at table height" band
+  double table_tolerance = geometry::Table::kHeightTolerance;  // m, the "at table height" band
   double contact_threshold = 0.4;   // an anchor is active above this contact value
   double contact_distance = 0.005;  // m, a hand touches the object within this distance
 };

@@ -60,6 +60,18 @@ int Table::nearest_edge(const Vec3d& x) const {
   return best;
 }
 
+bool Table::at_table_height(const Mesh& object, const float* rot, const float* trans,
+                            double tolerance) const {
+  Vec3d lowest{0, 0, INFINITY};
+  double lowest_h = INFINITY;
+  for (int64_t i = 0; i < object.num_vertices(); ++i) {
+    const Vec3d w = posed_point(rot, trans, object.vertex(i));
+    const double h = signed_height(w);
+    if (h < lowest_h) lowest_h = h, lowest = w;
+  }
+  return lowest_h <= tolerance && inside_footprint(lowest);
+}
+
 Mesh Table::mesh(double thickness, double leg) const {
   const Vec3d center = 0.25 * (c_[0] + c_[1] + c_[2] + c_[3]);
   const Vec3d u = normalized(c_[1] - c_[0]), v = normalized(c_[3] - c_[0]);

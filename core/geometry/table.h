@@ -34,6 +34,12 @@ class Table {
   // The inward normal of the edge that edge_distance found nearest (for gradients).
   const Vec3d& edge_normal(int i) const { return m_[i]; }
   int nearest_edge(const Vec3d& x) const;
+  // Whether `object` posed by rot (3x3, row-major) and trans sits at table height: its lowest vertex
+  // at most `tolerance` above the top (or below it) and inside the footprint. Other poses are
+  // "lifted" (the metrics' and phase 3's definition).
+  bool at_table_height(const Mesh& object, const float* rot, const float* trans,
+                       double tolerance = kHeightTolerance) const;
+  static constexpr double kHeightTolerance = 0.005;  // m
   // A closed box mesh of the top (thickness below the plane) and four legs down to z = 0, to show the
   // table in exported files.
   Mesh mesh(double thickness = 0.03, double leg = 0.05) const;

@@ -347,8 +347,10 @@ TEST(GradObjective, GraspRefineMovesOnlyTheArmsAndFingersOntoTheSurface) {
                                       EXPECT_EQ(terms.size(), size_t(dno::kTerms));
                                     },
                                     {}};
-  EXPECT_EQ(dno::refine_grasp(r, C, round, s.identity, s.decode_tfm(), {}, none, plan, o, hooks), 3)
-      << "refits";
+  const dno::GraspRefineReport done =
+      dno::refine_grasp(r, C, round, s.identity, s.decode_tfm(), {}, none, plan, o, hooks);
+  EXPECT_EQ(done.refits, 3);
+  EXPECT_EQ(done.held_frames, 0) << "every frame has active anchors";
   EXPECT_EQ(reports, 40);
   int64_t changed = 0;
   for (int64_t f = 0; f < C + P; ++f)

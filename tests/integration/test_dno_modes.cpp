@@ -14,6 +14,7 @@
 // checked in test_generate.cpp.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <nlohmann/json.hpp>
@@ -110,8 +111,9 @@ TEST(DnoModes, HoidiniMergesPhaseTwosBodyWithPhaseOnesObject) {
 
 // Phase 3, the grasp refinement (dno/grasp_refine.h): against the same job without it, only the
 // arms' and fingers' rotations change (shoulders, elbows, wrists, fingers: joints 16..51), the
-// contact labels stay, the points follow the hand (a refit after step 50), and the contact term
-// falls towards fixed targets.
+// contact labels stay but in frames without contact that take another frame's grasp (the hold,
+// contact_hold.h), the points follow the hand (a refit after step 50), and the contact term falls
+// towards fixed targets.
 TEST(DnoModes, GraspRefineChangesOnlyTheArmsAndFingers) {
   const json without =
       read_json(run_mode("no_refine", "--dno-steps 2,4 --grasp-refine 0") + "/sample_0.json");
@@ -119,7 +121,14 @@ TEST(DnoModes, GraspRefineChangesOnlyTheArmsAndFingers) {
   const json with = read_json(dir + "/sample_0.json");
   EXPECT_EQ(with["root_translation"], without["root_translation"]);
   EXPECT_EQ(with["object"], without["object"]);
-  EXPECT_EQ(with["contacts"]["on"], without["contacts"]["on"]);
+  const json &on = with["contacts"]["on"], &on_before = without["contacts"]["on"];
+  ASSERT_EQ(on.size(), on_before.size());
+  for (size_t f = 0; f < on.size(); ++f) {
+    if (on[f] == on_before[f]) continue;
+    EXPECT_EQ(on_before[f], json(std::vector<int>(body::kAnchors, 0))) << "frame " << f << " had contact";
+    EXPECT_NE(std::find(on_before.begin(), on_before.end(), on[f]), on_before.end())
+        << "frame " << f << " holds no other frame's grasp";
+  }
   EXPECT_NE(with["contacts"]["object_points"], without["contacts"]["object_points"])
       << "the refit moved points";
   const json &rw = with["joint_rotations"]["axis_angle"], &ro = without["joint_rotations"]["axis_angle"];

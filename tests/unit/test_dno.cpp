@@ -7,9 +7,11 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstring>
+#include <map>
 
 #include "body/skeleton.h"
 #include "diffusion/sampler.h"
+#include "dno/contact_hold.h"
 #include "dno/contact_refit.h"
 #include "dno/decorrelation.h"
 #include "dno/objective.h"
@@ -227,6 +229,45 @@ TEST(Dno, ContactRefitCarriesTheHandsLayoutOntoThePlan) {
     if (contacts[a] < 0.5f) {
       for (int i = 0; i < 3; ++i) EXPECT_EQ(local[3 * a + i], 7.f);
     }
+}
+
+// Phase 3's hold (dno/contact_hold.h): lifted generated frames without an active anchor take the
+// contacts and points of the nearest frame with one (the earlier on ties); frames at table height,
+// the prefix and frames that have contact stay; a sample without any contact is left alone.
+TEST(Dno, ContactHoldGivesLiftedFramesTheNearestGrasp) {
+  const geometry::Mesh box = cube_mesh(0.03f);
+  const geometry::Table table = geometry::Table::canonical();
+  const int64_t B = 2, F = 12, A = body::kAnchors, first = 2;
+  const float top = 0.75f + 0.03f;  // the box's centre when it rests on the table
+  dno::ContactPlan plan;
+  plan.batch = B, plan.frames = F;
+  plan.contacts.assign(B * F * A, 0.1f);
+  plan.object_rot.resize(B * F * 9);
+  plan.object_trans.resize(B * F * 3);
+  plan.local_points.resize(B * F * A * 3);
+  for (int64_t r = 0; r < B * F; ++r) {
+    const int64_t f = r % F;
+    std::copy_n(std::array<float, 9>{1, 0, 0, 0, 1, 0, 0, 0, 1}.data(), 9, plan.object_rot.begin() + 9 * r);
+    // Lifted 5 cm in frames 1..9 but frame 3, which is at table height off the footprint (x = 2 m).
+    const float x = f == 3 ? 2.f : 0.f, z = f == 3 || f >= 10 ? top : top + 0.05f;
+    std::copy_n(std::array<float, 3>{x, 0.65f, z}.data(), 3, plan.object_trans.begin() + 3 * r);
+    for (int64_t i = 0; i < A * 3; ++i) plan.local_points[r * A * 3 + i] = float(r) + 1e-3f * float(i);
+  }
+  for (int64_t f : {4, 5, 6, 10}) plan.contacts[f * A + 7] = 0.9f;  // sample 0 only
+  const dno::ContactPlan before = plan;
+  EXPECT_EQ(dno::hold_lifted_frames(plan, first, box, table), 5);
+  // Sample 0: frames 2 and 3 take frame 4's grasp, 7 and 8 frame 6's (8 is a tie with 10), 9 frame 10's.
+  const std::map<int64_t, int64_t> source = {{2, 4}, {3, 4}, {7, 6}, {8, 6}, {9, 10}};
+  for (int64_t r = 0; r < B * F; ++r) {
+    const auto it = r < F ? source.find(r) : source.end();
+    const int64_t from = it == source.end() ? r : it->second;
+    for (int64_t a = 0; a < A; ++a)
+      EXPECT_EQ(plan.contacts[r * A + a], before.contacts[from * A + a]) << "row " << r;
+    for (int64_t i = 0; i < A * 3; ++i)
+      ASSERT_EQ(plan.local_points[r * A * 3 + i], before.local_points[from * A * 3 + i]) << "row " << r;
+  }
+  EXPECT_EQ(plan.object_trans, before.object_trans);
+  EXPECT_THROW(dno::hold_lifted_frames(plan, F + 1, box, table), Error);
 }
 
 TEST(Dno, ModesParseByName) {

@@ -1,0 +1,26 @@
+// Lifted frames keep a grasp (phase 3, ours; docs/dno.md "Grasp refinement").
+//
+// An object off the table is held by a hand, but the embedded model's contact labels often begin
+// after the object has left the table or end before it is back. Phase 2 then pulls no hand to those
+// frames, phase 3 moves the arm freely there, and the hand drifts off the object: the eval's
+// floating is spent almost entirely in such frames (docs/results.md). The hold gives every
+// generated frame whose planned object is lifted (geometry::Table::at_table_height false) and which
+// has no active anchor the contact values and local points of the nearest frame that has one
+// (earlier on ties): the grasp, in the object's own frame, carries over the gap.
+#pragma once
+
+#include <cstdint>
+
+#include "dno/objective.h"
+#include "geometry/mesh.h"
+#include "geometry/table.h"
+
+namespace hoidini::dno {
+
+// Fills frames [first_frame, plan.frames) of every sample of `plan` as above; `object` is the mesh in
+// its rest frame. Source frames may lie anywhere in the plan (the prefix too). Returns the frames
+// filled, over all samples.
+int64_t hold_lifted_frames(ContactPlan& plan, int64_t first_frame, const geometry::Mesh& object,
+                           const geometry::Table& table);
+
+}  // namespace hoidini::dno
