@@ -132,19 +132,17 @@ class Pipeline {
   }
 
   // Phase 3 on the final rollout, timed and reported as "phase3" (one segment: the generated frames).
-  GraspRefineReport refine(diffusion::Rollout<float>& r, const LossWeights& weights,
-                           const std::vector<losses::GoalPose>& goals, ContactPlan& plan,
-                           const GraspRefineOptions& options) {
+  void refine(diffusion::Rollout<float>& r, const LossWeights& weights,
+              const std::vector<losses::GoalPose>& goals, ContactPlan& plan,
+              const GraspRefineOptions& options) {
     const Clock::time_point t0 = Clock::now();
     GraspRefineHooks h;
     h.cancelled = hooks_.cancelled;
     h.progress = [&](const DnoStep& s, const std::vector<double>& terms) {
       report({"phase3", 0, 1, s.step, s.steps, s.lr, s.task, terms, s.diff, s.decorrelation});
     };
-    const GraspRefineReport done =
-        refine_grasp(r, prefix_.shape[1], scene_, normalizer_, decode_tfm_, weights, goals, plan, options, h);
+    refine_grasp(r, prefix_.shape[1], scene_, normalizer_, decode_tfm_, weights, goals, plan, options, h);
     result_.seconds.emplace_back("phase3", std::chrono::duration<double>(Clock::now() - t0).count());
-    return done;
   }
 
   int64_t segments() const {
@@ -178,22 +176,24 @@ diffusion::Rollout<float> merge(diffusion::Rollout<float> human, const diffusion
   return human;
 }
 
-// The plan's local points and contact values written into the generated frames' features
-// (normalised; the given prefix stays): the output shows the contacts phases 2 and 3 were given (the
-// nearest-neighbour baseline's points, the refit ones, phase 3's held frames).
-void write_plan_contacts(diffusion::Rollout<float>& r, const ContactPlan& plan,
+// The plan's local points and contact values that differ from `decoded` (the plan as decoded from
+// r's features) written into r's generated frames (normalised; the given prefix stays): the output
+// shows the contacts phases 2 and 3 were given (the nearest-neighbour baseline's points, the refit
+// ones, phase 3's held frames), and the other values keep their bits (no normalisation round trip).
+void write_plan_contacts(diffusion::Rollout<float>& r, const ContactPlan& plan, const ContactPlan& decoded,
                          const repr::Normalizer& normalizer, int64_t prefix_frames) {
   const std::vector<float>&mean = normalizer.mean(), &sd = normalizer.stddev();
-  const auto write = [&](int64_t row, repr::FeatureRange range, const std::vector<float>& values) {
+  const auto write = [&](int64_t row, repr::FeatureRange range, const std::vector<float>& values,
+                         const std::vector<float>& before) {
     for (int64_t i = 0; i < range.size; ++i) {
-      const int64_t c = range.begin + i;
-      r.features[row * D + c] = (values[row * range.size + i] - mean[c]) / sd[c];
+      const int64_t c = range.begin + i, k = row * range.size + i;
+      if (values[k] != before[k]) r.features[row * D + c] = (values[k] - mean[c]) / sd[c];
     }
   };
   for (int64_t b = 0; b < r.batch; ++b)
     for (int64_t f = prefix_frames; f < r.frames; ++f) {
-      write(b * r.frames + f, repr::kLocalPoints, plan.local_points);
-      write(b * r.frames + f, repr::kContacts, plan.contacts);
+      write(b * r.frames + f, repr::kLocalPoints, plan.local_points, decoded.local_points);
+      write(b * r.frames + f, repr::kContacts, plan.contacts, decoded.contacts);
     }
 }
 
@@ -302,18 +302,15 @@ PipelineResult run_pipeline(diffusion::CphoiSegmentModel<float>& model, const di
   }
   const CView<float> phase1(result.phase1->features.data(), {B, n_frames, D});
   result.plan = plan_from_features(phase1, tfm, normalizer);
+  const ContactPlan decoded = *result.plan;  // what the merged result's contact features decode to
   if (options.mode == Mode::NnContacts)
     nearest_neighbour_contacts(*result.plan, phase1, tfm, normalizer, scene);
   SegmentObjective<float> human(scene, normalizer, tfm, Objective::Human, options.weights, g, &*result.plan,
                                 options.phase2_refit_every());
   result.final = merge(p.run("phase2", p.dno("phase2", human, options.phase2)), *result.phase1);
-  bool moved = options.mode == Mode::NnContacts || human.refits() > 0;  // the plan's contacts changed
-  if (options.phase3_steps() > 0) {
-    const GraspRefineReport done =
-        p.refine(result.final, options.weights, g, *result.plan, options.grasp_refine);
-    moved = moved || done.held_frames > 0 || done.refits > 0;
-  }
-  if (moved) write_plan_contacts(result.final, *result.plan, normalizer, prefix.shape[1]);
+  if (options.phase3_steps() > 0)
+    p.refine(result.final, options.weights, g, *result.plan, options.grasp_refine);
+  write_plan_contacts(result.final, *result.plan, decoded, normalizer, prefix.shape[1]);
   return result;
 }
 

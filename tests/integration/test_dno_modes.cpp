@@ -70,6 +70,18 @@ std::vector<std::map<std::string, std::string>> read_csv(const std::string& path
 
 double num(const std::map<std::string, std::string>& row, const std::string& col) { return std::stod(row.at(col)); }
 
+// Phase 3's hold (dno/contact_hold.h): the contact labels `on` [F][60] equal `before`'s in every
+// frame, but in frames without contact in `before` that took another frame's labels.
+void expect_labels_held(const json& on, const json& before) {
+  ASSERT_EQ(on.size(), before.size());
+  for (size_t f = 0; f < on.size(); ++f) {
+    if (on[f] == before[f]) continue;
+    EXPECT_EQ(before[f], json(std::vector<int>(body::kAnchors, 0))) << "frame " << f << " had contact";
+    EXPECT_NE(std::find(before.begin(), before.end(), on[f]), before.end())
+        << "frame " << f << " holds no other frame's labels";
+  }
+}
+
 TEST(DnoModes, InferenceOnlyIsPhaseZeroByteForByte) {
   const std::string plain = run_mode("plain", "--mode inference_only");
   const std::string full = run_mode("full", "--mode hoidini --dno-steps 2,2 --grasp-refine 2 --keep-phases");
@@ -84,7 +96,12 @@ TEST(DnoModes, HoidiniMergesPhaseTwosBodyWithPhaseOnesObject) {
   const json fin = read_json(dir + "/sample_0.json"), p1 = read_json(dir + "/sample_0_phase1.json"),
              p0 = read_json(dir + "/sample_0_phase0.json");
   EXPECT_EQ(fin["object"], p1["object"]);
-  EXPECT_EQ(fin["contacts"], p1["contacts"]);
+  expect_labels_held(fin["contacts"]["on"], p1["contacts"]["on"]);
+  const json &on1 = p1["contacts"]["on"], &points = fin["contacts"]["object_points"];
+  for (size_t f = 0; f < on1.size(); ++f) {
+    if (on1[f] == json(std::vector<int>(body::kAnchors, 0))) continue;  // may be held
+    EXPECT_EQ(points[f], p1["contacts"]["object_points"][f]) << "frame " << f << " (no refit ran)";
+  }
   EXPECT_NE(fin["root_translation"], p1["root_translation"]) << "the body is phase 2's";
   EXPECT_NE(p1["object"], p0["object"]) << "phase 1 optimised the object";
   const auto rows = read_csv(dir + "/losses.csv");
@@ -121,14 +138,7 @@ TEST(DnoModes, GraspRefineChangesOnlyTheArmsAndFingers) {
   const json with = read_json(dir + "/sample_0.json");
   EXPECT_EQ(with["root_translation"], without["root_translation"]);
   EXPECT_EQ(with["object"], without["object"]);
-  const json &on = with["contacts"]["on"], &on_before = without["contacts"]["on"];
-  ASSERT_EQ(on.size(), on_before.size());
-  for (size_t f = 0; f < on.size(); ++f) {
-    if (on[f] == on_before[f]) continue;
-    EXPECT_EQ(on_before[f], json(std::vector<int>(body::kAnchors, 0))) << "frame " << f << " had contact";
-    EXPECT_NE(std::find(on_before.begin(), on_before.end(), on[f]), on_before.end())
-        << "frame " << f << " holds no other frame's grasp";
-  }
+  expect_labels_held(with["contacts"]["on"], without["contacts"]["on"]);
   EXPECT_NE(with["contacts"]["object_points"], without["contacts"]["object_points"])
       << "the refit moved points";
   const json &rw = with["joint_rotations"]["axis_angle"], &ro = without["joint_rotations"]["axis_angle"];
