@@ -27,11 +27,10 @@ int64_t hold_lifted_frames(ContactPlan& plan, int64_t first_frame, const geometr
       if (std::binary_search(held.begin(), held.end(), f)) continue;
       if (table.at_table_height(object, plan.object_rot.data() + 9 * row, plan.object_trans.data() + 3 * row))
         continue;
-      // The nearest held frame: the first one after f, or the last one before it when that is nearer.
+      // The nearest held frame: the last one before f when there is no later one or it is as near.
       const auto next = std::lower_bound(held.begin(), held.end(), f);
-      int64_t source = next == held.end() ? held.back() : *next;
-      if (next != held.begin() && (next == held.end() || f - *(next - 1) <= *next - f)) source = *(next - 1);
-      const int64_t from = row0 + source;
+      const bool earlier = next == held.end() || (next != held.begin() && f - *(next - 1) <= *next - f);
+      const int64_t from = row0 + (earlier ? *(next - 1) : *next);
       std::copy_n(plan.contacts.begin() + from * A, A, plan.contacts.begin() + row * A);
       std::copy_n(plan.local_points.begin() + from * A * 3, A * 3, plan.local_points.begin() + row * A * 3);
       ++filled;
