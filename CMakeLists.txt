@@ -14,6 +14,7 @@ option(HOIDINI_NATIVE "Compile for this CPU (-march=native); without it Eigen fa
 option(HOIDINI_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(HOIDINI_BUILD_TESTS "Build the test suite" ON)
 
+include(GNUInstallDirs)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
@@ -35,7 +36,9 @@ add_library(hoidini_options INTERFACE)
 target_compile_options(hoidini_options INTERFACE
   -Wall -Wextra
   $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>   # GCC 12 false positives inside Eigen's AVX-512 kernels
-  $<$<BOOL:${HOIDINI_NATIVE}>:-march=native>)
+  $<$<BOOL:${HOIDINI_NATIVE}>:-march=native>
+  # __FILE__ relative to the source tree: no source path in the binaries (an installed tree moves).
+  -fmacro-prefix-map=${PROJECT_SOURCE_DIR}/=)
 if(HOIDINI_SANITIZE)
   target_compile_options(hoidini_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
   target_link_options(hoidini_options INTERFACE -fsanitize=address,undefined)
@@ -44,6 +47,30 @@ endif()
 add_subdirectory(core)
 add_subdirectory(api)
 add_subdirectory(tools)
+
+# The data the binaries find beside themselves (api/data_paths.h): installed as
+# <prefix>/share/hoidini; in the build tree build/share/hoidini holds links to the sources, so that
+# build/bin/hoidini runs unchanged. Pairs of source path and place under share/hoidini.
+set(HOIDINI_DATA
+  models/embedded.safetensors models/embedded.safetensors
+  assets/body/builtin_body.safetensors body/builtin_body.safetensors
+  assets/objects objects
+  scripts/plot_training.py scripts/plot_training.py)
+set(HOIDINI_SHARE ${CMAKE_INSTALL_DATADIR}/hoidini)
+while(HOIDINI_DATA)
+  list(POP_FRONT HOIDINI_DATA source place)
+  get_filename_component(dir ${CMAKE_BINARY_DIR}/share/hoidini/${place} DIRECTORY)
+  file(MAKE_DIRECTORY ${dir})
+  file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${source} ${CMAKE_BINARY_DIR}/share/hoidini/${place} SYMBOLIC)
+  get_filename_component(dest ${HOIDINI_SHARE}/${place} DIRECTORY)
+  if(IS_DIRECTORY ${PROJECT_SOURCE_DIR}/${source})
+    install(DIRECTORY ${PROJECT_SOURCE_DIR}/${source}/ DESTINATION ${HOIDINI_SHARE}/${place})
+  elseif(source MATCHES "\\.py$")
+    install(PROGRAMS ${PROJECT_SOURCE_DIR}/${source} DESTINATION ${dest})
+  else()
+    install(FILES ${PROJECT_SOURCE_DIR}/${source} DESTINATION ${dest})
+  endif()
+endwhile()
 
 if(HOIDINI_BUILD_TESTS)
   enable_testing()

@@ -17,7 +17,11 @@ struct Animation {
   std::vector<float> local_rotations;   // [F, 52, 3, 3] local joint rotations
   std::vector<float> joint_positions;   // [F, 52, 3] world positions (forward kinematics of the above)
   // The object; an empty translation means there is none.
-  std::string object_name;                // library name or mesh path: the JSON refers to the mesh by it
+  std::string object_name;                // library name or mesh file name: the JSON refers to the mesh by it
+  // How the mesh file's coordinates became the object's frame (metres): its units and the factor
+  // applied (a millimetre file: "millimetres", 0.001).
+  std::string object_units = "metres";
+  double object_scale = 1.0;
   std::vector<float> object_translation;  // [F, 3]
   std::vector<float> object_rotation;     // [F, 3, 3]
   // Contact pairs per frame and anchor (left hand's 30 first): on/off and the point on the object,

@@ -77,6 +77,8 @@ json animation_to_json(const Animation& anim, const std::string& body_model, con
   if (anim.has_object()) {
     rotations(anim.object_rotation, F, q, aa);
     j["object"] = {{"mesh", anim.object_name},
+                   {"mesh_units", anim.object_units},
+                   {"mesh_scale", anim.object_scale},
                    {"translation", rows(anim.object_translation.data(), F, 3)},
                    {"quaternion", rows(q.data(), F, 4)},
                    {"axis_angle", rows(aa.data(), F, 3)}};

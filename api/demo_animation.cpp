@@ -109,15 +109,13 @@ json demo_metrics(const body::BodyModel& body, const data::DemoMotion& motion, c
           {"held_frames", {motion.first_held, motion.last_held}}};
 }
 
-json run_demo_animation(const DemoRequest& request) {
+json run_demo_animation(const DemoRequest& request, const body::BodyModel& body, const ObjectLibrary& objects) {
   check_writable(request.glb_path, "--out");
   if (!request.json_path.empty()) check_writable(request.json_path, "--json");
   HOI_CHECK(request.json_path.empty() ||
                 std::filesystem::absolute(request.json_path) != std::filesystem::absolute(request.glb_path),
             "--json and --out name the same file");
-  const std::string mesh_path = library_object_path(request.object);
-  const geometry::Mesh mesh = geometry::load_mesh(mesh_path).mesh;
-  const body::BodyModel body = body::load_builtin_body();
+  const geometry::Mesh& mesh = objects.mesh(request.object);
   const geometry::Table table = geometry::Table::canonical();
   const data::DemoMotion motion = data::make_demo_motion(body, mesh, table, request.options);
   const Animation anim = demo_to_animation(body, motion, request.object);

@@ -11,11 +11,12 @@
 #include "body/body_model.h"
 #include "data/demo_motion.h"
 #include "geometry/table.h"
+#include "object_library.h"
 
 namespace hoidini::api {
 
 struct DemoRequest {
-  std::string object;     // a library object's name (object_library.h)
+  std::string object;     // a library object's name
   std::string glb_path;   // required
   std::string json_path;  // optional
   data::DemoOptions options;
@@ -33,6 +34,7 @@ nlohmann::json demo_metrics(const body::BodyModel& body, const data::DemoMotion&
 
 // Checks the request, makes the motion and writes the files (each atomically; on failure neither is
 // left behind). Returns the metrics. Throws Error with a one-line message.
-nlohmann::json run_demo_animation(const DemoRequest& request);
+nlohmann::json run_demo_animation(const DemoRequest& request, const body::BodyModel& body,
+                                  const ObjectLibrary& objects);
 
 }  // namespace hoidini::api

@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "eval/sample_metrics.h"
+#include "hash.h"
 #include "geometry/sampling.h"
 #include "nn/rng.h"
 #include "repr/features.h"
@@ -17,25 +18,13 @@ namespace fs = std::filesystem;
 // Keys of the seeded streams derived from a job's seed.
 constexpr uint64_t kCloudKey = 0x636c6f7564ull, kGraphKey = 0x6670735f7374ull;
 
-uint64_t fnv1a64_of(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  HOI_CHECK(in, path, ": cannot read");
-  uint64_t h = 0xcbf29ce484222325ull;
-  std::vector<char> buf(size_t{1} << 20);
-  while (in) {
-    in.read(buf.data(), std::streamsize(buf.size()));
-    for (std::streamsize i = 0; i < in.gcount(); ++i) h = (h ^ static_cast<unsigned char>(buf[i])) * 0x100000001b3ull;
-  }
-  return h;
-}
-
 }  // namespace
 
 std::unique_ptr<GenerationModel> load_generation_model(const std::string& path) {
-  HOI_CHECK(fs::is_regular_file(path), "no model file at ", path, " (give --model PATH or set $HOIDINI_MODEL)");
+  HOI_CHECK(fs::is_regular_file(path), "no model file at ", path, " (name one, or set $HOIDINI_MODEL)");
   nn::ModelFile file = nn::read_model(path);
   repr::Normalizer normalizer = repr::Normalizer::read(file.file);
-  auto m = std::unique_ptr<GenerationModel>(new GenerationModel{path, fs::file_size(path), fnv1a64_of(path),
+  auto m = std::unique_ptr<GenerationModel>(new GenerationModel{path, fs::file_size(path), fnv1a64_file(path),
                                                                 std::move(file), std::move(normalizer), nullptr});
   const nn::CphoiConfig& cfg = m->config();
   HOI_CHECK(cfg.n_feats == repr::kFeatureDim, path, ": the model has ", cfg.n_feats, " features per frame, the representation ",
@@ -46,7 +35,7 @@ std::unique_ptr<GenerationModel> load_generation_model(const std::string& path) 
   return m;
 }
 
-JobCondition::JobCondition(GenerationModel& model, const std::string& prompt, const geometry::Mesh& mesh,
+JobCondition::JobCondition(const GenerationModel& model, const std::string& prompt, const geometry::Mesh& mesh,
                            int64_t samples, uint64_t seed, double guidance)
     : samples_(samples) {
   const nn::CphoiConfig& cfg = model.config();
@@ -65,7 +54,7 @@ JobCondition::JobCondition(GenerationModel& model, const std::string& prompt, co
   tfm_.assign(K * 16, 0.f);
   for (int64_t k = 0; k < K; ++k)
     for (int i = 0; i < 4; ++i) tfm_[k * 16 + 5 * i] = 1.f;
-  nn::Cphoi<float>& net = *model.net;
+  const nn::Cphoi<float>& net = *model.net;
   nn::CphoiCondition<float> cond{nn::CView<float>(tfm_.data(), {K, 4, 4}), pos,
                                  nn::CView<float>(normals_.data(), {K, N, 3}), &graph_, {}};
   cond.text = net.text_encoder()->encode(std::vector<std::string>(K, prompt), nn::RunMode{}, job_arena_, false);
@@ -76,12 +65,6 @@ JobCondition::JobCondition(GenerationModel& model, const std::string& prompt, co
 }
 
 uint64_t loss_points_seed(uint64_t job_seed) { return nn::splitmix64(job_seed ^ 0x6c6f7373ull); }
-
-std::string hex64(uint64_t v) {
-  char buf[17];
-  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
-  return buf;
-}
 
 dno::PipelineOptions pipeline_options(const GenerationModel& model, dno::Mode mode,
                                       const DnoRequest& request) {

@@ -1,7 +1,6 @@
-// What one generation job is made of, shared by `hoidini generate` and `hoidini eval` (and later
-// the service): the loaded model, the job's condition (prompt + object point clouds for K samples,
-// encoded once into the cross-attention memory), the DNO options of the model's profile, and the
-// metrics of an output sample.
+// The pieces of one generation job that the generator (generator.h) is made of: the loaded model,
+// the job's condition (prompt + object point clouds for K samples, encoded once into the
+// cross-attention memory), the DNO options of the model's profile, and the metrics of an output.
 #pragma once
 
 #include <cstdint>
@@ -13,7 +12,7 @@
 #include "body/body_model.h"
 #include "diffusion/sampler.h"
 #include "dno/pipeline.h"
-#include "dno_request.h"
+#include "generation_request.h"
 #include "eval/metrics.h"
 #include "geometry/mesh.h"
 #include "geometry/scene.h"
@@ -23,7 +22,8 @@
 
 namespace hoidini::api {
 
-// A model file read and checked for generation (721 features, the compact text encoder).
+// A model file read and checked for generation (721 features, the compact text encoder); read-only
+// once loaded, so concurrent jobs share it.
 struct GenerationModel {
   std::string path;
   uint64_t bytes = 0, fnv1a64 = 0;
@@ -41,7 +41,7 @@ std::unique_ptr<GenerationModel> load_generation_model(const std::string& path);
 // the centred mesh, spec 12.6) from the seed, the prompt, and the memory built from them.
 class JobCondition {
  public:
-  JobCondition(GenerationModel& model, const std::string& prompt, const geometry::Mesh& mesh, int64_t samples,
+  JobCondition(const GenerationModel& model, const std::string& prompt, const geometry::Mesh& mesh, int64_t samples,
                uint64_t seed, double guidance);
   JobCondition(const JobCondition&) = delete;
   JobCondition& operator=(const JobCondition&) = delete;
@@ -59,9 +59,6 @@ class JobCondition {
 
 // The seed of a job's phase-1 object points (dno::LossScene) from the job's seed.
 uint64_t loss_points_seed(uint64_t job_seed);
-
-// "%016x" of a hash.
-std::string hex64(uint64_t v);
 
 // The pipeline options of a mode for a model's profile, with the request's DNO options over the
 // profile's defaults.

@@ -1,6 +1,5 @@
 #include "object_library.h"
 
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -12,8 +11,7 @@ namespace hoidini::api {
 
 namespace {
 
-nlohmann::json read_index() {
-  const std::string path = object_library_dir() + "/index.json";
+nlohmann::json read_index(const std::string& path) {
   std::ifstream in(path);
   HOI_CHECK(in, path, ": cannot read the object library's index");
   try {
@@ -23,57 +21,64 @@ nlohmann::json read_index() {
   }
 }
 
-// An index entry's fields; Error naming the index when one is missing.
-LibraryObject library_entry(const nlohmann::json& o) {
+// An index entry's fields; Error naming the index when one is missing or mistyped.
+LibraryObject library_entry(const nlohmann::json& o, const std::string& index) {
   try {
-    return {o.at("name").get<std::string>(), o.at("kind").get<std::string>(), o.at("file").get<std::string>(),
+    return {o.at("name").get<std::string>(),
+            o.at("kind").get<std::string>(),
+            o.value("description", std::string()),
+            o.at("file").get<std::string>(),
+            o.value("dimensions_m", std::array<double, 3>{}),
             o.at("held_out").get<bool>()};
   } catch (const nlohmann::json::exception& e) {
-    HOI_FAIL(object_library_dir(), "/index.json: ", e.what());
+    HOI_FAIL(index, ": ", e.what());
   }
 }
 
 }  // namespace
 
-std::string object_library_dir() {
-  const char* env = std::getenv("HOIDINI_OBJECTS");
-  return env && *env ? env : HOIDINI_OBJECTS_DEFAULT;
-}
-
-std::vector<LibraryObject> library_objects() {
-  const nlohmann::json index = read_index();
-  HOI_CHECK(index.contains("objects") && index["objects"].is_array(), object_library_dir(),
-            "/index.json: no \"objects\" list");
-  std::vector<LibraryObject> objects;
-  for (const auto& o : index["objects"]) objects.push_back(library_entry(o));
-  return objects;
-}
-
-std::vector<std::string> library_object_names() {
-  std::vector<std::string> names;
-  for (const LibraryObject& o : library_objects()) names.push_back(o.name);
-  return names;
-}
-
-LibraryObject library_object(const std::string& name) {
-  const std::vector<LibraryObject> objects = library_objects();
-  std::string available;
-  for (const LibraryObject& o : objects) {
-    if (o.name == name) return o;
-    available += (available.empty() ? "" : ", ") + o.name;
+ObjectLibrary ObjectLibrary::open(const std::string& dir) {
+  const std::string index = dir + "/index.json";
+  const nlohmann::json j = read_index(index);
+  HOI_CHECK(j.contains("objects") && j["objects"].is_array(), index, ": no \"objects\" list");
+  ObjectLibrary lib;
+  lib.dir_ = dir;
+  for (const auto& o : j["objects"]) {
+    lib.objects_.push_back(library_entry(o, index));
+    lib.meshes_.push_back(geometry::load_mesh(dir + "/" + lib.objects_.back().file).mesh);
   }
-  HOI_FAIL("unknown object '", name, "' (available: ", available, ")");
+  return lib;
 }
 
-std::string library_object_path(const std::string& name) {
-  return object_library_dir() + "/" + library_object(name).file;
+const LibraryObject* ObjectLibrary::find(const std::string& name) const {
+  for (const LibraryObject& o : objects_)
+    if (o.name == name) return &o;
+  return nullptr;
 }
 
-std::string object_mesh_path(const std::string& object) {
+const LibraryObject& ObjectLibrary::at(const std::string& name) const {
+  const LibraryObject* o = find(name);
+  HOI_CHECK(o, "unknown object '", name, "' (available: ", names(), ")");
+  return *o;
+}
+
+const geometry::Mesh& ObjectLibrary::mesh(const std::string& name) const {
+  return meshes_[&at(name) - objects_.data()];
+}
+
+std::string ObjectLibrary::path(const std::string& name) const { return dir_ + "/" + at(name).file; }
+
+std::string ObjectLibrary::names() const {
+  std::string s;
+  for (const LibraryObject& o : objects_) s += (s.empty() ? "" : ", ") + o.name;
+  return s;
+}
+
+bool looks_like_mesh_path(const std::string& object) {
   bool path = object.find('/') != std::string::npos;
   const std::string ext = std::filesystem::path(object).extension().string();
   for (const std::string& f : geometry::mesh_formats()) path = path || ext == "." + f;
-  return path ? object : library_object_path(object);
+  return path;
 }
 
 }  // namespace hoidini::api

@@ -1,30 +1,53 @@
-// The built-in object library (assets/objects: <name>.ply files listed in index.json, made by
-// tools/make_objects), looked up by name.
+// The object library (assets/objects, installed as share/hoidini/objects: <name>.ply files listed in
+// index.json, made by tools/make_objects, metres, Z up), read once with every mesh loaded; read-only
+// afterwards, so concurrent jobs share it.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
+#include "geometry/mesh.h"
+
 namespace hoidini::api {
 
-// $HOIDINI_OBJECTS when set, else the source tree's assets/objects (compiled in).
-std::string object_library_dir();
 // One entry of index.json.
 struct LibraryObject {
   std::string name;
-  std::string kind;       // what it is, for prompts and actions ("mug" for the tall_mug)
-  std::string file;       // the mesh file, relative to object_library_dir()
-  bool held_out = false;  // kept out of training data: evaluation's unseen shapes
+  std::string kind;         // what it is, for prompts and actions ("mug" for the tall_mug)
+  std::string description;  // a phrase for people ("ceramic mug with a ring handle")
+  std::string file;         // the mesh file, relative to the library's folder
+  std::array<double, 3> dimensions_m{};
+  bool held_out = false;    // kept out of training data: evaluation's unseen shapes
 };
-// The objects index.json lists, in its order. Throws Error when the index is missing or broken.
-std::vector<LibraryObject> library_objects();
-// Their names.
-std::vector<std::string> library_object_names();
-// The entry of a library object; an unknown name throws Error listing the available ones.
-LibraryObject library_object(const std::string& name);
-// The mesh file of a library object; an unknown name throws Error listing the available ones.
-std::string library_object_path(const std::string& name);
-// A mesh path as given (it has a '/' or a mesh format's extension), else the library object's file.
-std::string object_mesh_path(const std::string& path_or_name);
+
+class ObjectLibrary {
+ public:
+  // Reads dir/index.json and loads every mesh it lists. Throws Error naming the file at fault.
+  static ObjectLibrary open(const std::string& dir);
+
+  const std::string& dir() const { return dir_; }
+  // In index.json's order.
+  const std::vector<LibraryObject>& objects() const { return objects_; }
+  // The entry, or null for an unknown name.
+  const LibraryObject* find(const std::string& name) const;
+  // The entry; an unknown name throws Error listing the available ones.
+  const LibraryObject& at(const std::string& name) const;
+  // The loaded mesh of a library object (at()'s errors).
+  const geometry::Mesh& mesh(const std::string& name) const;
+  // Its file's path (at()'s errors).
+  std::string path(const std::string& name) const;
+  // "mug, bottle, ...": the names, for messages.
+  std::string names() const;
+
+ private:
+  std::string dir_;
+  std::vector<LibraryObject> objects_;
+  std::vector<geometry::Mesh> meshes_;  // parallel to objects_
+};
+
+// Whether a command-line object argument names a mesh file rather than a library object: it has a
+// '/' or ends in a mesh format's extension (geometry::mesh_formats()).
+bool looks_like_mesh_path(const std::string& path_or_name);
 
 }  // namespace hoidini::api

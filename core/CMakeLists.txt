@@ -31,9 +31,6 @@ add_library(hoidini_core STATIC
   repr/features.cpp
   repr/normalizer.cpp
 )
-# The built-in body asset in the source tree; HOIDINI_BUILTIN_BODY overrides it at run time.
-set_source_files_properties(body/builtin_body.cpp PROPERTIES COMPILE_DEFINITIONS
-  HOIDINI_BUILTIN_BODY_DEFAULT="${PROJECT_SOURCE_DIR}/assets/body/builtin_body.safetensors")
 # FPS and radius picks must see distances rounded as PyTorch rounds them: no FMA contraction.
 set_source_files_properties(nn/pointnet2.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 target_include_directories(hoidini_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -57,7 +54,7 @@ target_sources(hoidini_core PRIVATE
   losses/penetration.cpp
   losses/motion_losses.cpp)
 # A generated sample in the world (decode + FK + skinning), and the metrics of motions and samples.
-target_sources(hoidini_core PRIVATE repr/world_motion.cpp eval/metrics.cpp eval/sample_metrics.cpp)
+target_sources(hoidini_core PRIVATE repr/world_motion.cpp eval/metrics.cpp eval/sample_metrics.cpp eval/adherence.cpp)
 # Poses edited by inverse kinematics and grasp closing (the demo, synthetic data, start poses).
 target_sources(hoidini_core PRIVATE body/pose.cpp body/ik.cpp body/grasp.cpp)
 # Motions made by the library (the scripted demo) and the interaction datasets.

@@ -10,12 +10,14 @@ add_library(hoidini_test_support STATIC
   support/twin.cpp
   support/parity.cpp
   support/cphoi_fixture.cpp
-  support/commands.cpp)
+  support/commands.cpp
+  support/assets.cpp)
 target_include_directories(hoidini_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(hoidini_test_support PRIVATE
   HOIDINI_PYTHON="${HOIDINI_PYTHON}"
   HOIDINI_REFERENCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/reference"
-  HOIDINI_JS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/js")
+  HOIDINI_JS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/js"
+  HOIDINI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(hoidini_test_support PUBLIC hoidini_core hoidini_api GTest::gtest PRIVATE hoidini_options)
 
 # hoidini_test(<name> LABEL <unit|gradcheck|parity|integration> SOURCES <files...>)
@@ -128,3 +130,12 @@ hoidini_test(test_dno_modes LABEL integration SOURCES integration/test_dno_modes
 target_compile_definitions(test_dno_modes PRIVATE HOIDINI_CLI="$<TARGET_FILE:hoidini>"
   HOIDINI_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_dno_modes hoidini)
+# The job layer's request values and JSON, the data paths, and the command line's parsing and words.
+hoidini_test(test_job_layer LABEL unit SOURCES unit/test_job_layer.cpp)
+target_link_libraries(test_job_layer PRIVATE hoidini_cli)
+# The generator in memory with a tiny model: results, hooks, checks, concurrent jobs.
+hoidini_test(test_generator LABEL integration SOURCES integration/test_generator.cpp)
+# The installed tree, moved and run with the source and build trees out of reach.
+hoidini_test(test_install LABEL integration SOURCES integration/test_install.cpp)
+target_compile_definitions(test_install PRIVATE HOIDINI_CMAKE="${CMAKE_COMMAND}" HOIDINI_BUILD_DIR="${CMAKE_BINARY_DIR}")
+add_dependencies(test_install hoidini)

@@ -1,6 +1,25 @@
-# Offline commands.
+# hoidini_cli: the command line's pieces (argument parsing, the progress bar, the subcommands), a
+# library so that tests can reach them; `hoidini` is its main().
+add_library(hoidini_cli STATIC
+  cli/args.cpp
+  cli/interrupt.cpp
+  cli/messages.cpp
+  cli/progress_bar.cpp
+  cli/request_flags.cpp
+  cli/generate_command.cpp
+  cli/eval_table.cpp
+  cli/eval_command.cpp
+  cli/dataset_objects.cpp
+  cli/train_command.cpp
+  cli/synthesize.cpp
+  cli/dataset_commands.cpp
+  cli/info_command.cpp
+  cli/demo_command.cpp)
+target_include_directories(hoidini_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli)
+target_link_libraries(hoidini_cli PUBLIC hoidini_api hoidini_core PRIVATE hoidini_options)
+set_source_files_properties(cli/eval_command.cpp PROPERTIES COMPILE_DEFINITIONS HOIDINI_VERSION="${PROJECT_VERSION}")
 add_executable(hoidini hoidini.cpp)
-target_link_libraries(hoidini PRIVATE hoidini_api hoidini_core hoidini_options)
+target_link_libraries(hoidini PRIVATE hoidini_cli hoidini_options)
 
 # The C++ half of scripts/bench-denoiser (not part of CI).
 add_executable(hoidini-bench hoidini_bench.cpp peak_flops.cpp)
@@ -19,3 +38,5 @@ target_link_libraries(make_body PRIVATE hoidini_body_gen hoidini_core hoidini_op
 add_executable(make_objects make_objects.cpp)
 target_link_libraries(make_objects PRIVATE hoidini_core hoidini_options nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
 target_compile_options(make_objects PRIVATE -ffp-contract=off)   # identical vertices on every machine
+
+install(TARGETS hoidini RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

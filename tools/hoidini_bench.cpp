@@ -32,6 +32,7 @@
 #include "nn/init.h"
 #include "nn/model_file.h"
 #include "nn/safetensors.h"
+#include "data_paths.h"
 #include "object_library.h"
 #include "peak_flops.h"
 
@@ -198,7 +199,7 @@ int run(const Args& a) {
   // The condition: 512 surface samples of the library mug (centred, as the encoder sees it), a
   // yawed root transform, random text features.
   nn::Rng rng(7);
-  geometry::Mesh mug = geometry::load_mesh(api::library_object_path("mug")).mesh;
+  geometry::Mesh mug = api::ObjectLibrary::open(api::resolve_data_paths().objects).mesh("mug");
   geometry::centre_at_vertex_mean(mug);
   const geometry::SurfaceSamples cloud = geometry::sample_surface(mug, B * N, rng);
   const std::vector<float>& pts = cloud.points;

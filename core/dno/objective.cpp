@@ -224,169 +224,211 @@ void SegmentObjective<T>::refit_plan(CView<T> verts, CView<T> contacts, CView<T>
   }
 }
 
+// What one call of the objective works on: the decoded buffer [B, L, ...] of history + x (raw keeps
+// the de-normalised buffers for the backward), the gradients of its fields, and where the terms go.
+template <class T>
+struct SegmentObjective<T>::Call {
+  int64_t B = 0, P = 0, S = 0, L = 0;
+  View<T> raw, lrot, trans, orot, otrans, contacts, local;
+  View<T> d_lrot, d_trans, d_orot, d_otrans;
+  View<T> value;  // [B] the current term's values
+  std::vector<double>* losses = nullptr;
+  std::vector<double>* terms = nullptr;
+  const std::array<double, kTerms>* weights = nullptr;
+  // Adds the term's value to the terms and, weighted (times `scale`), to the losses.
+  void record(int term, double scale = 1) {
+    for (int64_t b = 0; b < B; ++b) {
+      (*terms)[b * kTerms + term] += double(value[b]);
+      (*losses)[b] += scale * (*weights)[term] * double(value[b]);
+    }
+  }
+  T w(int term) const { return T((*weights)[term]); }
+};
+
 template <class T>
 void SegmentObjective<T>::operator()(CView<T> x, const diffusion::SegmentInput<T>& in, std::vector<double>& losses_out,
                                      std::vector<double>& terms, View<T> d_x) {
   HOI_CHECK(x.shape.rank == 3 && x.shape[2] == D, "DNO objective: x must be [B, P, 721], got ", x.shape.str());
-  const int64_t B = x.shape[0], P = x.shape[1], S = in.start, L = S + P, cap = in.history.shape[1];
+  const int64_t B = x.shape[0], S = in.start, cap = in.history.shape[1];
   HOI_CHECK(S >= 1 && in.history.shape[0] == B && cap >= S, "DNO objective: history ", in.history.shape.str(),
             " does not hold ", S, " frames of ", B, " samples");
   nn::check_shape(d_x.shape, x.shape, "DNO objective gradient");
   nn::check_shape(decode_tfm_.shape, nn::Shape{B, 4, 4}, "DNO objective decode transforms");
   if (plan_ && objective_ == Objective::Human)
     HOI_CHECK(plan_->batch == B, "DNO objective: the contact plan has ", plan_->batch, " samples, not ", B);
-  const bool object = objective_ != Objective::Human, human = objective_ != Objective::Object;
   nn::ArenaScope scope(scratch_);
-  nn::Arena& a = scratch_;
-  const int64_t J = kJoints, A = kAnchors;
+  Call c;
+  decode(c, x, in);
+  c.value = scratch_.alloc<T>({B});
+  losses_out.assign(B, 0.0);
+  terms.assign(B * kTerms, 0.0);
+  c.losses = &losses_out, c.terms = &terms, c.weights = &weights_;
+  if (objective_ != Objective::Human) object_terms(c);
+  if (objective_ != Objective::Object) human_terms(c);
+  decode_backward(c, d_x);
+}
 
-  // Decode every sample's whole buffer into batched arrays [B, L, ...]; raw keeps the de-normalised
-  // buffers for the backward.
-  View<T> full = a.alloc<T>({L, D}), raw = a.alloc<T>({B, L, D});
-  View<T> lrot = a.alloc<T>({B, L, J, 9}), trans = a.alloc<T>({B, L, 3}), orot = a.alloc<T>({B, L, 3, 3}),
-          otrans = a.alloc<T>({B, L, 3}), contacts = a.alloc<T>({B, L, A}), local = a.alloc<T>({B, L, A, 3});
+template <class T>
+void SegmentObjective<T>::decode(Call& c, CView<T> x, const diffusion::SegmentInput<T>& in) {
+  nn::Arena& a = scratch_;
+  const int64_t B = x.shape[0], P = x.shape[1], S = in.start, L = S + P, cap = in.history.shape[1];
+  const int64_t J = kJoints, A = kAnchors;
+  c.B = B, c.P = P, c.S = S, c.L = L;
+  View<T> full = a.alloc<T>({L, D});
+  c.raw = a.alloc<T>({B, L, D});
+  c.lrot = a.alloc<T>({B, L, J, 9}), c.trans = a.alloc<T>({B, L, 3}), c.orot = a.alloc<T>({B, L, 3, 3}),
+  c.otrans = a.alloc<T>({B, L, 3}), c.contacts = a.alloc<T>({B, L, A}), c.local = a.alloc<T>({B, L, A, 3});
   std::vector<T> tfm(16);
   for (int64_t b = 0; b < B; ++b) {
     std::copy_n(in.history.data + b * cap * D, S * D, full.data);
     std::copy_n(x.data + b * P * D, P * D, full.data + S * D);
     for (int i = 0; i < 16; ++i) tfm[i] = T(decode_tfm_.data[b * 16 + i]);
-    const repr::Motion<T> m{{lrot.data + b * L * J * 9, {L, J, 3, 3}}, {trans.data + b * L * 3, {L, 3}}, {},
-                            {orot.data + b * L * 9, {L, 3, 3}},          {otrans.data + b * L * 3, {L, 3}},
-                            {contacts.data + b * L * A, {L, A}},         {local.data + b * L * A * 3, {L, A, 3}}};
+    const repr::Motion<T> m{{c.lrot.data + b * L * J * 9, {L, J, 3, 3}}, {c.trans.data + b * L * 3, {L, 3}}, {},
+                            {c.orot.data + b * L * 9, {L, 3, 3}},          {c.otrans.data + b * L * 3, {L, 3}},
+                            {c.contacts.data + b * L * A, {L, A}},         {c.local.data + b * L * A * 3, {L, A, 3}}};
     decode_normalised<T>(m, CView<T>(full), CView<T>(tfm.data(), {4, 4}), normalizer_,
-                         View<T>(raw.data + b * L * D, {L, D}), a);
+                         View<T>(c.raw.data + b * L * D, {L, D}), a);
   }
-  View<T> d_lrot = a.zeros<T>(lrot.shape), d_trans = a.zeros<T>(trans.shape), d_orot = a.zeros<T>(orot.shape),
-          d_otrans = a.zeros<T>(otrans.shape);
-  View<T> value = a.alloc<T>({B});
-  losses_out.assign(B, 0.0);
-  terms.assign(B * kTerms, 0.0);
-  // Adds the term's value to the terms and, weighted (times `scale`), to the losses.
-  auto record = [&](int term, double scale = 1) {
-    for (int64_t b = 0; b < B; ++b) {
-      terms[b * kTerms + term] += double(value[b]);
-      losses_out[b] += scale * weights_[term] * double(value[b]);
-    }
-  };
-  auto w = [&](int term) { return T(weights_[term]); };
+  c.d_lrot = a.zeros<T>(c.lrot.shape), c.d_trans = a.zeros<T>(c.trans.shape), c.d_orot = a.zeros<T>(c.orot.shape),
+  c.d_otrans = a.zeros<T>(c.otrans.shape);
+}
 
-  if (object) {
-    // The object's points over the segment's frames.
-    const int64_t N = static_cast<int64_t>(scene_.object_points.size() / 3);
-    View<T> rest = a.alloc<T>({N, 3});
-    std::copy(scene_.object_points.begin(), scene_.object_points.end(), rest.data);
-    View<T> r_seg = a.alloc<T>({B, P, 3, 3}), t_seg = a.alloc<T>({B, P, 3}), pts = a.alloc<T>({B, P, N, 3});
-    copy_frames(r_seg.data, orot.data, B, L, S, P, 9);
-    copy_frames(t_seg.data, otrans.data, B, L, S, P, 3);
-    losses::pose_points<T>(pts, r_seg, t_seg, rest);
-    View<T> d_pts = a.zeros<T>(pts.shape), d_r = a.zeros<T>(r_seg.shape), d_t = a.zeros<T>(t_seg.shape);
-    losses::object_above_table<T>(value, d_pts, pts, scene_.table, 0, w(kObjectTable));
-    record(kObjectTable);
-    losses::pose_points_backward<T>(d_r, d_t, d_pts, rest);
-    add_frames(d_orot.data, d_r.data, B, L, S, P, 9);
-    add_frames(d_otrans.data, d_t.data, B, L, S, P, 3);
-    for (const losses::GoalPose& g : goals_) {
-      losses::goal_loss<T>(value, d_orot, d_otrans, orot, otrans, g, S, T(g.weight * weights_[kGoal]));
-      record(kGoal, g.weight);
-    }
-    losses::object_static<T>(value, d_orot, d_otrans, orot, otrans, contacts, w(kStatic));
-    record(kStatic);
+template <class T>
+void SegmentObjective<T>::object_terms(Call& c) {
+  nn::Arena& a = scratch_;
+  const int64_t B = c.B, P = c.P, S = c.S, L = c.L;
+  // The object's points over the segment's frames.
+  const int64_t N = static_cast<int64_t>(scene_.object_points.size() / 3);
+  View<T> rest = a.alloc<T>({N, 3});
+  std::copy(scene_.object_points.begin(), scene_.object_points.end(), rest.data);
+  View<T> r_seg = a.alloc<T>({B, P, 3, 3}), t_seg = a.alloc<T>({B, P, 3}), pts = a.alloc<T>({B, P, N, 3});
+  copy_frames(r_seg.data, c.orot.data, B, L, S, P, 9);
+  copy_frames(t_seg.data, c.otrans.data, B, L, S, P, 3);
+  losses::pose_points<T>(pts, r_seg, t_seg, rest);
+  View<T> d_pts = a.zeros<T>(pts.shape), d_r = a.zeros<T>(r_seg.shape), d_t = a.zeros<T>(t_seg.shape);
+  losses::object_above_table<T>(c.value, d_pts, pts, scene_.table, 0, c.w(kObjectTable));
+  c.record(kObjectTable);
+  losses::pose_points_backward<T>(d_r, d_t, d_pts, rest);
+  add_frames(c.d_orot.data, d_r.data, B, L, S, P, 9);
+  add_frames(c.d_otrans.data, d_t.data, B, L, S, P, 3);
+  for (const losses::GoalPose& g : goals_) {
+    losses::goal_loss<T>(c.value, c.d_orot, c.d_otrans, c.orot, c.otrans, g, S, T(g.weight * weights_[kGoal]));
+    c.record(kGoal, g.weight);
   }
+  losses::object_static<T>(c.value, c.d_orot, c.d_otrans, c.orot, c.otrans, c.contacts, c.w(kStatic));
+  c.record(kStatic);
+}
 
-  if (human) {
-    // FK over the segment plus its previous frame; the vertex terms on the segment's frames.
-    const int64_t W = P + 1, n = scene_.skin.size();
-    const CView<float> rest_joints(scene_.body.rest_joints.data(), {J, 3});
-    View<T> lrot_w = a.alloc<T>({B * W, J, 3, 3}), trans_w = a.alloc<T>({B * W, 3});
-    copy_frames(lrot_w.data, lrot.data, B, L, S - 1, W, J * 9);
-    copy_frames(trans_w.data, trans.data, B, L, S - 1, W, 3);
-    View<T> grot_w = a.alloc<T>({B * W, J, 3, 3}), joints_w = a.alloc<T>({B * W, J, 3});
-    body::forward_kinematics<T>(grot_w, joints_w, lrot_w, trans_w, rest_joints);
-    View<T> grot_s = a.alloc<T>({B * P, J, 3, 3}), joints_s = a.alloc<T>({B * P, J, 3});
-    copy_frames(grot_s.data, grot_w.data, B, W, 1, P, J * 9);
-    copy_frames(joints_s.data, joints_w.data, B, W, 1, P, J * 3);
-    View<T> lrot_s;
-    if (scene_.body.has_pose_dirs()) {
-      lrot_s = a.alloc<T>({B * P, J, 3, 3});
-      copy_frames(lrot_s.data, lrot_w.data, B, W, 1, P, J * 9);
-    }
-    View<T> verts = a.alloc<T>({B * P, n, 3});
-    body::skin_forward<T>(verts, {}, scene_.skin, grot_s, joints_s, lrot_s, a);
-    const View<T> v4 = verts.reshape({B, P, n, 3});
-
-    // The targets: the plan's (phase 2) or the sample's own, constants either way.
-    View<T> tr = a.alloc<T>({B, P, 3, 3}), tt = a.alloc<T>({B, P, 3}), tc = a.alloc<T>({B, P, A}),
-            tl = a.alloc<T>({B, P, A, 3}), targets = a.alloc<T>({B, P, A, 3});
-    if (objective_ == Objective::Human) {
-      plan_frames(*plan_, S, P, tr.data, tt.data, tc.data, tl.data);
-      // The plan is fixed between refits: snap its points once, not at every step.
-      if (cached_start_ != S || static_cast<int64_t>(cached_targets_.size()) != targets.numel()) {
-        losses::contact_targets<T>(targets, tl, tr, tt, scene_.contact_view());
-        cached_targets_.assign(targets.begin(), targets.end());
-        snapped_targets_ = cached_targets_;
-        cached_start_ = S;
-        calls_ = 0;
-      }
-      if (refit_every_ > 0 && calls_ > 0 && calls_ % refit_every_ == 0) {
-        refit_plan(v4, tc, tr, tt, S, P);
-        plan_frames(*plan_, S, P, tr.data, tt.data, tc.data, tl.data);
-        losses::contact_targets<T>(targets, tl, tr, tt, scene_.contact_view());
-        cached_targets_.assign(targets.begin(), targets.end());
-        ++refits_;
-      }
-      ++calls_;
-      std::copy(cached_targets_.begin(), cached_targets_.end(), targets.data);
-    } else {
-      copy_frames(tr.data, orot.data, B, L, S, P, 9);
-      copy_frames(tt.data, otrans.data, B, L, S, P, 3);
-      copy_frames(tc.data, contacts.data, B, L, S, P, A);
-      copy_frames(tl.data, local.data, B, L, S, P, A * 3);
-      losses::contact_targets<T>(targets, tl, tr, tt, scene_.contact_view());
-    }
-
-    View<T> d_verts = a.zeros<T>(v4.shape), d_joints_w = a.zeros<T>(joints_w.shape);
-    const View<T> dj4 = d_joints_w.reshape({B, W, J, 3});
-    const CView<T> j4 = CView<T>(joints_w).reshape({B, W, J, 3});
-    losses::contact_loss<T>(value, d_verts, v4, scene_.layout, targets, tc, w(kContact));
-    record(kContact);
-    scene_.penetration(value, d_verts, CView<T>(v4), CView<T>(tr), CView<T>(tt), w(kPenetration));
-    record(kPenetration);
-    losses::body_above_table<T>(value, d_verts, v4, scene_.layout, scene_.table, w(kBodyTable));
-    record(kBodyTable);
-    losses::torso_side_table<T>(value, d_verts, v4, scene_.layout, scene_.table, w(kSideTable));
-    record(kSideTable);
-    losses::joint_jitter<T>(value, dj4, j4, scene_.fps, w(kJitter));
-    record(kJitter);
-    losses::foot_skate<T>(value, dj4, j4, w(kFootSkate));
-    record(kFootSkate);
-
-    // Back through skinning and FK to the window's rotations and translations.
-    View<T> d_grot_s = a.alloc<T>(grot_s.shape), d_joints_s = a.alloc<T>(joints_s.shape), d_lrot_s;
-    if (!lrot_s.empty()) d_lrot_s = a.alloc<T>(lrot_s.shape);
-    body::skin_backward<T>(d_grot_s, d_joints_s, d_lrot_s, d_verts.reshape({B * P, n, 3}), scene_.skin, grot_s, lrot_s,
-                           {}, a);
-    View<T> d_grot_w = a.zeros<T>(grot_w.shape), d_lrot_w = a.zeros<T>(lrot_w.shape),
-            d_trans_w = a.alloc<T>(trans_w.shape);
-    add_frames(d_grot_w.data, d_grot_s.data, B, W, 1, P, J * 9);
-    add_frames(d_joints_w.data, d_joints_s.data, B, W, 1, P, J * 3);
-    if (!d_lrot_s.empty()) add_frames(d_lrot_w.data, d_lrot_s.data, B, W, 1, P, J * 9);
-    body::forward_kinematics_backward<T>(d_lrot_w, d_trans_w, d_grot_w, d_joints_w, lrot_w, grot_w, rest_joints,
-                                         /*accumulate=*/true);
-    add_frames(d_lrot.data, d_lrot_w.data, B, L, S - 1, W, J * 9);
-    add_frames(d_trans.data, d_trans_w.data, B, L, S - 1, W, 3);
+template <class T>
+void SegmentObjective<T>::contact_targets(Call& c, CView<T> verts, View<T> tr, View<T> tt, View<T> tc, View<T> tl,
+                                          View<T> targets) {
+  const int64_t B = c.B, P = c.P, S = c.S, L = c.L, A = kAnchors;
+  if (objective_ != Objective::Human) {
+    copy_frames(tr.data, c.orot.data, B, L, S, P, 9);
+    copy_frames(tt.data, c.otrans.data, B, L, S, P, 3);
+    copy_frames(tc.data, c.contacts.data, B, L, S, P, A);
+    copy_frames(tl.data, c.local.data, B, L, S, P, A * 3);
+    losses::contact_targets<T>(targets, tl, tr, tt, scene_.contact_view());
+    return;
   }
+  plan_frames(*plan_, S, P, tr.data, tt.data, tc.data, tl.data);
+  // The plan is fixed between refits: snap its points once, not at every step.
+  if (cached_start_ != S || static_cast<int64_t>(cached_targets_.size()) != targets.numel()) {
+    losses::contact_targets<T>(targets, tl, tr, tt, scene_.contact_view());
+    cached_targets_.assign(targets.begin(), targets.end());
+    snapped_targets_ = cached_targets_;
+    cached_start_ = S;
+    calls_ = 0;
+  }
+  if (refit_every_ > 0 && calls_ > 0 && calls_ % refit_every_ == 0) {
+    refit_plan(verts, tc, tr, tt, S, P);
+    plan_frames(*plan_, S, P, tr.data, tt.data, tc.data, tl.data);
+    losses::contact_targets<T>(targets, tl, tr, tt, scene_.contact_view());
+    cached_targets_.assign(targets.begin(), targets.end());
+    ++refits_;
+  }
+  ++calls_;
+  std::copy(cached_targets_.begin(), cached_targets_.end(), targets.data);
+}
 
+template <class T>
+void SegmentObjective<T>::human_terms(Call& c) {
+  nn::Arena& a = scratch_;
+  const int64_t B = c.B, P = c.P, S = c.S, L = c.L, J = kJoints, A = kAnchors;
+  // FK over the segment plus its previous frame; the vertex terms on the segment's frames.
+  const int64_t W = P + 1, n = scene_.skin.size();
+  const CView<float> rest_joints(scene_.body.rest_joints.data(), {J, 3});
+  View<T> lrot_w = a.alloc<T>({B * W, J, 3, 3}), trans_w = a.alloc<T>({B * W, 3});
+  copy_frames(lrot_w.data, c.lrot.data, B, L, S - 1, W, J * 9);
+  copy_frames(trans_w.data, c.trans.data, B, L, S - 1, W, 3);
+  View<T> grot_w = a.alloc<T>({B * W, J, 3, 3}), joints_w = a.alloc<T>({B * W, J, 3});
+  body::forward_kinematics<T>(grot_w, joints_w, lrot_w, trans_w, rest_joints);
+  View<T> grot_s = a.alloc<T>({B * P, J, 3, 3}), joints_s = a.alloc<T>({B * P, J, 3});
+  copy_frames(grot_s.data, grot_w.data, B, W, 1, P, J * 9);
+  copy_frames(joints_s.data, joints_w.data, B, W, 1, P, J * 3);
+  View<T> lrot_s;
+  if (scene_.body.has_pose_dirs()) {
+    lrot_s = a.alloc<T>({B * P, J, 3, 3});
+    copy_frames(lrot_s.data, lrot_w.data, B, W, 1, P, J * 9);
+  }
+  View<T> verts = a.alloc<T>({B * P, n, 3});
+  body::skin_forward<T>(verts, {}, scene_.skin, grot_s, joints_s, lrot_s, a);
+  const View<T> v4 = verts.reshape({B, P, n, 3});
+
+  // The targets: the plan's (phase 2) or the sample's own, constants either way.
+  View<T> tr = a.alloc<T>({B, P, 3, 3}), tt = a.alloc<T>({B, P, 3}), tc = a.alloc<T>({B, P, A}),
+          tl = a.alloc<T>({B, P, A, 3}), targets = a.alloc<T>({B, P, A, 3});
+  contact_targets(c, v4, tr, tt, tc, tl, targets);
+
+  View<T> d_verts = a.zeros<T>(v4.shape), d_joints_w = a.zeros<T>(joints_w.shape);
+  const View<T> dj4 = d_joints_w.reshape({B, W, J, 3});
+  const CView<T> j4 = CView<T>(joints_w).reshape({B, W, J, 3});
+  losses::contact_loss<T>(c.value, d_verts, v4, scene_.layout, targets, tc, c.w(kContact));
+  c.record(kContact);
+  scene_.penetration(c.value, d_verts, CView<T>(v4), CView<T>(tr), CView<T>(tt), c.w(kPenetration));
+  c.record(kPenetration);
+  losses::body_above_table<T>(c.value, d_verts, v4, scene_.layout, scene_.table, c.w(kBodyTable));
+  c.record(kBodyTable);
+  losses::torso_side_table<T>(c.value, d_verts, v4, scene_.layout, scene_.table, c.w(kSideTable));
+  c.record(kSideTable);
+  losses::joint_jitter<T>(c.value, dj4, j4, scene_.fps, c.w(kJitter));
+  c.record(kJitter);
+  losses::foot_skate<T>(c.value, dj4, j4, c.w(kFootSkate));
+  c.record(kFootSkate);
+
+  // Back through skinning and FK to the window's rotations and translations.
+  View<T> d_grot_s = a.alloc<T>(grot_s.shape), d_joints_s = a.alloc<T>(joints_s.shape), d_lrot_s;
+  if (!lrot_s.empty()) d_lrot_s = a.alloc<T>(lrot_s.shape);
+  body::skin_backward<T>(d_grot_s, d_joints_s, d_lrot_s, d_verts.reshape({B * P, n, 3}), scene_.skin, grot_s, lrot_s,
+                         {}, a);
+  View<T> d_grot_w = a.zeros<T>(grot_w.shape), d_lrot_w = a.zeros<T>(lrot_w.shape),
+          d_trans_w = a.alloc<T>(trans_w.shape);
+  add_frames(d_grot_w.data, d_grot_s.data, B, W, 1, P, J * 9);
+  add_frames(d_joints_w.data, d_joints_s.data, B, W, 1, P, J * 3);
+  if (!d_lrot_s.empty()) add_frames(d_lrot_w.data, d_lrot_s.data, B, W, 1, P, J * 9);
+  body::forward_kinematics_backward<T>(d_lrot_w, d_trans_w, d_grot_w, d_joints_w, lrot_w, grot_w, rest_joints,
+                                       /*accumulate=*/true);
+  add_frames(c.d_lrot.data, d_lrot_w.data, B, L, S - 1, W, J * 9);
+  add_frames(c.d_trans.data, d_trans_w.data, B, L, S - 1, W, 3);
+}
+
+template <class T>
+void SegmentObjective<T>::decode_backward(Call& c, View<T> d_x) {
+  nn::Arena& a = scratch_;
+  const int64_t B = c.B, P = c.P, S = c.S, L = c.L, J = kJoints;
   // Back through decoding and de-normalisation; only the segment's own rows are variables.
   View<T> d_full = a.alloc<T>({L, D});
+  std::vector<T> tfm(16);
   for (int64_t b = 0; b < B; ++b) {
     for (int i = 0; i < 16; ++i) tfm[i] = T(decode_tfm_.data[b * 16 + i]);
-    const repr::Motion<const T> dg{{d_lrot.data + b * L * J * 9, {L, J, 3, 3}}, {d_trans.data + b * L * 3, {L, 3}},
+    const repr::Motion<const T> dg{{c.d_lrot.data + b * L * J * 9, {L, J, 3, 3}},
+                                   {c.d_trans.data + b * L * 3, {L, 3}},
                                    {},
-                                   {d_orot.data + b * L * 9, {L, 3, 3}},
-                                   {d_otrans.data + b * L * 3, {L, 3}},
+                                   {c.d_orot.data + b * L * 9, {L, 3, 3}},
+                                   {c.d_otrans.data + b * L * 3, {L, 3}},
                                    {},
                                    {}};
-    repr::decode_backward<T>(d_full, dg, CView<T>(raw.data + b * L * D, {L, D}), CView<T>(tfm.data(), {4, 4}), a);
+    repr::decode_backward<T>(d_full, dg, CView<T>(c.raw.data + b * L * D, {L, D}), CView<T>(tfm.data(), {4, 4}), a);
     normalizer_.denormalize_backward<T>(View<T>(d_x.data + b * P * D, {P, D}), CView<T>(d_full.data + S * D, {P, D}));
   }
 }

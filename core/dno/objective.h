@@ -147,6 +147,18 @@ class SegmentObjective {
   ContactPlan* plan_;
   int64_t refit_every_;
   RefitTargets refit_targets_;
+  // The decoded buffer of one call, the gradients of its fields and the terms' sink (objective.cpp).
+  struct Call;
+  // The call's stages, in order: decode the history + x, the object terms, the human terms (FK and
+  // skinning, the contact targets, the terms, back to the rotations), back to d_x.
+  void decode(Call& c, CView<T> x, const diffusion::SegmentInput<T>& in);
+  void object_terms(Call& c);
+  void human_terms(Call& c);
+  // The segment's contact targets [B, P, 60, 3] with the frames' object poses, labels and points
+  // (the plan's, refit as due, or the sample's own), from the segment's body vertices [B, P, m, 3].
+  void contact_targets(Call& c, CView<T> verts, View<T> rot, View<T> trans, View<T> contacts, View<T> local,
+                       View<T> targets);
+  void decode_backward(Call& c, View<T> d_x);
   // Writes the refit points of the segment's frames [start, start + n) into the plan from the body
   // vertices [B, n, m, 3] and the plan's segment arrays (contacts [B, n, 60], rot, trans).
   void refit_plan(CView<T> verts, CView<T> contacts, CView<T> rot, CView<T> trans, int64_t start, int64_t n);

@@ -25,9 +25,9 @@ constexpr ModeName kModeNames[] = {{Mode::Hoidini, "hoidini"},
                                    {Mode::ClassifierGuidance, "classifier_guidance"}};
 
 // A stream key per phase name (FNV-1a), so each phase's perturbation and padding draws differ.
-uint64_t phase_key(const std::string& phase) {
+uint64_t phase_key(Phase phase) {
   uint64_t h = 0xcbf29ce484222325ull;
-  for (unsigned char c : phase) h = (h ^ c) * 0x100000001b3ull;
+  for (const char* c = phase_name(phase); *c; ++c) h = (h ^ static_cast<unsigned char>(*c)) * 0x100000001b3ull;
   return h;
 }
 
@@ -54,21 +54,21 @@ class Pipeline {
     // Plain sampling reports its denoiser steps (not logged: there is no loss).
     if (hooks.progress)
       rollout_.hooks.progress = [this](int64_t segment, int64_t step, int64_t total) {
-        hooks_.progress({"phase0", segment, segments(), step, total, 0.0, {}, {}, {}, {}});
+        hooks_.progress({Phase::Sampling, segment, segments(), step, total, 0.0, {}, {}, {}, {}});
       };
   }
 
-  // A rollout with a sampler (plain DDIM when empty), timed under `name`.
-  diffusion::Rollout<float> run(const std::string& name, const diffusion::SegmentSampler<float>& sampler = {}) {
+  // A rollout with a sampler (plain DDIM when empty), timed under the phase's name.
+  diffusion::Rollout<float> run(Phase phase, const diffusion::SegmentSampler<float>& sampler = {}) {
     const Clock::time_point t0 = Clock::now();
     diffusion::Rollout<float> r =
         diffusion::rollout<float>(model_, schedule_, normalizer_, prefix_, decode_tfm_, rollout_, sampler);
-    result_.seconds.emplace_back(name, std::chrono::duration<double>(Clock::now() - t0).count());
+    result_.seconds.emplace_back(phase_name(phase), std::chrono::duration<double>(Clock::now() - t0).count());
     return r;
   }
 
   // DNO of every segment towards `objective`.
-  diffusion::SegmentSampler<float> dno(const std::string& phase, SegmentObjective<float>& objective,
+  diffusion::SegmentSampler<float> dno(Phase phase, SegmentObjective<float>& objective,
                                        const DnoOptions& options) {
     return [this, phase, &objective, options](View<float> out, const diffusion::SegmentInput<float>& in) {
       diffusion::DdimChain<float> chain(model_.guided(), in.window, schedule_, options_.activations, model_.arena());
@@ -108,7 +108,7 @@ class Pipeline {
       };
       diffusion::ddim_sample<float>(out, in.noise, schedule_, plain, sh, in.segment);
       objective(CView<float>(out), in, losses, terms, d_xv);
-      report({"guidance", in.segment, segments(), 0, T, 0.0, losses, terms, {}, {}});
+      report({Phase::Guidance, in.segment, segments(), 0, T, 0.0, losses, terms, {}, {}});
       int64_t step = 0;
       const diffusion::Denoise<float> guided = [&](View<float> x0, CView<float> x_t, int64_t t) {
         model_.denoise(x0, x_t, in.window, t);
@@ -125,13 +125,13 @@ class Pipeline {
           }
         }
         objective(CView<float>(x0), in, losses, terms, d_xv);
-        report({"guidance", in.segment, segments(), ++step, T, 0.0, losses, terms, {}, {}});
+        report({Phase::Guidance, in.segment, segments(), ++step, T, 0.0, losses, terms, {}, {}});
       };
       diffusion::ddim_sample<float>(out, in.noise, schedule_, guided, sh, in.segment);
     };
   }
 
-  // Phase 3 on the final rollout, timed and reported as "phase3" (one segment: the generated frames).
+  // Phase 3 on the final rollout, timed and reported as GraspRefine (one segment: the generated frames).
   void refine(diffusion::Rollout<float>& r, const LossWeights& weights,
               const std::vector<losses::GoalPose>& goals, ContactPlan& plan,
               const GraspRefineOptions& options) {
@@ -139,10 +139,10 @@ class Pipeline {
     GraspRefineHooks h;
     h.cancelled = hooks_.cancelled;
     h.progress = [&](const DnoStep& s, const std::vector<double>& terms) {
-      report({"phase3", 0, 1, s.step, s.steps, s.lr, s.task, terms, s.diff, s.decorrelation});
+      report({Phase::GraspRefine, 0, 1, s.step, s.steps, s.lr, s.task, terms, s.diff, s.decorrelation});
     };
     refine_grasp(r, prefix_.shape[1], scene_, normalizer_, decode_tfm_, weights, goals, plan, options, h);
-    result_.seconds.emplace_back("phase3", std::chrono::duration<double>(Clock::now() - t0).count());
+    result_.seconds.emplace_back(phase_name(Phase::GraspRefine), std::chrono::duration<double>(Clock::now() - t0).count());
   }
 
   int64_t segments() const {
@@ -198,6 +198,28 @@ void write_plan_contacts(diffusion::Rollout<float>& r, const ContactPlan& plan, 
 }
 
 }  // namespace
+
+const char* phase_name(Phase phase) {
+  switch (phase) {
+    case Phase::Sampling: return "phase0";
+    case Phase::ObjectDno: return "phase1";
+    case Phase::HumanDno: return "phase2";
+    case Phase::SinglePhase: return "single";
+    case Phase::Guidance: return "guidance";
+    case Phase::GraspRefine: return "phase3";
+  }
+  HOI_FAIL("DNO: unknown phase");
+}
+
+int64_t pipeline_steps(const PipelineOptions& o, int64_t segments, int64_t denoiser_steps) {
+  const int64_t T = denoiser_steps;
+  // Classifier guidance logs the unguided reference, then its T guided steps.
+  const int64_t per_segment =
+      o.mode == Mode::ClassifierGuidance
+          ? T + 1
+          : (runs_phase1(o.mode) ? o.phase1.steps : 0) + (runs_phase2(o.mode) ? o.phase2.steps : 0);
+  return segments * (T + per_segment) + o.phase3_steps();
+}
 
 const char* mode_name(Mode mode) {
   for (const ModeName& m : kModeNames)
@@ -271,7 +293,7 @@ PipelineResult run_pipeline(diffusion::CphoiSegmentModel<float>& model, const di
   PipelineResult result;
   result.goals = job_goals(prefix, decode_tfm, normalizer, n_frames, goals);
   Pipeline p(model, schedule, normalizer, scene, prefix, decode_tfm, n_frames, seed, options, hooks, result);
-  result.phase0 = p.run("phase0");
+  result.phase0 = p.run(Phase::Sampling);
   const std::vector<losses::GoalPose>& g = result.goals;
   const int64_t B = result.phase0.batch;
   const CView<float> tfm = decode_tfm;
@@ -281,12 +303,12 @@ PipelineResult run_pipeline(diffusion::CphoiSegmentModel<float>& model, const di
       return result;
     case Mode::SinglePhase: {
       SegmentObjective<float> both(scene, normalizer, tfm, Objective::Both, options.weights, g, nullptr);
-      result.final = p.run("single", p.dno("single", both, options.phase1));
+      result.final = p.run(Phase::SinglePhase, p.dno(Phase::SinglePhase, both, options.phase1));
       return result;
     }
     case Mode::ClassifierGuidance: {
       SegmentObjective<float> both(scene, normalizer, tfm, Objective::Both, options.weights, g, nullptr);
-      result.final = p.run("guidance", p.guidance(both));
+      result.final = p.run(Phase::Guidance, p.guidance(both));
       return result;
     }
     case Mode::Hoidini:
@@ -298,7 +320,7 @@ PipelineResult run_pipeline(diffusion::CphoiSegmentModel<float>& model, const di
     result.phase1 = result.phase0;
   } else {
     SegmentObjective<float> object(scene, normalizer, tfm, Objective::Object, options.weights, g, nullptr);
-    result.phase1 = p.run("phase1", p.dno("phase1", object, options.phase1));
+    result.phase1 = p.run(Phase::ObjectDno, p.dno(Phase::ObjectDno, object, options.phase1));
   }
   const CView<float> phase1(result.phase1->features.data(), {B, n_frames, D});
   result.plan = plan_from_features(phase1, tfm, normalizer);
@@ -307,7 +329,7 @@ PipelineResult run_pipeline(diffusion::CphoiSegmentModel<float>& model, const di
     nearest_neighbour_contacts(*result.plan, phase1, tfm, normalizer, scene);
   SegmentObjective<float> human(scene, normalizer, tfm, Objective::Human, options.weights, g, &*result.plan,
                                 options.phase2_refit_every());
-  result.final = merge(p.run("phase2", p.dno("phase2", human, options.phase2)), *result.phase1);
+  result.final = merge(p.run(Phase::HumanDno, p.dno(Phase::HumanDno, human, options.phase2)), *result.phase1);
   if (options.phase3_steps() > 0)
     p.refine(result.final, options.weights, g, *result.plan, options.grasp_refine);
   write_plan_contacts(result.final, *result.plan, decoded, normalizer, prefix.shape[1]);

@@ -106,18 +106,29 @@ struct PipelineOptions {
   diffusion::ChainActivations activations = diffusion::ChainActivations::Store;
 };
 
-// One optimisation (or guidance) step of one segment, for every sample.
+// The stages a job reports its steps in: plain sampling's denoiser steps (phase 0), the DNO phases,
+// single_phase's one DNO pass, classifier guidance's sampling steps and phase 3's grasp refinement.
+enum class Phase { Sampling, ObjectDno, HumanDno, SinglePhase, Guidance, GraspRefine };
+// "phase0", "phase1", "phase2", "single", "guidance", "phase3": the names of losses.csv, the
+// timings and the DNO streams' keys.
+const char* phase_name(Phase phase);
+
+// One step of one segment (a denoiser step of plain sampling, a DNO or guidance step), for every sample.
 struct PipelineProgress {
-  std::string phase;  // "phase1", "phase2", "phase3", "single", "guidance"
+  Phase phase = Phase::Sampling;
   int64_t segment = 0, segments = 0, step = 0, steps = 0;
-  double lr = 0;                // 0 for guidance
-  std::vector<double> loss;     // [B] weighted task loss
+  double lr = 0;                // 0 for plain sampling and guidance
+  std::vector<double> loss;     // [B] weighted task loss (empty for plain sampling)
   std::vector<double> terms;    // [B * kTerms] unweighted
   std::vector<double> diff, decorrelation;  // [B] (DNO only)
 };
 
+// The steps a job of `segments` segments reports through PipelineHooks::progress: per segment the
+// model's `denoiser_steps` of plain sampling, then its DNO or guidance steps; then phase 3's.
+int64_t pipeline_steps(const PipelineOptions& options, int64_t segments, int64_t denoiser_steps);
+
 struct PipelineHooks {
-  std::function<void(const PipelineProgress&)> progress;
+  std::function<void(const PipelineProgress&)> progress;  // after every step pipeline_steps counts
   std::function<bool()> cancelled;  // checked before every denoiser call and DNO step
 };
 
@@ -127,7 +138,7 @@ struct PipelineResult {
   std::optional<diffusion::Rollout<float>> phase1;  // modes with a plan
   std::optional<ContactPlan> plan;  // what phases 2 and 3 realised, refits included (modes with a plan)
   std::vector<losses::GoalPose> goals;
-  std::vector<PipelineProgress> log;  // every step, in order
+  std::vector<PipelineProgress> log;  // every DNO, guidance and phase-3 step, in order
   std::vector<std::pair<std::string, double>> seconds;  // per phase
 };
 

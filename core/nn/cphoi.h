@@ -104,6 +104,7 @@ class Cphoi {
   const CphoiW<T>& weights() const { return w_; }
   // The model's own text encoder (null for "external" text features).
   TextEncoder<T>* text_encoder() { return text_.get(); }
+  const TextEncoder<T>* text_encoder() const { return text_.get(); }
 
   // Builds the per-job memory in `arena` (keep it alive as long as the memory is used). In training
   // mode it updates PointNet++'s BatchNorm running statistics (one caller at a time).

@@ -215,7 +215,7 @@ CompactTextEncoder<T>::CompactTextEncoder(const CompactTextConfig& cfg, CompactT
 
 template <class T>
 TextEncoding<T> CompactTextEncoder<T>::encode(const std::vector<std::string>& prompts, const RunMode& mode,
-                                              Arena& arena, bool record) {
+                                              Arena& arena, bool record) const {
   HOI_CHECK(!prompts.empty(), "text encoder: no prompts");
   TokenBatch tb = tokenize(tokenizer_, prompts, cfg_.max_len);
   const int64_t B = tb.batch, L = tb.len, M = B * L, d = cfg_.dim;

@@ -85,7 +85,7 @@ class TextEncoder {
   // below this call. With record = true, what backward needs is kept in the arena too, under the
   // same lifetime, and referenced by the encoding's `recording`.
   virtual TextEncoding<T> encode(const std::vector<std::string>& prompts, const RunMode& mode, Arena& arena,
-                                 bool record) = 0;
+                                 bool record) const = 0;
   // Parameter gradients of a recorded encoding for dtokens [batch, len, dim] (every position,
   // padded ones included), accumulated into the gradient weights given at construction; frozen
   // encoders do nothing. The encoding's arena must not have been reset below its encode.
@@ -117,7 +117,7 @@ class CompactTextEncoder final : public TextEncoder<T> {
   CompactTextEncoder(const CompactTextConfig& cfg, CompactTextW<T> w, const CompactTextW<T>* grads);
   int64_t dim() const override { return cfg_.dim; }
   TextEncoding<T> encode(const std::vector<std::string>& prompts, const RunMode& mode, Arena& arena,
-                         bool record) override;
+                         bool record) const override;
   void backward(CView<T> dtokens, const TextEncoding<T>& encoding, Arena& scratch) const override;
   const WordTokenizer& tokenizer() const { return tokenizer_; }
 

@@ -19,6 +19,7 @@
 #include "repr/world_motion.h"
 #include "support/gradcheck.h"
 #include "support/meshes.h"
+#include "support/assets.h"
 
 namespace hoidini::test {
 namespace {
@@ -28,7 +29,7 @@ using nn::View;
 constexpr int64_t D = repr::kFeatureDim, C = 3, P = 4, A = body::kAnchors;
 
 struct ObjectiveSetup {
-  body::BodyModel body = body::load_builtin_body();
+  body::BodyModel body = builtin_body();
   geometry::Mesh box = box_mesh({0.04f, 0.03f, 0.05f});
   repr::Normalizer identity{std::vector<float>(D, 0.f), std::vector<float>(D, 1.f)};
   diffusion::StartState start;

@@ -22,6 +22,7 @@
 #include "geometry/scene.h"
 #include "support/commands.h"
 #include "support/twin.h"
+#include "support/assets.h"
 
 namespace hoidini::test {
 namespace {
@@ -34,7 +35,7 @@ CommandResult demo(const std::string& args) {
 }
 
 const body::BodyModel& builtin() {
-  static const body::BodyModel m = body::load_builtin_body();
+  static const body::BodyModel& m = builtin_body();
   return m;
 }
 
@@ -242,11 +243,11 @@ TEST(Demo, BadArgumentsFailWithOneLineAndNoFile) {
       {"--object mug --out " + glb + " --json /nonexistent/dir/x.json",
        "/nonexistent/dir/x.json: cannot write"},
       {"--object mug --out " + glb + " --frames 12x", "--frames must be an integer"},
-      {"--object mug --out " + glb + " --frames 5", "--frames must be an integer in [40, 2000]"},
-      {"--object mug --out " + glb + " --frames -100", "--frames must be an integer"},
+      {"--object mug --out " + glb + " --frames 5", "--frames must be in [40, 2000], got 5"},
+      {"--object mug --out " + glb + " --frames -100", "--frames must be in [40, 2000], got -100"},
       {"--object mug --out " + glb + " --hand middle", "--hand must be left or right"},
       {"--object mug", "--out FILE.glb are required"},
-      {"--object mug --out " + glb + " --speed 2", "unknown or incomplete option '--speed'"},
+      {"--object mug --out " + glb + " --speed 2", "unknown option '--speed'"},
       {"--object mug --out " + glb + " --json " + glb, "name the same file"},
       {"--object mug --out " + dir, "is a directory"},
   };

@@ -10,8 +10,8 @@
 //                        phase-1 body's anchors, in the object's rest frame of the phase-1 pose
 //                        (spec 16.3 fixed);
 //   classifier_guidance  lowers the loss against plain sampling.
-// Progress reports and cancellation run in process (api::run_generate). Determinism with DNO is
-// checked in test_generate.cpp.
+// Progress reports and cancellation are tested on the generator (test_generator.cpp), determinism
+// with DNO in test_generate.cpp.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -25,10 +25,10 @@
 #include "body/rotations.h"
 #include "body/skinning.h"
 #include "dno/objective.h"
-#include "generate.h"
 #include "geometry/mesh_io.h"
 #include "support/commands.h"
 #include "support/generate_fixture.h"
+#include "support/assets.h"
 
 namespace hoidini::test {
 namespace {
@@ -213,7 +213,7 @@ body::Mat3 matrix_of(const json& q) {
 TEST(DnoModes, NearestNeighbourContactsAreTheTemplateVerticesNearestToPhaseOnesAnchors) {
   const std::string dir = run_mode("nn", "--mode nn_contacts --dno-steps 3,2 --keep-phases");
   const json fin = read_json(dir + "/sample_0.json"), p1 = read_json(dir + "/sample_0_phase1.json");
-  const body::BodyModel model = body::load_builtin_body();
+  const body::BodyModel& model = builtin_body();
   // The template's reachable vertices as the losses build them (the library mug decimated to 3000
   // faces, its cavity left out).
   const geometry::Mesh mug = geometry::load_mesh(std::string(HOIDINI_SOURCE_DIR) + "/assets/objects/mug.ply").mesh;
@@ -294,60 +294,6 @@ TEST(DnoModes, RequestedGoalIsMetWithinOneCentimetre) {
   EXPECT_GT(p0["metrics"]["goal_error_cm"].get<double>(), 5);
 }
 
-api::GenerateRequest request(const std::string& out) {
-  api::GenerateRequest r;
-  r.prompt = "a person picks up the mug and drinks from it";
-  r.object = "mug";
-  r.frames = 215;
-  r.dno.steps = std::array<int64_t, 2>{3, 2};
-  r.dno.grasp_refine = 2;
-  r.out_dir = out;
-  return r;
-}
-
-TEST(DnoModes, ProgressNamesPhaseSegmentStepAndLoss) {
-  api::GenerateRequest r = request(fresh_dir("dno_modes", "progress"));
-  std::vector<std::string> notes;
-  int64_t last_done = 0, last_total = 0;
-  r.progress = [&](int64_t done, int64_t total, const std::string& note) {
-    EXPECT_EQ(done, last_done + 1);
-    last_done = done, last_total = total;
-    notes.push_back(note);
-  };
-  api::run_generate(r);
-  // Per segment: 8 denoiser steps of phase 0, then 3 phase-1 and 2 phase-2 DNO steps; then the 2
-  // steps of phase 3 over both segments' frames.
-  EXPECT_EQ(last_total, 2 * (8 + 3 + 2) + 2);
-  EXPECT_EQ(last_done, last_total);
-  ASSERT_EQ(notes.size(), 28u);
-  EXPECT_EQ(notes[0], "phase0 seg 1/2 step 1/8");
-  EXPECT_EQ(notes[15], "phase0 seg 2/2 step 8/8");
-  EXPECT_EQ(notes[16].rfind("phase1 seg 1/2 step 1/3 loss ", 0), 0u) << notes[16];
-  EXPECT_EQ(notes[25].rfind("phase2 seg 2/2 step 2/2 loss ", 0), 0u) << notes[25];
-  EXPECT_EQ(notes.back().rfind("phase3 seg 1/1 step 2/2 loss ", 0), 0u) << notes.back();
-}
-
-TEST(DnoModes, CancelStopsWithinOneStepAndWritesNothing) {
-  const std::string dir = fresh_dir("dno_modes", "cancel") + "/out";
-  api::GenerateRequest r = request(dir);
-  r.dno.steps = std::array<int64_t, 2>{50, 50};
-  bool cancel = false;
-  int64_t after_cancel = 0;
-  r.progress = [&](int64_t done, int64_t, const std::string&) {
-    if (cancel) ++after_cancel;
-    if (done == 20) cancel = true;  // inside phase 1
-  };
-  r.cancelled = [&] { return cancel; };
-  try {
-    api::run_generate(r);
-    ADD_FAILURE() << "not cancelled";
-  } catch (const std::exception& e) {
-    EXPECT_NE(std::string(e.what()).find("cancelled"), std::string::npos) << e.what();
-  }
-  EXPECT_EQ(after_cancel, 0) << "steps run after the cancel";
-  EXPECT_TRUE(files_in(dir).empty());
-}
-
 // `hoidini eval` on a small synthetic set: the table, eval.json's structure, and one-line errors.
 TEST(DnoModes, EvalWritesTheTableAgainstTheData) {
   const std::string root = fresh_dir("dno_modes", "eval");
@@ -401,12 +347,12 @@ TEST(DnoModes, EvalWritesTheTableAgainstTheData) {
     EXPECT_EQ(std::count(e.out.begin(), e.out.end(), '\n'), 1) << e.out;
   };
   const std::string io = "--data " + root + "/set --out " + root + "/bad";
-  refused(io + " --modes hoidini,fast", "unknown mode 'fast'");
+  refused(io + " --modes hoidini,fast", "--modes must be one of hoidini, inference_only, phase2_only, single_phase, nn_contacts, classifier_guidance, got 'fast'");
   refused(io + " --modes hoidini,hoidini", "listed twice");
-  refused(io + " --dno-steps 0,1", "--dno-steps: each count must be in [1, 5000]");
+  refused(io + " --dno-steps 0,1", "--dno-steps P1 must be in [1, 5000], got 0");
   refused(io + " --contact-refit x", "--contact-refit must be an integer");
-  refused(io + " --grasp-refine -1", "--grasp-refine must be in [0, 5000]");
-  refused(io + " --frames 10", "--frames 10 leaves no frame to generate");
+  refused(io + " --grasp-refine -1", "--grasp-refine must be in [0, 5000], got -1");
+  refused(io + " --frames 10", "--frames leaves no frame to generate after the model's 15-frame start (use at least 16), got 10");
   refused(io + " --split val", "no sequence in split 'val'");
   refused("--data /nonexistent --out " + root + "/bad", "/nonexistent");
   refused("--out " + root + "/bad", "--data DIR and --out DIR are required");

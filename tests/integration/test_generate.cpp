@@ -150,6 +150,44 @@ TEST(Generate, SceneFileAndTableHeight) {
   EXPECT_NEAR(k["object"]["translation"][0][2].get<double>() - o[2].get<double>(), 0.2, 1e-5);
 }
 
+TEST(Generate, CtrlCCancelsTheJobAndWritesNothing) {
+  const std::string dir = fresh_dir("sigint") + "/out";
+  const CommandResult r = run_command("timeout --preserve-status -s INT 4 " + std::string(HOIDINI_CLI) + " generate " +
+                                      with_model("--prompt 'a person lifts the mug' --object mug --mode hoidini "
+                                                 "--dno-steps 5000,5000 --out " + dir));
+  EXPECT_EQ(r.code, 130) << r.out;
+  EXPECT_NE(r.out.find("hoidini generate: cancelled; nothing was written\n"), std::string::npos) << r.out;
+  EXPECT_FALSE(std::filesystem::exists(dir));
+}
+
+// A mesh file in millimetres: read as millimetres (said on stderr and in the JSON), the outputs in
+// metres, and the file named without its folder.
+TEST(Generate, AMillimetreMeshIsScaledAndSaysSo) {
+  const std::string dir = fresh_dir("units");
+  std::ofstream obj(dir + "/box_mm.obj");
+  for (int i = 0; i < 8; ++i) obj << "v " << (i & 1 ? 40 : -40) << " " << (i & 2 ? 40 : -40) << " " << (i & 4 ? 90 : 0) << "\n";
+  obj << "f 1 3 4\nf 1 4 2\nf 5 6 8\nf 5 8 7\nf 1 2 6\nf 1 6 5\nf 3 7 8\nf 3 8 4\nf 1 5 7\nf 1 7 3\nf 2 4 8\nf 2 8 6\n";
+  obj.close();
+  const CommandResult r = generate(with_model("--prompt 'a person lifts the box' --object " + dir +
+                                              "/box_mm.obj --frames 20 --out " + dir + "/out"));
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("hoidini generate: warning: object box_mm.obj: bounding-box diagonal"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("read as millimetres (scale 0.001)"), std::string::npos) << r.out;
+  const json j = json::parse(read_all(dir + "/out/sample_0.json"));
+  EXPECT_EQ(j["object"]["mesh"], "box_mm.obj");
+  EXPECT_EQ(j["object"]["mesh_units"], "millimetres");
+  EXPECT_EQ(j["object"]["mesh_scale"], 0.001);
+  EXPECT_EQ(j["provenance"]["request"]["object"]["mesh"]["name"], "box_mm.obj");
+  EXPECT_EQ(read_all(dir + "/out/sample_0.json").find(dir), std::string::npos) << "no folder in the sample";
+  EXPECT_EQ(read_all(dir + "/out/sample_0.glb").find(dir), std::string::npos) << "no folder in the GLB";
+  EXPECT_NEAR(j["object"]["translation"][0][2].get<double>(), 0.75, 1e-3) << "resting on the table, in metres";
+  // Said to be metres, it is refused (90 m tall).
+  const CommandResult m = generate(with_model("--prompt 'a person lifts the box' --object " + dir +
+                                              "/box_mm.obj --units metres --frames 20 --out " + dir + "/m"));
+  EXPECT_EQ(m.code, 1) << m.out;
+  EXPECT_NE(m.out.find("box_mm.obj': bounding-box diagonal 144.568 m (as metres) is implausible"), std::string::npos) << m.out;
+}
+
 // One line on stderr, a non-zero exit, no sample file.
 void expect_refused(const std::string& args, const std::string& message, const std::string& env = "") {
   SCOPED_TRACE(args);
@@ -164,28 +202,31 @@ void expect_refused(const std::string& args, const std::string& message, const s
 TEST(Generate, BadRequestsFailWithOneLineAndNoFiles) {
   const std::string p = "--prompt 'a person lifts the mug' ";
   expect_refused(with_model(p + "--object mug --frames ten"), "--frames must be an integer");
-  expect_refused(with_model(p + "--object mug --frames 15"), "leaves no frame to generate");
-  expect_refused(with_model(p + "--object mug --frames 0"), "--frames must be in");
-  expect_refused(with_model(p + "--object mug --samples 0"), "--samples must be in");
-  expect_refused(with_model(p + "--object teapot_of_doom"), "teapot_of_doom");
+  expect_refused(with_model(p + "--object mug --frames 15"), "--frames leaves no frame to generate");
+  expect_refused(with_model(p + "--object mug --frames 0"), "--frames must be in [1, 4000], got 0");
+  expect_refused(with_model(p + "--object mug --samples 0"), "--samples must be in [1, 16], got 0");
+  expect_refused(with_model(p + "--object teapot_of_doom"), "--object is not a library object ('teapot_of_doom'");
   const std::string bad_mesh = fresh_dir("mesh") + "/broken.obj";
   std::ofstream(bad_mesh) << "this is not a mesh\n";
   expect_refused(with_model(p + "--object " + bad_mesh), "broken.obj");
   expect_refused(with_model(p + "--object /nonexistent/cup.ply"), "/nonexistent/cup.ply");
-  expect_refused(with_model(p + "--object mug --goal 40:0.1,0.2"), "--goal '40:0.1,0.2'");
-  expect_refused(with_model(p + "--object mug --goal 40:0.1,0.2,0.9:0,0,0,0"), "the quaternion is zero");
-  expect_refused(with_model(p + "--object mug --goal 500:0.1,0.2,0.9"), "outside the output's frames");
-  expect_refused(with_model(p + "--object mug --goal 5:0.1,0.2,0.9"), "lies in the model's 15-frame start");
-  expect_refused(with_model(p + "--object mug --mode fastest"), "unknown mode 'fastest' (expected one of hoidini,");
-  expect_refused(with_model(p + "--object mug --dno-steps 10"), "--dno-steps must be two integers");
-  expect_refused(with_model(p + "--object mug --dno-steps 0,10"), "--dno-steps: each count must be in [1, 5000]");
-  expect_refused(with_model(p + "--object mug --dno-lr 0.3,-1"), "--dno-lr: each rate must be in (0, 10]");
+  expect_refused(with_model(p + "--object mug --goal 40:0.1,0.2"), "--goal '40:0.1,0.2' needs 3 comma-separated numbers");
+  expect_refused(with_model(p + "--object mug --goal 40:0.1,0.2,0.9:0,0,0,0"),
+                 "--goal '40:0.1,0.2,0.9:0,0,0,0': quaternion must be a finite non-zero quaternion");
+  expect_refused(with_model(p + "--object mug --goal 500:0.1,0.2,0.9"),
+                 "--goal '500:0.1,0.2,0.9': frame is outside the output's frames [0, 115), got 500");
+  expect_refused(with_model(p + "--object mug --goal 5:0.1,0.2,0.9"),
+                 "--goal '5:0.1,0.2,0.9': frame lies in the model's 15-frame start");
+  expect_refused(with_model(p + "--object mug --mode fastest"), "--mode must be one of hoidini, inference_only,");
+  expect_refused(with_model(p + "--object mug --dno-steps 10"), "--dno-steps must be two integers P1,P2, got '10'");
+  expect_refused(with_model(p + "--object mug --dno-steps 0,10"), "--dno-steps P1 must be in [1, 5000], got 0");
+  expect_refused(with_model(p + "--object mug --dno-lr 0.3,-1"), "--dno-lr L2 must be in (0, 10], got -1");
   expect_refused(with_model(p + "--object mug --cg-scale x"), "--cg-scale must be a number");
-  expect_refused(with_model(p + "--object mug --contact-refit -5"), "--contact-refit must be in [0, 5000]");
+  expect_refused(with_model(p + "--object mug --contact-refit -5"), "--contact-refit must be in [0, 5000], got -5");
   expect_refused(with_model(p + "--object mug --contact-refit often"), "--contact-refit must be an integer");
-  expect_refused(with_model(p + "--object mug --grasp-refine 5001"), "--grasp-refine must be in [0, 5000]");
+  expect_refused(with_model(p + "--object mug --grasp-refine 5001"), "--grasp-refine must be in [0, 5000], got 5001");
   expect_refused(with_model(p + "--object mug --grasp-refine some"), "--grasp-refine must be an integer");
-  expect_refused(with_model(p + "--object mug --table-height 3"), "table height");
+  expect_refused(with_model(p + "--object mug --table-height 3"), "--table-height must be in [0.3, 1.5] m, got 3");
   expect_refused(with_model(p + "--object mug --scene /nonexistent/scene.json"), "/nonexistent/scene.json");
   expect_refused(with_model(p + "--object mug --bogus 1"), "unknown option '--bogus'");
   expect_refused(p + "--object mug --model /nonexistent/m.safetensors",
@@ -193,6 +234,10 @@ TEST(Generate, BadRequestsFailWithOneLineAndNoFiles) {
   expect_refused(p + "--object mug", "no model file at /nonexistent/env.safetensors",
                  "HOIDINI_MODEL=/nonexistent/env.safetensors");
   expect_refused("--object mug", "--prompt TEXT");
+  expect_refused(with_model(p + "--object mug --units feet"), "--units must be auto, metres, centimetres or millimetres");
+  expect_refused(with_model(p + "--object mug --threads -1"), "--threads must be in [0, 256], got -1");
+  expect_refused(with_model(p + "--object mug --frames 0 --samples 0"),
+                 "--frames must be in [1, 4000], got 0; --samples must be in [1, 16], got 0");
 }
 
 }  // namespace

@@ -16,6 +16,7 @@
 #include "support/commands.h"
 #include "support/errors.h"
 #include "support/twin.h"
+#include "support/assets.h"
 
 namespace hoidini::test {
 namespace {
@@ -53,7 +54,7 @@ api::Animation make_animation() {
 }
 
 TEST(Glb, ValidatesAndThreeJsSkinsLikeOurLbs) {
-  const body::BodyModel body = body::load_builtin_body();
+  const body::BodyModel& body = builtin_body();
   api::Animation anim = make_animation();
   const int64_t F = anim.frames, J = body::kJoints;
   std::vector<float> global(F * J * 9);
@@ -102,7 +103,7 @@ TEST(Glb, ValidatesAndThreeJsSkinsLikeOurLbs) {
 }
 
 TEST(Glb, ErrorsInsteadOfInvalidFiles) {
-  const body::BodyModel body = body::load_builtin_body();
+  const body::BodyModel& body = builtin_body();
   api::Animation anim = make_animation();
   anim.joint_positions.assign(anim.frames * body::kJoints * 3, 0.f);
   const std::string dir = work_dir("glb");

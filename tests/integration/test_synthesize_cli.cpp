@@ -76,7 +76,7 @@ TEST(SynthesizeCli, BadRequestsFailWithOneLine) {
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"--out " + dir + "/full", "not an empty folder"},
       {"--out " + dir + "/a --per-pair 0", "--per-pair"},
-      {"--out " + dir + "/b --per-pair x", "must be a number"},
+      {"--out " + dir + "/b --per-pair x", "--per-pair must be an integer, got 'x'"},
       {"--out " + dir + "/c --actions juggle", "unknown action"},
       {"--out " + dir + "/d --objects teapot", "teapot"},
       {"--out " + dir + "/e --objects phone --actions pour", "no action fits"},

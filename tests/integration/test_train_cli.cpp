@@ -13,6 +13,7 @@
 #include "support/generate_fixture.h"
 #include "support/train_fixture.h"
 #include "support/twin.h"
+#include "support/assets.h"
 
 namespace hoidini::test {
 namespace {
@@ -43,9 +44,9 @@ TEST(TrainCli, BadArgumentsGiveOneLineAndExitTwo) {
   const std::pair<std::string, std::string> cases[] = {
       {"--out " + out, "--data DIR and --out DIR are required"},
       {"--data " + data + " --out " + out + " --preset huge", "unknown training preset 'huge'"},
-      {"--data " + data + " --out " + out + " --steps 0", "--steps must be a number >= 1, got '0'"},
-      {"--data " + data + " --out " + out + " --steps ten", "--steps must be a number"},
-      {"--data " + data + " --out " + out + " --batch", "incomplete option '--batch'"},
+      {"--data " + data + " --out " + out + " --steps 0", "--steps must be >= 1, got 0"},
+      {"--data " + data + " --out " + out + " --steps ten", "--steps must be an integer, got 'ten'"},
+      {"--data " + data + " --out " + out + " --batch", "--batch needs a value"},
       {"--data " + data + " --out " + out + " --frobnicate 3", "unknown option '--frobnicate'"},
       {"--data " + data + " --out " + out + " --resume --batch 4", "fixed by the checkpoint"},
       {"--data " + data + " --out " + out + " --init m.safetensors", "--init MODEL needs --steps N"},
@@ -76,7 +77,7 @@ TEST(TrainCli, BadDataGivesOneLineAndExitOne) {
   const std::string broken = work_dir("train_cli") + "/broken";
   fs::remove_all(broken);
   data::Dataset d = data::Dataset::create(broken);
-  d.add(simple_sequence(body::load_builtin_body(), "s", "teapot", true, 40, 1), "train");
+  d.add(simple_sequence(builtin_body(), "s", "teapot", true, 40, 1), "train");
   d.write_index();
   r = train("--data " + broken + " --out " + out);
   EXPECT_EQ(r.code, 1) << r.out;

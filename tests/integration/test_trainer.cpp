@@ -17,6 +17,7 @@
 #include "support/twin.h"
 #include "train/presets.h"
 #include "train/trainer.h"
+#include "support/assets.h"
 
 namespace hoidini::test {
 namespace {
@@ -28,7 +29,7 @@ std::string dataset(const std::string& name, uint64_t seed = 1) {
 }
 
 train::TrainingData load(const std::string& dir) {
-  return train::TrainingData::load(dir, api::library_object_path);
+  return train::TrainingData::load(dir, [](const std::string& name) { return library_mesh_file(name); });
 }
 
 // The tiny preset with a smaller normaliser fit (the statistics are not what these tests check).

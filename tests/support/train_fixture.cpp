@@ -9,6 +9,7 @@
 #include "body/rotations.h"
 #include "body/skeleton.h"
 #include "nn/rng.h"
+#include "support/assets.h"
 
 namespace hoidini::test {
 
@@ -97,7 +98,7 @@ data::Sequence simple_sequence(const body::BodyModel& model, const std::string& 
 
 void make_train_dataset(const std::string& dir, int n_train, int n_val, int64_t frames, uint64_t seed) {
   std::filesystem::remove_all(dir);
-  const body::BodyModel model = body::load_builtin_body();
+  const body::BodyModel& model = builtin_body();
   data::Dataset d = data::Dataset::create(dir);
   const char* objects[] = {"mug", "bottle", "box"};
   for (int i = 0; i < n_train + n_val; ++i) {

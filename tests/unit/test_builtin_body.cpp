@@ -26,6 +26,7 @@
 #include "body/skinning.h"
 #include "nn/arena.h"
 #include "support/errors.h"
+#include "support/assets.h"
 
 namespace hoidini::test {
 namespace {
@@ -49,7 +50,7 @@ double dist(P3 a, P3 b) {
 }
 
 const BodyModel& builtin() {
-  static const BodyModel m = body::load_builtin_body();
+  static const BodyModel& m = test::builtin_body();
   return m;
 }
 
@@ -388,10 +389,10 @@ TEST(BuiltinBody, RegenerationIsByteIdentical) {
     std::ifstream f(p, std::ios::binary);
     return std::vector<char>(std::istreambuf_iterator<char>(f), {});
   };
-  const std::vector<char> a = bytes(out), b = bytes(body::builtin_body_path());
+  const std::vector<char> a = bytes(out), b = bytes(builtin_body_file());
   EXPECT_FALSE(a.empty());
-  EXPECT_TRUE(a == b) << "tools/make_body no longer reproduces " << body::builtin_body_path()
-                      << ": regenerate it (make_body " << body::builtin_body_path() << ") and commit";
+  EXPECT_TRUE(a == b) << "tools/make_body no longer reproduces " << builtin_body_file()
+                      << ": regenerate it (make_body " << builtin_body_file() << ") and commit";
   std::filesystem::remove_all(dir);
 }
 
@@ -399,7 +400,7 @@ TEST(BuiltinBody, LoadsValidatesAndRoundTrips) {
   const BodyModel& m = builtin();
   EXPECT_EQ(m.name, "builtin");
   m.validate();
-  EXPECT_EQ(body::body_model_metadata(body::builtin_body_path()).at("generator"), "tools/make_body");
+  EXPECT_EQ(body::body_model_metadata(builtin_body_file()).at("generator"), "tools/make_body");
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / "hoidini_test_body_io";
   std::filesystem::create_directories(dir);
   const std::string path = (dir / "copy.safetensors").string();
@@ -427,9 +428,7 @@ TEST(BuiltinBody, LoadsValidatesAndRoundTrips) {
 
 TEST(BuiltinBody, MissingAssetIsAClearError) {
   const std::string missing = "/nonexistent/builtin_body.safetensors";
-  ASSERT_EQ(setenv("HOIDINI_BUILTIN_BODY", missing.c_str(), 1), 0);
-  const std::string msg = error_of([] { body::load_builtin_body(); });
-  unsetenv("HOIDINI_BUILTIN_BODY");
+  const std::string msg = error_of([&] { body::load_builtin_body(missing); });
   EXPECT_TRUE(contains(msg, missing) && contains(msg, "not found")) << msg;
 }
 

@@ -16,6 +16,7 @@
 #include "support/cphoi_fixture.h"
 #include "support/errors.h"
 #include "support/meshes.h"
+#include "support/assets.h"
 
 namespace hoidini::test {
 namespace {
@@ -211,7 +212,7 @@ struct ScriptedModel final : diffusion::SegmentModel<double> {
 };
 
 const body::BodyModel& builtin() {
-  static const body::BodyModel m = body::load_builtin_body();
+  static const body::BodyModel& m = builtin_body();
   return m;
 }
 const repr::Normalizer& identity_normalizer() {

@@ -10,6 +10,7 @@
 #include "body/grasp.h"
 #include "geometry/mesh.h"
 #include "support/meshes.h"
+#include "support/assets.h"
 
 namespace hoidini::test {
 namespace {
@@ -17,7 +18,7 @@ namespace {
 using namespace body;
 
 const BodyModel& builtin() {
-  static const BodyModel m = load_builtin_body();
+  static const BodyModel& m = test::builtin_body();
   return m;
 }
 

@@ -8,6 +8,7 @@
 
 #include "body/builtin_body.h"
 #include "body/ik.h"
+#include "support/assets.h"
 
 namespace hoidini::test {
 namespace {
@@ -16,7 +17,7 @@ using namespace body;
 using geometry::Vec3d;
 
 const BodyModel& builtin() {
-  static const BodyModel m = load_builtin_body();
+  static const BodyModel& m = test::builtin_body();
   return m;
 }
 

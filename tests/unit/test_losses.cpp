@@ -29,6 +29,7 @@
 #include "support/errors.h"
 #include "support/loss_fixture.h"
 #include "support/meshes.h"
+#include "support/assets.h"
 
 namespace hoidini::test {
 namespace {
@@ -48,7 +49,7 @@ struct Buf {
 };
 
 const body::BodyModel& builtin() {
-  static const body::BodyModel m = body::load_builtin_body();
+  static const body::BodyModel& m = builtin_body();
   return m;
 }
 const BodyLossVertices& builtin_layout() {

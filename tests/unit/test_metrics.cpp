@@ -20,6 +20,7 @@
 #include "geometry/table.h"
 #include "support/errors.h"
 #include "support/meshes.h"
+#include "support/assets.h"
 
 namespace hoidini::test {
 namespace {
@@ -28,7 +29,7 @@ using body::kAnchors;
 using body::kJoints;
 
 const body::BodyModel& builtin() {
-  static const body::BodyModel m = body::load_builtin_body();
+  static const body::BodyModel& m = builtin_body();
   return m;
 }
 

@@ -17,6 +17,7 @@
 #include "geometry/mesh_io.h"
 #include "geometry/scene.h"
 #include "support/errors.h"
+#include "support/assets.h"
 
 namespace hoidini::test {
 namespace {
@@ -25,12 +26,12 @@ using body::Vec3;
 using namespace geometry;
 
 const body::BodyModel& model() {
-  static const body::BodyModel m = body::load_builtin_body();
+  static const body::BodyModel& m = builtin_body();
   return m;
 }
 const Mesh& mesh(const std::string& name) {
   static std::map<std::string, Mesh> meshes;
-  if (!meshes.count(name)) meshes[name] = load_mesh(api::library_object_path(name)).mesh;
+  if (!meshes.count(name)) meshes[name] = load_mesh(library_mesh_file(name)).mesh;
   return meshes.at(name);
 }
 

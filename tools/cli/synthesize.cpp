@@ -10,7 +10,6 @@
 #include <mutex>
 
 #include "animation.h"
-#include "body/builtin_body.h"
 #include "data/sequence.h"
 #include "data/synth_labels.h"
 #include "data/synth_motion.h"
@@ -22,7 +21,7 @@
 #include "nn/rng.h"
 #include "object_library.h"
 
-namespace hoidini::api {
+namespace hoidini::cli {
 
 namespace {
 
@@ -31,7 +30,7 @@ namespace fs = std::filesystem;
 
 struct Job {
   data::Action action;
-  LibraryObject object;
+  api::LibraryObject object;
   int64_t variant = 0;
   uint64_t seed = 0;
 };
@@ -48,8 +47,8 @@ std::string split_of(uint64_t seed, double val, double test) {
   return u < test ? "test" : u < test + val ? "val" : "train";
 }
 
-Animation sequence_animation(const data::SynthMotion& m, const data::Sequence& s) {
-  Animation a;
+api::Animation sequence_animation(const data::SynthMotion& m, const data::Sequence& s) {
+  api::Animation a;
   a.fps = s.fps;
   a.frames = s.frames();
   const int64_t F = a.frames, J = body::kJoints;
@@ -73,7 +72,8 @@ double mean(double sum, int64_t n) {
 
 }  // namespace
 
-SynthesizeResult run_synthesize(const SynthesizeRequest& req, const QualityGates& gates) {
+SynthesizeResult run_synthesize(const SynthesizeRequest& req, const body::BodyModel& body,
+                                const api::ObjectLibrary& library, const QualityGates& gates) {
   HOI_CHECK(!req.out_dir.empty(), "--out is required");
   HOI_CHECK(!fs::exists(req.out_dir) || (fs::is_directory(req.out_dir) && fs::is_empty(req.out_dir)), req.out_dir,
             ": already exists and is not an empty folder");
@@ -82,26 +82,26 @@ SynthesizeResult run_synthesize(const SynthesizeRequest& req, const QualityGates
             "--val and --test must be fractions summing to less than 1");
   HOI_CHECK(req.min_frames >= 0 && req.min_frames <= 4000, "--min-frames must be in [0, 4000], got ", req.min_frames);
   // The training library by default; held-out objects only when asked for by name.
-  std::vector<LibraryObject> objects;
+  std::vector<api::LibraryObject> objects;
   if (req.objects.empty())
-    for (const LibraryObject& o : library_objects()) {
+    for (const api::LibraryObject& o : library.objects()) {
       if (!o.held_out) objects.push_back(o);
     }
-  for (const std::string& name : req.objects) objects.push_back(library_object(name));
+  for (const std::string& name : req.objects) objects.push_back(library.at(name));
   std::vector<data::Action> actions;
   for (const std::string& a : req.actions) actions.push_back(data::parse_action(a));
   if (actions.empty()) actions.assign(data::kActions.begin(), data::kActions.end());
 
   // Meshes and their scenes, once per object (read-only, shared by the threads).
-  std::map<std::string, geometry::Mesh> meshes;
+  std::map<std::string, const geometry::Mesh*> meshes;
   std::map<std::string, std::unique_ptr<geometry::Scene>> scenes;
-  for (const LibraryObject& o : objects) {
-    meshes[o.name] = geometry::load_mesh(library_object_path(o.name)).mesh;
-    scenes[o.name] = std::make_unique<geometry::Scene>(meshes[o.name]);
+  for (const api::LibraryObject& o : objects) {
+    meshes[o.name] = &library.mesh(o.name);
+    scenes[o.name] = std::make_unique<geometry::Scene>(*meshes[o.name]);
   }
   std::vector<Job> jobs;
   for (data::Action a : actions)
-    for (const LibraryObject& o : objects)
+    for (const api::LibraryObject& o : objects)
       if (data::action_fits(a, o.kind))
         for (int64_t v = 0; v < req.per_pair; ++v) {
           const uint64_t key =
@@ -110,7 +110,6 @@ SynthesizeResult run_synthesize(const SynthesizeRequest& req, const QualityGates
         }
   HOI_CHECK(!jobs.empty(), "no action fits the objects asked for");
 
-  const body::BodyModel body = body::load_builtin_body();
   const fs::path out(req.out_dir);
   const fs::path tmp = out.parent_path().empty() ? fs::path(out.filename().string() + ".partial")
                                                  : out.parent_path() / (out.filename().string() + ".partial");
@@ -132,7 +131,7 @@ SynthesizeResult run_synthesize(const SynthesizeRequest& req, const QualityGates
         options.seed = job.seed;
         options.min_frames = req.min_frames;
         const std::string& name = job.object.name;
-        const data::SynthMotion m = data::make_synth_motion(body, meshes.at(name), job.object.kind, options);
+        const data::SynthMotion m = data::make_synth_motion(body, *meshes.at(name), job.object.kind, options);
         data::SequenceLabels labels;
         labels.id = std::string(data::action_name(job.action)) + "_" + name + "_" + std::to_string(job.variant);
         labels.object = name;
@@ -140,8 +139,8 @@ SynthesizeResult run_synthesize(const SynthesizeRequest& req, const QualityGates
         d.sequence = data::synth_sequence(body, *scenes.at(name), m, labels);
         d.metrics = data::sequence_metrics(body, *scenes.at(name), d.sequence);
         if (req.glb) {
-          const std::vector<uint8_t> glb = encode_glb(body, sequence_animation(m, d.sequence), &meshes.at(name),
-                                                      {StaticMesh{"table", m.table.mesh()}});
+          const std::vector<uint8_t> glb = api::encode_glb(body, sequence_animation(m, d.sequence), meshes.at(name),
+                                                      {api::StaticMesh{"table", m.table.mesh()}});
           nn::write_file_atomically((tmp / (labels.id + ".glb")).string(), [&](std::ostream& o) {
             o.write(reinterpret_cast<const char*>(glb.data()), std::streamsize(glb.size()));
           });
@@ -251,4 +250,4 @@ SynthesizeResult run_synthesize(const SynthesizeRequest& req, const QualityGates
   return r;
 }
 
-}  // namespace hoidini::api
+}  // namespace hoidini::cli

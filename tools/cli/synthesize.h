@@ -10,7 +10,10 @@
 #include <string>
 #include <vector>
 
-namespace hoidini::api {
+#include "body/body_model.h"
+#include "object_library.h"
+
+namespace hoidini::cli {
 
 struct SynthesizeRequest {
   std::string out_dir;  // must not exist yet, or be empty
@@ -36,6 +39,8 @@ struct SynthesizeResult {
 
 // Checks the request, generates into a temporary folder beside out_dir and renames it into place
 // when every sequence is written (nothing partial is left under out_dir). Throws Error.
-SynthesizeResult run_synthesize(const SynthesizeRequest& request, const QualityGates& gates = {});
+// `library` gives the objects (the training ones unless request.objects names some) and `body` the body.
+SynthesizeResult run_synthesize(const SynthesizeRequest& request, const body::BodyModel& body,
+                                const api::ObjectLibrary& library, const QualityGates& gates = {});
 
-}  // namespace hoidini::api
+}  // namespace hoidini::cli

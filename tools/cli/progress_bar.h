@@ -8,7 +8,7 @@
 #include <cstdio>
 #include <string>
 
-namespace hoidini::api {
+namespace hoidini::cli {
 
 class ProgressBar {
  public:
@@ -38,4 +38,4 @@ class ProgressBar {
 // "1:02:03" or "2:03".
 std::string format_duration(double seconds);
 
-}  // namespace hoidini::api
+}  // namespace hoidini::cli

@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
-namespace hoidini::api {
+namespace hoidini::cli {
 
 std::string format_duration(double seconds) {
   const auto s = static_cast<int64_t>(std::llround(std::max(0.0, seconds)));
@@ -68,4 +68,4 @@ void ProgressBar::draw() {
   shown_ = done_;
 }
 
-}  // namespace hoidini::api
+}  // namespace hoidini::cli

@@ -1,0 +1,15 @@
+// Unit quaternions in the result files' (x, y, z, w) order <-> column-convention rotation matrices
+// (row-major 3x3, DESIGN.md 4).
+#pragma once
+
+#include <array>
+
+#include "body/pose.h"
+
+namespace hoidini::api {
+
+// Normalises q first; q must not be zero.
+body::Mat3 xyzw_to_matrix(const std::array<double, 4>& q);
+std::array<double, 4> matrix_to_xyzw(const body::Mat3& r);
+
+}  // namespace hoidini::api

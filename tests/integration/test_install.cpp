@@ -1,0 +1,76 @@
+// `cmake --install` gives a tree that runs on its own: bin/hoidini and share/hoidini (model, body,
+// objects, scripts); the binary holds no source or build path; the tree, moved elsewhere, runs
+// `hoidini generate` from another working directory with the source and build trees out of reach
+// (hidden under empty mounts in a private mount namespace when `unshare` may make one).
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "support/assets.h"
+#include "support/commands.h"
+#include "support/generate_fixture.h"
+
+namespace hoidini::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string quoted(const std::string& s) { return "'" + s + "'"; }
+
+// A fresh folder outside the source and build trees.
+std::string temp_dir() {
+  std::string t = (fs::temp_directory_path() / "hoidini-install-XXXXXX").string();
+  if (!mkdtemp(t.data())) throw std::runtime_error("mkdtemp failed");
+  return t;
+}
+
+TEST(Install, TheInstalledTreeRunsOnItsOwnFromAnotherPlace) {
+  const std::string tmp = temp_dir(), src = fs::canonical(source_dir()).string(),
+                    build = fs::canonical(HOIDINI_BUILD_DIR).string();
+  const CommandResult inst =
+      run_command(std::string(HOIDINI_CMAKE) + " --install " + quoted(build) + " --prefix " + quoted(tmp + "/a"));
+  ASSERT_EQ(inst.code, 0) << inst.out;
+  // Moved after installing: nothing may depend on the prefix it was installed to.
+  const std::string root = tmp + "/moved";
+  fs::rename(tmp + "/a", root);
+  for (const char* f : {"bin/hoidini", "share/hoidini/models/embedded.safetensors",
+                        "share/hoidini/body/builtin_body.safetensors", "share/hoidini/objects/index.json",
+                        "share/hoidini/objects/mug.ply", "share/hoidini/scripts/plot_training.py"})
+    EXPECT_TRUE(fs::is_regular_file(root + "/" + f)) << f;
+  EXPECT_FALSE(fs::is_symlink(root + "/share/hoidini/objects")) << "copied, not linked to the sources";
+  // No path of the source or build tree is compiled in.
+  const std::string binary = read_all(root + "/bin/hoidini");
+  ASSERT_GT(binary.size(), 1000u);
+  EXPECT_EQ(binary.find(src), std::string::npos) << "the binary names the source tree " << src;
+  EXPECT_EQ(binary.find(build), std::string::npos) << "the binary names the build tree " << build;
+
+  const std::string work = tmp + "/work";
+  fs::create_directories(work);
+  // The job as a script: hide the trees (when it can), then generate from the work folder.
+  const bool can_hide = run_command("unshare --mount --propagation private true").code == 0;
+  if (!can_hide) std::fprintf(stderr, "test_install: no mount namespace here; the trees stay visible\n");
+  const std::string script = tmp + "/run.sh";
+  std::ofstream(script) << "set -e\n"
+                        << (can_hide ? "mount -t tmpfs none " + quoted(build) + "\nmount -t tmpfs none " + quoted(src) +
+                                           "\ntest ! -e " + quoted(src + "/models") + "\n"
+                                     : "")
+                        << "cd " << quoted(work) << "\n"
+                        << "env -u HOIDINI_MODEL -u HOIDINI_DATA_DIR -u HOIDINI_OBJECTS -u HOIDINI_BUILTIN_BODY "
+                        << quoted(root + "/bin/hoidini")
+                        << " generate --prompt 'lift the mug' --object mug --frames 40 --mode inference_only"
+                           " --out out\n";
+  const std::string run = (can_hide ? "unshare --mount --propagation private sh " : "sh ") + quoted(script);
+  const CommandResult r = run_command(run);
+  ASSERT_EQ(r.code, 0) << run << "\n" << r.out;
+  const nlohmann::json j = nlohmann::json::parse(read_all(work + "/out/sample_0.json"));
+  EXPECT_EQ(j["frames"], 40);
+  EXPECT_EQ(j["provenance"]["model"]["fnv1a64"], fnv1a64_of_file(embedded_model_file()));
+  EXPECT_EQ(j["provenance"]["model"]["file"], "embedded.safetensors");
+  fs::remove_all(tmp);
+}
+
+}  // namespace
+}  // namespace hoidini::test
