@@ -37,8 +37,10 @@ target_compile_options(hoidini_options INTERFACE
   -Wall -Wextra
   $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>   # GCC 12 false positives inside Eigen's AVX-512 kernels
   $<$<BOOL:${HOIDINI_NATIVE}>:-march=native>
-  # __FILE__ relative to the source tree: no source path in the binaries (an installed tree moves).
-  -fmacro-prefix-map=${PROJECT_SOURCE_DIR}/=)
+  # Paths relative to the trees in __FILE__ and debug information: no source or build path in the
+  # binaries (an installed tree moves). The build tree's map comes last, so it wins inside it.
+  -ffile-prefix-map=${PROJECT_SOURCE_DIR}/=
+  -ffile-prefix-map=${CMAKE_BINARY_DIR}/=build/)
 if(HOIDINI_SANITIZE)
   target_compile_options(hoidini_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
   target_link_options(hoidini_options INTERFACE -fsanitize=address,undefined)
@@ -49,19 +51,24 @@ add_subdirectory(api)
 add_subdirectory(tools)
 
 # The data the binaries find beside themselves (api/data_paths.h): installed as
-# <prefix>/share/hoidini; in the build tree build/share/hoidini holds links to the sources, so that
-# build/bin/hoidini runs unchanged. Pairs of source path and place under share/hoidini.
+# <prefix>/<datadir>/hoidini, at HOIDINI_DATA_FROM_BIN from <prefix>/<bindir>; in the build tree the
+# same place from build/bin holds links to the sources, so that build/bin/hoidini runs unchanged.
+# Pairs of source path and place under the data folder.
 set(HOIDINI_DATA
   models/embedded.safetensors models/embedded.safetensors
   assets/body/builtin_body.safetensors body/builtin_body.safetensors
   assets/objects objects
   scripts/plot_training.py scripts/plot_training.py)
 set(HOIDINI_SHARE ${CMAKE_INSTALL_DATADIR}/hoidini)
+file(RELATIVE_PATH HOIDINI_DATA_FROM_BIN /${CMAKE_INSTALL_BINDIR} /${HOIDINI_SHARE})
+get_filename_component(HOIDINI_BUILD_DATA ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/${HOIDINI_DATA_FROM_BIN} ABSOLUTE)
+set_source_files_properties(api/data_paths.cpp TARGET_DIRECTORY hoidini_api PROPERTIES COMPILE_DEFINITIONS
+  HOIDINI_DATA_FROM_BIN="${HOIDINI_DATA_FROM_BIN}")
 while(HOIDINI_DATA)
   list(POP_FRONT HOIDINI_DATA source place)
-  get_filename_component(dir ${CMAKE_BINARY_DIR}/share/hoidini/${place} DIRECTORY)
+  get_filename_component(dir ${HOIDINI_BUILD_DATA}/${place} DIRECTORY)
   file(MAKE_DIRECTORY ${dir})
-  file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${source} ${CMAKE_BINARY_DIR}/share/hoidini/${place} SYMBOLIC)
+  file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${source} ${HOIDINI_BUILD_DATA}/${place} SYMBOLIC)
   get_filename_component(dest ${HOIDINI_SHARE}/${place} DIRECTORY)
   if(IS_DIRECTORY ${PROJECT_SOURCE_DIR}/${source})
     install(DIRECTORY ${PROJECT_SOURCE_DIR}/${source}/ DESTINATION ${HOIDINI_SHARE}/${place})

@@ -35,8 +35,8 @@ std::string executable_path() {
 DataPaths resolve_data_paths(const DataOverrides& o) {
   DataPaths p;
   p.data_dir = first({o.data_dir, env("HOIDINI_DATA_DIR")});
-  if (p.data_dir.empty())
-    p.data_dir = (fs::path(executable_path()).parent_path().parent_path() / "share" / "hoidini").string();
+  if (p.data_dir.empty())  // HOIDINI_DATA_FROM_BIN: "../share/hoidini" for the default install dirs
+    p.data_dir = (fs::path(executable_path()).parent_path() / HOIDINI_DATA_FROM_BIN).lexically_normal().string();
   const fs::path d(p.data_dir);
   p.model = first({o.model, env("HOIDINI_MODEL"), (d / "models" / "embedded.safetensors").string()});
   p.body = first({o.body, env("HOIDINI_BUILTIN_BODY"), (d / "body" / "builtin_body.safetensors").string()});

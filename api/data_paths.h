@@ -8,7 +8,8 @@
 // The build tree has the same shape (build/bin, build/share/hoidini, linked to the sources by CMake).
 // Each item, first found wins: the caller's explicit value (a flag); its environment variable
 // ($HOIDINI_MODEL, $HOIDINI_BUILTIN_BODY, $HOIDINI_OBJECTS); <data dir>/<item>, the data dir being
-// the caller's, else $HOIDINI_DATA_DIR, else <directory of the running executable>/../share/hoidini.
+// the caller's, else $HOIDINI_DATA_DIR, else <directory of the running executable>/../share/hoidini
+// (the install's bin and data dirs decide the relative path; CMakeLists.txt).
 // Nothing is checked here: a missing file is reported by whoever opens it, naming the path.
 #pragma once
 

@@ -7,6 +7,7 @@
 #include "base64.h"
 #include "hash.h"
 #include "nn/check.h"
+#include "quaternion.h"
 
 namespace hoidini::api {
 
@@ -14,8 +15,6 @@ namespace {
 
 using nlohmann::json;
 using detail::concat;
-
-double norm4(const std::array<double, 4>& q) { return std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]); }
 
 bool finite(const auto& values) {
   return std::all_of(values.begin(), values.end(), [](double v) { return std::isfinite(v); });
@@ -47,7 +46,7 @@ void validate_goals(const GenerationRequest& r, std::vector<FieldViolation>& out
     if (g.frame < 0 || g.frame >= r.frames)
       out.push_back({f + ".frame", concat("is outside the output's frames [0, ", r.frames, "), got ", g.frame)});
     if (!finite(g.translation)) out.push_back({f + ".translation", "must be finite"});
-    if (g.quaternion && (!finite(*g.quaternion) || norm4(*g.quaternion) < 1e-6))
+    if (g.quaternion && !(finite(*g.quaternion) && quaternion_norm(*g.quaternion) >= 1e-6))
       out.push_back({f + ".quaternion", "must be a finite non-zero quaternion (the zero quaternion is no rotation)"});
   }
 }
@@ -64,12 +63,26 @@ json mesh_json(const MeshObject& m) {
 
 json optional_json(const auto& v) { return v ? json(*v) : json(nullptr); }
 
+// Whether `field` is `outer` or lies inside it ("goals[1].frame" in "goals[1]", not "goals[10]").
+bool within(const std::string& field, const std::string& outer) {
+  if (field.rfind(outer, 0) != 0) return false;
+  return outer.empty() || field.size() == outer.size() || field[outer.size()] == '.' || field[outer.size()] == '[';
+}
+
+// A name for JSON and glTF: its bytes, or '?' for each one that is not part of valid UTF-8.
+std::string utf8_or_replaced(const std::string& s) {
+  if (valid_utf8(s)) return s;
+  std::string out;
+  for (char c : s) out += static_cast<unsigned char>(c) < 0x80 ? c : '?';
+  return out;
+}
+
 // ---- reading the service's JSON ----
 
 ObjectRequest parse_object(const json& j, FieldReader& r, const MeshResolver& resolve, const JsonRequestLimits& limits) {
   ObjectRequest o;
   if (!r.object(j, "object", {"library", "mesh_id", "mesh"})) return o;
-  if (j.size() != 1) {
+  if (j.contains("library") + j.contains("meshId") + j.contains("mesh") != 1) {
     r.add("object", "must have exactly one of library, meshId and mesh");
     return o;
   }
@@ -119,7 +132,7 @@ ObjectRequest parse_object(const json& j, FieldReader& r, const MeshResolver& re
     const std::string name = "mesh-" + hex64(fnv1a64(*bytes)).substr(0, 12) + "." + *fmt;
     try {
       o.mesh = mesh_object_from_memory(*bytes, *fmt, name, options);
-    } catch (const Error& e) {
+    } catch (const std::exception& e) {  // Error, or an allocation a crafted file asked for
       r.add(fd, concat("is not a usable mesh: ", e.what()));
     }
   }
@@ -177,7 +190,7 @@ DnoRequest parse_dno(const json& j, FieldReader& r) {
 
 std::shared_ptr<const MeshObject> load_mesh_object(const std::string& path, const geometry::MeshLoadOptions& options) {
   auto m = std::make_shared<MeshObject>();
-  m->name = std::filesystem::path(path).filename().string();
+  m->name = utf8_or_replaced(std::filesystem::path(path).filename().string());
   m->loaded = geometry::load_mesh(path, options);
   m->fnv1a64 = hex64(fnv1a64_file(path));
   return m;
@@ -187,22 +200,14 @@ std::shared_ptr<const MeshObject> mesh_object_from_memory(const std::string& byt
                                                           const std::string& name,
                                                           const geometry::MeshLoadOptions& options) {
   auto m = std::make_shared<MeshObject>();
-  m->name = name;
+  m->name = utf8_or_replaced(name);
   m->loaded = geometry::load_mesh_from_memory(bytes.data(), bytes.size(), format, options);
   m->fnv1a64 = hex64(fnv1a64(bytes));
   return m;
 }
 
-std::optional<dno::Mode> find_mode(const std::string& name) {
-  for (dno::Mode m : dno::kModes)
-    if (name == dno::mode_name(m)) return m;
-  return std::nullopt;
-}
-
 std::string mode_choice(const std::string& name) {
-  std::string list;
-  for (dno::Mode m : dno::kModes) list += (list.empty() ? "" : ", ") + std::string(dno::mode_name(m));
-  return "must be one of " + list + ", got '" + name + "'";
+  return "must be one of " + dno::mode_names() + ", got '" + name + "'";
 }
 
 std::optional<geometry::Units> parse_units(const std::string& name) {
@@ -210,6 +215,14 @@ std::optional<geometry::Units> parse_units(const std::string& name) {
                             geometry::Units::Millimetres})
     if (name == geometry::units_name(u)) return u;
   return std::nullopt;
+}
+
+json DnoRequest::to_json() const {
+  return {{"steps", optional_json(steps)},
+          {"lr", optional_json(lr)},
+          {"cgScale", cg_scale},
+          {"contactRefit", optional_json(contact_refit)},
+          {"graspRefine", optional_json(grasp_refine)}};
 }
 
 std::vector<FieldViolation> GenerationRequest::validate(const RequestLimits& limits) const {
@@ -249,12 +262,7 @@ json GenerationRequest::to_json() const {
           {"seed", seed ? json(std::to_string(*seed)) : json(nullptr)},
           {"mode", dno::mode_name(mode)},
           {"guidance", guidance},
-          {"dno",
-           {{"steps", optional_json(dno.steps)},
-            {"lr", optional_json(dno.lr)},
-            {"cgScale", dno.cg_scale},
-            {"contactRefit", optional_json(dno.contact_refit)},
-            {"graspRefine", optional_json(dno.grasp_refine)}}},
+          {"dno", dno.to_json()},
           {"keepPhases", keep_phases}};
   if (start.sequence) j["start"] = {{"sequence", start.sequence->id}, {"firstFrame", start.first_frame}};
   return j;
@@ -285,7 +293,7 @@ GenerationRequest request_from_json(const json& body, std::vector<FieldViolation
   if (const json* v = r.member(body, "seed", "", f)) req.seed = r.uint64(*v, f);
   if (const json* v = r.member(body, "mode", "", f)) {
     if (const auto name = r.string(*v, f)) {
-      const std::optional<dno::Mode> m = find_mode(*name);
+      const std::optional<dno::Mode> m = dno::find_mode(*name);
       if (m) req.mode = *m;
       if (!m) r.add(f, mode_choice(*name));
     }
@@ -295,14 +303,12 @@ GenerationRequest request_from_json(const json& body, std::vector<FieldViolation
   if (const json* v = r.member(body, "dno", "", f)) req.dno = parse_dno(*v, r);
   if (const json* v = r.member(body, "keep_phases", "", f))
     if (const auto b = r.boolean(*v, f)) req.keep_phases = *b;
-  // The values' own rules, but for the fields already found wrong.
+  // The values' own rules, but for the fields already found wrong (a field, or one inside it).
   const size_t shape_errors = violations.size();
   for (FieldViolation& v : req.validate(limits)) {
     bool known = false;
-    for (size_t i = 0; i < shape_errors; ++i) {
-      const std::string& w = violations[i].field;
-      known = known || v.field.rfind(w, 0) == 0 || w.rfind(v.field, 0) == 0;
-    }
+    for (size_t i = 0; i < shape_errors; ++i)
+      known = known || within(v.field, violations[i].field) || within(violations[i].field, v.field);
     if (!known) violations.push_back(std::move(v));
   }
   return req;

@@ -2,7 +2,7 @@
 // generator for): the prompt, the object, the scene, the start, goals, frames, samples, seed, mode,
 // guidance, DNO options and threads. validate() lists every field violation (docs/generate.md has
 // the limits), to_json() / request_from_json() are the service's JSON form (lowerCamelCase, proto3
-// JSON: 64-bit integers as strings; docs/http-api.md once the service exists).
+// JSON: the 64-bit seed as a decimal string; docs/file-formats.md#generation-request-json).
 #pragma once
 
 #include <array>
@@ -69,6 +69,8 @@ struct DnoRequest {
   std::optional<int64_t> contact_refit;
   // Phase 3's steps, 0 for none (dno::kEmbeddedGraspRefineSteps, paper 0).
   std::optional<int64_t> grasp_refine;
+  // {"steps", "lr", "cgScale", "contactRefit", "graspRefine"}, unset ones null.
+  nlohmann::json to_json() const;
 };
 
 // The limits validate() applies (the service shows its own in /v1/info).
@@ -118,9 +120,7 @@ struct JsonRequestLimits : RequestLimits {
 GenerationRequest request_from_json(const nlohmann::json& body, std::vector<FieldViolation>& violations,
                                     const MeshResolver& resolve = {}, const JsonRequestLimits& limits = {});
 
-// A mode by its name (dno::mode_name), nullopt for another; mode_choice(name) is the violation's
-// description for one ("must be one of hoidini, ..., got 'fast'").
-std::optional<dno::Mode> find_mode(const std::string& name);
+// The description of a violation by an unknown mode name ("must be one of hoidini, ..., got 'fast'").
 std::string mode_choice(const std::string& name);
 
 // "auto", "metres", "centimetres", "millimetres" -> Units; nullopt for another name.

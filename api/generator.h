@@ -84,7 +84,6 @@ class Generator {
   const GenerationModel& model() const { return *model_; }
   const body::BodyModel& body() const { return body_; }
   const ObjectLibrary& objects() const { return objects_; }
-  const RequestLimits& limits() const { return limits_; }
 
  private:
   std::unique_ptr<const GenerationModel> model_;

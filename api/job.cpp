@@ -101,7 +101,13 @@ void resolve_start(const GenerationRequest& r, const GenerationModel& model, con
 PreparedJob prepare_job(const GenerationRequest& r, const GenerationModel& model, const body::BodyModel& body,
                         const ObjectLibrary& objects, const RequestLimits& limits) {
   std::vector<FieldViolation> violations = r.validate(limits);
-  if (violations.empty()) check_against_model(r, model, objects, violations);
+  std::vector<FieldViolation> more;
+  check_against_model(r, model, objects, more);
+  for (FieldViolation& v : more) {  // a field validate() found wrong is not named twice
+    bool named = false;
+    for (const FieldViolation& w : violations) named = named || w.field == v.field;
+    if (!named) violations.push_back(std::move(v));
+  }
   if (!violations.empty()) throw JobError(std::move(violations));
   PreparedJob job;
   job.seed = r.seed ? *r.seed : (uint64_t{std::random_device{}()} << 32) ^ std::random_device{}();
@@ -112,7 +118,9 @@ PreparedJob prepare_job(const GenerationRequest& r, const GenerationModel& model
   for (const GoalRequest& g : r.goals) {
     dno::GoalTarget t{g.frame, g.translation, std::nullopt};
     if (g.quaternion) {
-      const body::Mat3 m = xyzw_to_matrix(*g.quaternion);
+      // Normalised, then normalised again by the conversion: the arithmetic of the command line's
+      // goals before the job layer, so their outputs kept their bits.
+      const body::Mat3 m = xyzw_to_matrix(normalized_quaternion(*g.quaternion));
       t.rotation.emplace();
       std::copy(m.begin(), m.end(), t.rotation->begin());
     }

@@ -26,7 +26,6 @@ class ObjectLibrary {
   // Reads dir/index.json and loads every mesh it lists. Throws Error naming the file at fault.
   static ObjectLibrary open(const std::string& dir);
 
-  const std::string& dir() const { return dir_; }
   // In index.json's order.
   const std::vector<LibraryObject>& objects() const { return objects_; }
   // The entry, or null for an unknown name.

@@ -6,8 +6,17 @@
 
 namespace hoidini::api {
 
+double quaternion_norm(const std::array<double, 4>& q) {
+  return std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+}
+
+std::array<double, 4> normalized_quaternion(const std::array<double, 4>& q) {
+  const double n = quaternion_norm(q);
+  return {q[0] / n, q[1] / n, q[2] / n, q[3] / n};
+}
+
 body::Mat3 xyzw_to_matrix(const std::array<double, 4>& xyzw) {
-  const double n = std::sqrt(xyzw[0] * xyzw[0] + xyzw[1] * xyzw[1] + xyzw[2] * xyzw[2] + xyzw[3] * xyzw[3]);
+  const double n = quaternion_norm(xyzw);
   const double q[4] = {xyzw[3] / n, xyzw[0] / n, xyzw[1] / n, xyzw[2] / n};
   body::Mat3 r;
   body::quaternion_to_matrix<double>(r.data(), q);

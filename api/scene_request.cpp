@@ -1,5 +1,6 @@
 #include "scene_request.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "nn/check.h"
@@ -11,8 +12,6 @@ namespace {
 
 using nlohmann::json;
 constexpr double kDeg = M_PI / 180;
-
-double norm4(const std::array<double, 4>& q) { return std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]); }
 
 TableRequest parse_table(const json& t, FieldReader& r, const std::string& field) {
   TableRequest out;
@@ -51,9 +50,18 @@ void SceneRequest::validate(const std::string& field, KeyStyle style, std::vecto
   const auto path = [&](const char* part, const char* key) {
     return field_path(field_path(field, part), key_name(key, style));
   };
-  if (table && table->size && ((*table->size)[0] < 0.1 || (*table->size)[1] < 0.1 || (*table->size)[0] > 5 ||
-                               (*table->size)[1] > 5))
+  const auto side = [](double s) { return s >= 0.1 && s <= 5; };  // false for NaN
+  if (table && table->size && !(side((*table->size)[0]) && side((*table->size)[1])))
     out.push_back({path("table", "size"), "must have each side in [0.1, 5] m"});
+  const auto finite2 = [](const std::optional<std::array<double, 2>>& v) {
+    return !v || (std::isfinite((*v)[0]) && std::isfinite((*v)[1]));
+  };
+  const auto finite1 = [](const std::optional<double>& v) { return !v || std::isfinite(*v); };
+  if (table && !finite2(table->center)) out.push_back({path("table", "center"), "must be finite"});
+  if (table && !finite1(table->height)) out.push_back({path("table", "height"), "must be finite"});
+  if (table && !finite1(table->yaw_deg)) out.push_back({path("table", "yaw_deg"), "must be finite"});
+  if (start && !finite2(start->position)) out.push_back({path("start", "position"), "must be finite"});
+  if (start && !finite1(start->yaw_deg)) out.push_back({path("start", "yaw_deg"), "must be finite"});
   if (object) {
     const ObjectPlacement& o = *object;
     const std::string t = key_name("translation", style), q = key_name("quaternion", style),
@@ -65,7 +73,16 @@ void SceneRequest::validate(const std::string& field, KeyStyle style, std::vecto
       out.push_back({path("object", "yaw_deg"), "goes with '" + on + "'; give '" + q + "' with '" + t + "'"});
     else if (o.on_table && o.quaternion)
       out.push_back({path("object", "quaternion"), "goes with '" + t + "'; give '" + yaw + "' with '" + on + "'"});
-    if (o.quaternion && norm4(*o.quaternion) < 1e-6) out.push_back({path("object", "quaternion"), "is zero"});
+    const auto all_finite = [](const auto& v) {
+      return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+    };
+    if (o.quaternion && !(all_finite(*o.quaternion) && quaternion_norm(*o.quaternion) >= 1e-6))
+      out.push_back({path("object", "quaternion"), "must be a finite non-zero quaternion"});
+    const auto finite = [&](const char* key, const auto& v) {
+      if (v && !all_finite(*v)) out.push_back({path("object", key), "must be finite"});
+    };
+    finite("translation", o.translation), finite("on_table", o.on_table);
+    if (o.yaw_deg && !std::isfinite(*o.yaw_deg)) out.push_back({path("object", "yaw_deg"), "must be finite"});
   }
 }
 

@@ -230,13 +230,16 @@ const char* mode_name(Mode mode) {
 bool runs_phase1(Mode m) { return m == Mode::Hoidini || m == Mode::NnContacts || m == Mode::SinglePhase; }
 bool runs_phase2(Mode m) { return m == Mode::Hoidini || m == Mode::NnContacts || m == Mode::Phase2Only; }
 
-Mode parse_mode(const std::string& name) {
-  std::string list;
-  for (const ModeName& m : kModeNames) {
+std::optional<Mode> find_mode(const std::string& name) {
+  for (const ModeName& m : kModeNames)
     if (name == m.name) return m.mode;
-    list += (list.empty() ? "" : ", ") + std::string(m.name);
-  }
-  HOI_FAIL("unknown mode '", name, "' (expected one of ", list, ")");
+  return std::nullopt;
+}
+
+std::string mode_names() {
+  std::string list;
+  for (const ModeName& m : kModeNames) list += (list.empty() ? "" : ", ") + std::string(m.name);
+  return list;
 }
 
 DnoOptions phase1_options(int64_t steps) {

@@ -38,8 +38,9 @@ const char* mode_name(Mode mode);
 // options) and the human-centric DNO (phase 2).
 bool runs_phase1(Mode mode);
 bool runs_phase2(Mode mode);
-// Throws Error naming the valid modes.
-Mode parse_mode(const std::string& name);
+// The mode of a name (mode_name's), nullopt for another; mode_names() lists them ("hoidini, ...").
+std::optional<Mode> find_mode(const std::string& name);
+std::string mode_names();
 
 // Spec 9.3: phase 1 (perturbation 1e-6, decorrelation 1000) and phase 2 (1e-5, 10).
 DnoOptions phase1_options(int64_t steps);

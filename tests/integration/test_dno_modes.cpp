@@ -318,8 +318,8 @@ TEST(DnoModes, EvalWritesTheTableAgainstTheData) {
   EXPECT_EQ(j["sequences"], 3);
   EXPECT_EQ(j["held_out_sequences"], 1);
   EXPECT_EQ(j["modes"], json({"inference_only", "hoidini"}));
-  EXPECT_EQ(j["contact_refit"], nullptr) << "the profile's";
-  EXPECT_EQ(j["grasp_refine"], 2);
+  EXPECT_EQ(j["dno"]["contactRefit"], nullptr) << "the profile's";
+  EXPECT_EQ(j["dno"]["graspRefine"], 2);
   ASSERT_EQ(j["per_sequence"].size(), 3u);
   int held_out = 0;
   for (const json& s : j["per_sequence"])
@@ -352,6 +352,7 @@ TEST(DnoModes, EvalWritesTheTableAgainstTheData) {
   refused(io + " --dno-steps 0,1", "--dno-steps P1 must be in [1, 5000], got 0");
   refused(io + " --contact-refit x", "--contact-refit must be an integer");
   refused(io + " --grasp-refine -1", "--grasp-refine must be in [0, 5000], got -1");
+  refused(io + " --frames -5", "--frames must be in [1, 4000], got -5");
   refused(io + " --frames 10", "--frames leaves no frame to generate after the model's 15-frame start (use at least 16), got 10");
   refused(io + " --split val", "no sequence in split 'val'");
   refused("--data /nonexistent --out " + root + "/bad", "/nonexistent");

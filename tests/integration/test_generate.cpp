@@ -228,6 +228,15 @@ TEST(Generate, BadRequestsFailWithOneLineAndNoFiles) {
   expect_refused(with_model(p + "--object mug --grasp-refine some"), "--grasp-refine must be an integer");
   expect_refused(with_model(p + "--object mug --table-height 3"), "--table-height must be in [0.3, 1.5] m, got 3");
   expect_refused(with_model(p + "--object mug --scene /nonexistent/scene.json"), "/nonexistent/scene.json");
+  // A scene file's mistakes in its own keys.
+  const std::string scene = fresh_dir("scene") + "/two.json";
+  std::ofstream(scene) << R"({"object": {"translation": [0, 0.6, 0.8], "on_table": [0, 0.6]}, "table": {"heigth": 1}})";
+  expect_refused(with_model(p + "--object mug --scene " + scene), scene + ": table.heigth is not a known field");
+  std::ofstream(scene) << R"({"object": {"translation": [0, 0.6, 0.8], "on_table": [0, 0.6]}})";
+  expect_refused(with_model(p + "--object mug --scene " + scene),
+                 scene + ": object must give exactly one of 'translation' (with 'quaternion') and 'on_table' (with 'yaw_deg')");
+  std::ofstream(scene) << R"({"start": {"position": [0, 0.6]}})";
+  expect_refused(with_model(p + "--object mug --scene " + scene), scene + ": start.position (0, 0.6) is under the table");
   expect_refused(with_model(p + "--object mug --bogus 1"), "unknown option '--bogus'");
   expect_refused(p + "--object mug --model /nonexistent/m.safetensors",
                  "no model file at /nonexistent/m.safetensors");

@@ -106,14 +106,23 @@ TEST(Generator, RunsAJobInMemory) {
 TEST(Generator, CancelStopsWithinOneStepAndReturnsNothing) {
   api::GenerationRequest r = request();
   r.dno.steps = std::array<int64_t, 2>{50, 50};
-  for (const int64_t at : {3, 12, 40}) {  // phase 0, phase 1, phase 2
+  r.dno.grasp_refine = 5;
+  // 8 denoiser steps, then phase 1's 50 (9-58), phase 2's 50 (59-108), phase 3's 5 (109-113); then
+  // classifier guidance's 8 denoiser and 9 guidance steps.
+  for (const auto& [mode, at] : std::vector<std::pair<dno::Mode, int64_t>>{{dno::Mode::Hoidini, 3},
+                                                                            {dno::Mode::Hoidini, 12},
+                                                                            {dno::Mode::Hoidini, 70},
+                                                                            {dno::Mode::Hoidini, 110},
+                                                                            {dno::Mode::ClassifierGuidance, 12}}) {
+    r.mode = mode;
     api::CancelToken cancel;
+    dno::Phase phase = dno::Phase::Sampling;
     int64_t after = 0;
     api::JobHooks hooks;
     hooks.cancel = &cancel;
     hooks.progress = [&](const api::JobProgress& p) {
       if (cancel.cancelled()) ++after;
-      if (p.done == at) cancel.cancel();
+      if (p.done == at) cancel.cancel(), phase = p.phase;
     };
     try {
       generator().run(r, hooks);
@@ -121,7 +130,7 @@ TEST(Generator, CancelStopsWithinOneStepAndReturnsNothing) {
     } catch (const api::JobError& e) {
       EXPECT_EQ(e.kind(), api::ErrorKind::Cancelled) << e.what();
     }
-    EXPECT_EQ(after, 0) << "steps run after the cancel at step " << at;
+    EXPECT_EQ(after, 0) << "steps run after the cancel at step " << at << " (" << dno::phase_name(phase) << ")";
   }
 }
 

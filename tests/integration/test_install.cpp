@@ -27,8 +27,19 @@ std::string temp_dir() {
   return t;
 }
 
+// Removes the folder when the test ends, passed or not.
+struct RemoveAtExit {
+  std::string dir;
+  ~RemoveAtExit() {
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+  }
+};
+
 TEST(Install, TheInstalledTreeRunsOnItsOwnFromAnotherPlace) {
-  const std::string tmp = temp_dir(), src = fs::canonical(source_dir()).string(),
+  const std::string tmp = temp_dir();
+  const RemoveAtExit cleanup{tmp};
+  const std::string src = fs::canonical(source_dir()).string(),
                     build = fs::canonical(HOIDINI_BUILD_DIR).string();
   const CommandResult inst =
       run_command(std::string(HOIDINI_CMAKE) + " --install " + quoted(build) + " --prefix " + quoted(tmp + "/a"));
@@ -69,7 +80,6 @@ TEST(Install, TheInstalledTreeRunsOnItsOwnFromAnotherPlace) {
   EXPECT_EQ(j["frames"], 40);
   EXPECT_EQ(j["provenance"]["model"]["fnv1a64"], fnv1a64_of_file(embedded_model_file()));
   EXPECT_EQ(j["provenance"]["model"]["file"], "embedded.safetensors");
-  fs::remove_all(tmp);
 }
 
 }  // namespace

@@ -271,13 +271,9 @@ TEST(Dno, ContactHoldGivesLiftedFramesTheNearestGrasp) {
 }
 
 TEST(Dno, ModesParseByName) {
-  for (dno::Mode m : dno::kModes) EXPECT_EQ(dno::parse_mode(dno::mode_name(m)), m);
-  try {
-    dno::parse_mode("fast");
-    ADD_FAILURE();
-  } catch (const std::exception& e) {
-    EXPECT_NE(std::string(e.what()).find("classifier_guidance"), std::string::npos) << e.what();
-  }
+  for (dno::Mode m : dno::kModes) EXPECT_EQ(dno::find_mode(dno::mode_name(m)), m);
+  EXPECT_FALSE(dno::find_mode("fast").has_value());
+  EXPECT_EQ(dno::mode_names(), "hoidini, inference_only, phase2_only, single_phase, nn_contacts, classifier_guidance");
 }
 
 }  // namespace

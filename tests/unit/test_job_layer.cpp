@@ -98,7 +98,11 @@ TEST(JobLayer, EveryFieldHasItsViolation) {
         r.scene.object = api::ObjectPlacement{.translation = std::array{0.0, 0.6, 0.8},
                                               .quaternion = std::array{0.0, 0.0, 0.0, 0.0}};
       },
-      "scene.object.quaternion", "is zero");
+      "scene.object.quaternion", "finite non-zero");
+  expect_violation([](R& r) { r.scene.start = api::StartPoseRequest{.yaw_deg = NAN}; }, "scene.start.yawDeg",
+                   "must be finite");
+  expect_violation([](R& r) { r.scene.table = api::TableRequest{.size = std::array<double, 2>{NAN, 1.0}}; }, "scene.table.size",
+                   "each side in [0.1, 5] m");
   expect_violation(
       [](R& r) {
         r.start.sequence = std::make_shared<data::Sequence>();
@@ -207,12 +211,25 @@ TEST(JobLayer, JsonViolationsNameTheField) {
   EXPECT_EQ(with("goals", {{{"frame", 50}}}), V{"goals[0].translation"});
   EXPECT_EQ(with("goals", {{{"frame", 50}, {"translation", {0, 1}}}}), V{"goals[0].translation"});
   EXPECT_EQ(with("goals", {{{"frame", 500}, {"translation", {0, 0.5, 1}}}}), V{"goals[0].frame"});
+  {
+    // A shape error in goals[1] hides nothing of goals[10]'s, an unknown key nothing of a known one's.
+    json goals = json::array();
+    for (int i = 0; i < 11; ++i) goals.push_back({{"frame", 50}, {"translation", {0, 0.5, 1}}});
+    goals[1]["translation"] = "x";
+    goals[10]["frame"] = 500;
+    json b = ok;
+    b["goals"] = goals;
+    b["s"] = 1;
+    b["samples"] = 0;
+    EXPECT_EQ(json_fields(b), (V{"s", "goals[1].translation", "samples", "goals[10].frame"}));
+  }
   EXPECT_EQ(with("dno", {{"steps", {1, 2, 3}}}), V{"dno.steps"});
   EXPECT_EQ(with("dno", {{"steps", {1, "x"}}}), V{"dno.steps[1]"});
   EXPECT_EQ(with("dno", {{"lr", {0.1, -1}}}), V{"dno.lr[1]"});
   EXPECT_EQ(with("scene", {{"table", {{"size", {0.5}}}}}), V{"scene.table.size"});
   EXPECT_EQ(with("scene", {{"table", {{"yaw_deg", 3}}}}), V{"scene.table.yaw_deg"}) << "camelCase only";
   EXPECT_EQ(with("object", {{"library", "mug"}, {"meshId", "x"}}), V{"object"});
+  EXPECT_EQ(with("object", {{"library", "mug"}, {"colour", "red"}}), V{"object.colour"}) << "one object, one unknown key";
   EXPECT_EQ(with("object", {{"meshId", "abc"}}), V{"object.meshId"}) << "no resolver, no mesh";
   EXPECT_EQ(with("object", {{"mesh", {{"format", "obj"}, {"data", "not base64!"}}}}), V{"object.mesh.data"});
   EXPECT_EQ(with("object", {{"mesh", {{"format", "xyz"}, {"data", ""}}}}), V{"object.mesh.format"});
@@ -373,7 +390,6 @@ TEST(CommandLine, ArgsParseTypedValuesAndRefuseBadOnes) {
   EXPECT_EQ(list, (std::vector<std::string>{"a", "b"}));
   EXPECT_TRUE(flag);
   EXPECT_EQ(repeated, (std::vector<std::string>{"i", "j"}));
-  EXPECT_TRUE(a.given("--pair"));
   EXPECT_FALSE(make().parse({"--n", "1", "--help"}));
   const auto error = [&](const std::vector<std::string>& args) {
     try {

@@ -98,19 +98,12 @@ Args::Option* Args::find(const std::string& name) {
   return nullptr;
 }
 
-bool Args::given(const std::string& name) const {
-  for (const Option& o : options_)
-    if (o.name == name) return o.given;
-  return false;
-}
-
 bool Args::parse(const std::vector<std::string>& args) {
   for (size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     if (a == "--help" || a == "-h") return false;
     Option* o = find(a);
     if (!o) throw UsageError("unknown option '" + a + "' (see --help)");
-    o->given = true;
     if (o->flag) {
       *o->flag = true;
       continue;

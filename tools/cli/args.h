@@ -40,8 +40,6 @@ class Args {
   // Parses args (the words after the subcommand). Returns false when --help or -h was given (the
   // caller prints usage()). Throws UsageError.
   bool parse(const std::vector<std::string>& args);
-  // Whether an option was given.
-  bool given(const std::string& name) const;
   // The synopsis and one line (or more) per option, aligned.
   std::string usage() const;
 
@@ -50,7 +48,6 @@ class Args {
     std::string name, metavar, help;
     std::function<std::string(const std::string&)> parse;  // null for a flag
     bool* flag = nullptr;
-    bool given = false;
   };
   Option* find(const std::string& name);
   std::string synopsis_;

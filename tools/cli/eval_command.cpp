@@ -84,7 +84,7 @@ std::vector<dno::Mode> eval_modes(const std::vector<std::string>& names) {
   std::vector<dno::Mode> modes;
   if (names.empty()) modes.assign(dno::kModes.begin(), dno::kModes.end());
   for (const std::string& name : names) {
-    const std::optional<dno::Mode> m = api::find_mode(name);
+    const std::optional<dno::Mode> m = dno::find_mode(name);
     if (!m) throw UsageError("--modes " + api::mode_choice(name));
     if (std::find(modes.begin(), modes.end(), *m) != modes.end())
       throw UsageError("--modes: '" + name + "' is listed twice");
@@ -222,8 +222,6 @@ std::string write_eval(const EvalRun& run, const EvalFlags& f, const std::vector
     table += "\nHeld-out objects (" + std::to_string(run.held_out) + " of " + std::to_string(picks.size()) +
              " sequences):\n\n" + eval_table(held_out, names);
   }
-  const api::DnoRequest& d = f.dno;
-  const auto optional_json = [](const auto& v) { return v ? json(*v) : json(nullptr); };
   const json record = {{"command", "eval"},
                        {"version", HOIDINI_VERSION},
                        {"model",
@@ -236,11 +234,7 @@ std::string write_eval(const EvalRun& run, const EvalFlags& f, const std::vector
                        {"frames", f.frames},
                        {"modes", mode_names},
                        {"threads", omp_get_max_threads()},
-                       {"dno_steps", optional_json(d.steps)},
-                       {"dno_lr", optional_json(d.lr)},
-                       {"cg_scale", d.cg_scale},
-                       {"contact_refit", optional_json(d.contact_refit)},
-                       {"grasp_refine", optional_json(d.grasp_refine)},
+                       {"dno", f.dno.to_json()},
                        {"summary", summary},
                        {"held_out_sequences", run.held_out},
                        {"summary_held_out", held_out},
@@ -313,6 +307,7 @@ int eval_command(const Words& words) {
   Args args = eval_args(f);
   const auto check = [&] {
     if (f.data.empty() || f.out.empty()) throw UsageError("--data DIR and --out DIR are required");
+    if (f.frames < 1 || f.frames > 4000) throw UsageError("--frames must be in [1, 4000], got " + std::to_string(f.frames));
     if (f.limit < 1 || f.limit > 10000) throw UsageError("--sequences must be in [1, 10000], got " + std::to_string(f.limit));
     if (f.seeds < 1 || f.seeds > 16) throw UsageError("--seeds must be in [1, 16], got " + std::to_string(f.seeds));
   };

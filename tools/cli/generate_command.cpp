@@ -14,6 +14,7 @@
 #include "nn/check.h"
 #include "object_library.h"
 #include "output_folder.h"
+#include "progress_bar.h"
 #include "request_flags.h"
 
 namespace hoidini::cli {
@@ -66,7 +67,7 @@ Args generate_args(GenerateFlags& f) {
       .custom(
           "--mode",
           [&r](const std::string& v) {
-            const std::optional<dno::Mode> m = api::find_mode(v);
+            const std::optional<dno::Mode> m = dno::find_mode(v);
             if (m) r.mode = *m;
             return m ? std::string() : api::mode_choice(v);
           },
@@ -102,6 +103,7 @@ int run(GenerateFlags& f) {
   try {
     api::check_output_folder(f.out);
     if (!f.scene.empty()) r.scene = read_scene_file(f.scene, violations);
+    if (violations.empty()) r.scene.validate("scene", api::KeyStyle::Snake, violations);  // in the file's own keys
     if (!violations.empty()) return failure("generate", flag_messages(violations, names));
     if (api::looks_like_mesh_path(f.object)) {
       geometry::MeshLoadOptions options;
@@ -125,21 +127,22 @@ int run(GenerateFlags& f) {
   hooks.cancel = &cancel;
   hooks.progress = [bar = std::make_shared<JobProgressBar>("generate")](const api::JobProgress& p) { (*bar)(p); };
   api::GenerationResult result;
+  const InterruptScope interrupt(cancel);
   try {
-    const InterruptScope interrupt(cancel);
     result = generator->run(r, hooks);
   } catch (const api::JobError& e) {
     if (e.kind() == api::ErrorKind::InvalidArgument) return failure("generate", flag_messages(e.violations(), names));
     if (e.kind() == api::ErrorKind::Cancelled) return failure("generate", "cancelled; nothing was written", 130);
     return failure("generate", e.what());
   }
+  if (cancel.cancelled()) return failure("generate", "cancelled; nothing was written", 130);  // during the export
   for (const std::string& w : result.warnings) std::fprintf(stderr, "hoidini generate: warning: %s\n", w.c_str());
   json timings = result.timings;
   timings["load_s"] = load_s;
   timings["total_s"] = std::chrono::duration<double>(Clock::now() - t0).count();
   try {
     const std::vector<std::string> files = api::write_output_folder(f.out, result, timings);
-    std::printf("%s\n", json{{"files", files}, {"timings", timings}}.dump(2).c_str());
+    std::printf("%s\n", json{{"files", files}, {"timings", timings}}.dump(2, ' ', false, json::error_handler_t::replace).c_str());
   } catch (const Error& e) {
     return failure("generate", e.what());
   }

@@ -7,8 +7,10 @@ namespace hoidini::cli {
 
 namespace {
 std::atomic<api::CancelToken*> g_token{nullptr};
+// The first Ctrl-C cancels; the default comes back, so a second one ends the process at once.
 extern "C" void on_interrupt(int) {
   if (api::CancelToken* t = g_token.load()) t->cancel();
+  std::signal(SIGINT, SIG_DFL);
 }
 }  // namespace
 

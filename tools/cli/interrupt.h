@@ -1,5 +1,6 @@
-// Ctrl-C (SIGINT) cancels a CancelToken for the life of the scope (one scope at a time); the
-// previous handler comes back when it ends. The token is lock-free, so the handler is signal-safe.
+// Ctrl-C (SIGINT) cancels a CancelToken for the life of the scope (one scope at a time); a second
+// Ctrl-C ends the process; the previous handler comes back when the scope ends. The token is
+// lock-free, so the handler is signal-safe.
 #pragma once
 
 #include "cancel_token.h"

@@ -68,4 +68,24 @@ void ProgressBar::draw() {
   shown_ = done_;
 }
 
+std::string progress_note(const api::JobProgress& p) {
+  std::string note = std::string(dno::phase_name(p.phase)) + " seg " + std::to_string(p.segment + 1) + "/" +
+                     std::to_string(p.segments) + " step " + std::to_string(p.step) + "/" + std::to_string(p.steps);
+  if (!p.loss.empty()) {
+    double mean = 0;
+    for (double l : p.loss) mean += l / double(p.loss.size());
+    char buf[32];
+    std::snprintf(buf, sizeof buf, " loss %.4g", mean);
+    note += buf;
+  }
+  return note;
+}
+
+void JobProgressBar::operator()(const api::JobProgress& p) {
+  if (!bar_) bar_ = std::make_unique<ProgressBar>(label_, p.total, "step");
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  bar_->update(p.done, p.done > 0 ? seconds / double(p.done) : 0, progress_note(p));
+  if (p.done == p.total) bar_->finish();
+}
+
 }  // namespace hoidini::cli

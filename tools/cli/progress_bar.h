@@ -1,4 +1,5 @@
-// A one-line progress bar with rate and ETA for long commands, on stderr. On a terminal it redraws
+// A one-line progress bar with rate and ETA for long commands, on stderr, and the bar of a
+// generation job fed by its hooks. On a terminal it redraws
 // in place (at most 5 times a second); otherwise (a log file) it prints a line every 30 seconds, so
 // logs stay short.
 #pragma once
@@ -6,7 +7,10 @@
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
+#include <memory>
 #include <string>
+
+#include "generator.h"
 
 namespace hoidini::cli {
 
@@ -34,6 +38,22 @@ class ProgressBar {
   bool open_ = false;   // a terminal line without its newline yet
   int64_t shown_ = -1;  // done_ at the last draw
 };
+
+// A progress bar fed by a job's hooks: the note names the phase, segment, step and mean loss
+// ("phase1 seg 1/2 step 3/200 loss 0.0123").
+class JobProgressBar {
+ public:
+  explicit JobProgressBar(std::string label) : label_(std::move(label)) {}
+  void operator()(const api::JobProgress& p);
+
+ private:
+  std::string label_;
+  std::unique_ptr<ProgressBar> bar_;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
+// The note of one step, as the bar shows it.
+std::string progress_note(const api::JobProgress& p);
 
 // "1:02:03" or "2:03".
 std::string format_duration(double seconds);

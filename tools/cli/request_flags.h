@@ -1,17 +1,13 @@
 // What `hoidini generate` and `hoidini eval` share on the command line: the DNO options, the
-// --goal syntax, the progress bar of a job, and field violations in the command line's words.
+// --goal syntax, and field violations in the command line's words.
 #pragma once
 
-#include <chrono>
-#include <memory>
 #include <string>
 #include <vector>
 
 #include "args.h"
 #include "errors.h"
 #include "generation_request.h"
-#include "generator.h"
-#include "progress_bar.h"
 
 namespace hoidini::cli {
 
@@ -32,21 +28,5 @@ struct FlagNames {
 std::string flag_message(const api::FieldViolation& v, const FlagNames& names);
 // All of them on one line, "; " between.
 std::string flag_messages(const std::vector<api::FieldViolation>& violations, const FlagNames& names);
-
-// A progress bar fed by a job's hooks: the note names the phase, segment, step and mean loss
-// ("phase1 seg 1/2 step 3/200 loss 0.0123").
-class JobProgressBar {
- public:
-  explicit JobProgressBar(std::string label) : label_(std::move(label)) {}
-  void operator()(const api::JobProgress& p);
-
- private:
-  std::string label_;
-  std::unique_ptr<ProgressBar> bar_;
-  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
-};
-
-// The note of one step, as the bar shows it.
-std::string progress_note(const api::JobProgress& p);
 
 }  // namespace hoidini::cli
