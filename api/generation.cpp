@@ -86,9 +86,10 @@ dno::PipelineOptions pipeline_options(const GenerationModel& model, dno::Mode mo
   return o;
 }
 
-eval::Metrics output_metrics(const MetricScene& scene, const diffusion::Rollout<float>& out, int64_t k,
-                             nn::CView<float> decode_tfm, const dno::ContactPlan* plan,
-                             const std::vector<losses::GoalPose>& goals, bool requested, int64_t context_len) {
+eval::SampleEvaluation output_evaluation(const MetricScene& scene, const diffusion::Rollout<float>& out, int64_t k,
+                                         nn::CView<float> decode_tfm, const dno::ContactPlan* plan,
+                                         const std::vector<losses::GoalPose>& goals, bool requested,
+                                         int64_t context_len, const eval::PromptLabels* labels) {
   const int64_t F = out.frames, D = repr::kFeatureDim, A = body::kAnchors;
   eval::SampleMetricsInput in;
   in.body = scene.body;
@@ -119,7 +120,7 @@ eval::Metrics output_metrics(const MetricScene& scene, const diffusion::Rollout<
     if (!s.frames.empty()) in.goals.push_back(std::move(s));
   }
   in.fps = scene.losses->fps;
-  return eval::sample_metrics(in);
+  return eval::evaluate_sample(in, labels);
 }
 
 nlohmann::json metrics_json(const eval::Metrics& m) {
@@ -134,6 +135,38 @@ nlohmann::json metrics_json(const eval::Metrics& m) {
           {"goal_frames", m.goal_frames},
           {"foot_skate_cm", m.foot_skate_cm},
           {"jitter", m.jitter}};
+}
+
+nlohmann::json evaluation_json(const eval::SampleEvaluation& e) {
+  using nlohmann::json;
+  json j = metrics_json(e.metrics);
+  if (!e.interaction.passed)  // no interaction: nothing to measure a contact by, not a perfect one
+    for (const char* k : {"penetration_mm", "floating_mm", "contact_distance_mm", "anchor_surface_mm"}) j[k] = nullptr;
+  j["interaction"] = e.interaction.passed;
+  j["object_travel_m"] = e.interaction.value;
+  const eval::Plausibility& p = e.plausibility;
+  j["plausibility"] = {{"passed", p.passed()},
+                       {"max_foot_glide_cm", p.max_foot_glide_cm},
+                       {"steps", p.steps},
+                       {"table_depth_cm", p.table_depth_cm},
+                       {"first_contact_frame", p.first_contact},
+                       {"last_contact_frame", p.last_contact},
+                       {"pre_contact_motion_mm", p.pre_contact_motion_mm},
+                       {"pre_contact_sink_mm", p.pre_contact_sink_mm},
+                       {"post_release_motion_mm", p.post_release_motion_mm},
+                       {"post_release_sink_mm", p.post_release_sink_mm},
+                       {"knee_deg", p.knee_deg},
+                       {"elbow_deg", p.elbow_deg},
+                       {"hip_deg", p.hip_deg},
+                       {"spine_deg", p.spine_deg},
+                       {"lean_deg", p.lean_deg}};
+  if (e.prompt) {
+    json checks = json::array();
+    for (const eval::CheckResult& c : e.prompt->checks)
+      checks.push_back({{"name", c.name}, {"passed", c.passed}, {"value", c.value}});
+    j["prompt_checks"] = {{"passed", e.prompt->passed()}, {"checks", checks}};
+  }
+  return j;
 }
 
 }  // namespace hoidini::api

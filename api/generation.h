@@ -13,7 +13,7 @@
 #include "diffusion/sampler.h"
 #include "dno/pipeline.h"
 #include "generation_request.h"
-#include "eval/metrics.h"
+#include "eval/sample_metrics.h"
 #include "geometry/mesh.h"
 #include "geometry/scene.h"
 #include "geometry/table.h"
@@ -73,15 +73,21 @@ struct MetricScene {
   const repr::Normalizer* normalizer = nullptr;
 };
 
-// The metrics of sample k of an output [B, F, 721] decoded with decode_tfm [4, 4]: contact targets
-// from the plan when given (phase 2's), else the sample's own pairs; the goal error over `goals`
-// (batched; the first is skipped when `requested`, see dno::job_goals; frames < C are skipped).
-eval::Metrics output_metrics(const MetricScene& scene, const diffusion::Rollout<float>& out, int64_t k,
-                             nn::CView<float> decode_tfm, const dno::ContactPlan* plan,
-                             const std::vector<losses::GoalPose>& goals, bool requested, int64_t context_len);
+// The evaluation (eval/sample_metrics.h) of sample k of an output [B, F, 721] decoded with
+// decode_tfm [4, 4]: contact targets from the plan when given (phase 2's), else the sample's own
+// pairs; the goal error over `goals` (batched; the first is skipped when `requested`, see
+// dno::job_goals; frames < C are skipped); the prompt checks with `labels`.
+eval::SampleEvaluation output_evaluation(const MetricScene& scene, const diffusion::Rollout<float>& out, int64_t k,
+                                         nn::CView<float> decode_tfm, const dno::ContactPlan* plan,
+                                         const std::vector<losses::GoalPose>& goals, bool requested,
+                                         int64_t context_len, const eval::PromptLabels* labels);
 
-// The metrics of the result JSON: penetration_mm, floating_mm, contact_distance_mm, goal_error_cm,
-// foot_skate_cm, jitter and the frame counts behind them.
+// The metric figures: penetration_mm, floating_mm, contact_distance_mm, anchor_surface_mm,
+// goal_error_cm, foot_skate_cm, jitter and the frame counts behind them.
 nlohmann::json metrics_json(const eval::Metrics& m);
+// A result's "metrics" (docs/animation-json.md): metrics_json, its contact figures (penetration,
+// floating, contact, anchor-surface) null when no interaction happened, then "interaction",
+// "plausibility" and, with labels, "prompt_checks".
+nlohmann::json evaluation_json(const eval::SampleEvaluation& e);
 
 }  // namespace hoidini::api

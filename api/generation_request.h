@@ -16,6 +16,7 @@
 
 #include "data/sequence.h"
 #include "dno/pipeline.h"
+#include "eval/prompt_checks.h"
 #include "errors.h"
 #include "geometry/mesh_io.h"
 #include "scene_request.h"
@@ -97,6 +98,9 @@ struct GenerationRequest {
   DnoRequest dno;
   bool keep_phases = false;            // also return each sample's phase-0 (and phase-1) output
   int threads = 0;                     // OpenMP threads of the job; 0: the calling thread's
+  // A person's labels of the prompt (eval/prompt_checks.h): each output then carries the prompt
+  // checks. Evaluation's; not part of the service's body.
+  std::optional<eval::PromptLabels> labels;
 
   // Every violation of the limits and of the rules that need no model or library (those the
   // generator checks in its own terms: generator.h). Empty when the request is well formed.

@@ -19,7 +19,7 @@
 #include "data_paths.h"
 #include "dno/pipeline.h"
 #include "errors.h"
-#include "eval/metrics.h"
+#include "eval/sample_metrics.h"
 #include "generation.h"
 #include "generation_request.h"
 #include "object_library.h"
@@ -49,7 +49,7 @@ struct SampleOutput {
   std::string name;
   int64_t sample = 0;
   Animation animation;
-  eval::Metrics metrics;
+  eval::SampleEvaluation quality;  // metrics, plausibility, interaction, prompt checks (with labels)
   nlohmann::json json;  // the animation JSON document, metrics and provenance included
   std::string glb;      // the GLB's bytes
 };

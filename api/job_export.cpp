@@ -108,15 +108,15 @@ SampleOutput export_output(const ExportContext& c, const diffusion::Rollout<floa
   out.name = name;
   out.sample = k;
   out.animation = decode_sample(c, r.features.data() + k * F * D, F);
-  out.metrics = output_metrics(*c.metrics, r, k, nn::CView<float>(job.start.decode_tfm.data(), {4, 4}), plan, *c.goals,
-                               c.goals_requested, c.model->config().context_len);
+  out.quality = output_evaluation(*c.metrics, r, k, nn::CView<float>(job.start.decode_tfm.data(), {4, 4}), plan,
+                                  *c.goals, c.goals_requested, c.model->config().context_len, c.labels);
   json prov = *c.provenance;
   prov["sample"] = k;
   json tfms = json::array();
   for (int64_t s = 0; s < S; ++s)
     tfms.push_back(std::vector<float>(r.root_tfms.begin() + (k * S + s) * 16, r.root_tfms.begin() + (k * S + s + 1) * 16));
   prov["root_transforms"] = tfms;
-  out.json = animation_to_json(out.animation, "builtin", metrics_json(out.metrics), prov);
+  out.json = animation_to_json(out.animation, "builtin", evaluation_json(out.quality), prov);
   const std::vector<uint8_t> glb =
       encode_glb(*c.body, out.animation, job.mesh, {StaticMesh{"table", job.scene.table.mesh()}});
   out.glb.assign(glb.begin(), glb.end());

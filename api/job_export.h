@@ -25,6 +25,7 @@ struct ExportContext {
   const MetricScene* metrics = nullptr;
   const std::vector<losses::GoalPose>* goals = nullptr;  // the pipeline's (dno::job_goals)
   bool goals_requested = false;
+  const eval::PromptLabels* labels = nullptr;  // the request's, for the prompt checks
   const nlohmann::json* provenance = nullptr;
 };
 

@@ -54,9 +54,10 @@ target_sources(hoidini_core PRIVATE
   losses/penetration.cpp
   losses/motion_losses.cpp)
 # A generated sample in the world (decode + FK + skinning), and the metrics of motions and samples.
-target_sources(hoidini_core PRIVATE repr/world_motion.cpp eval/metrics.cpp eval/sample_metrics.cpp eval/adherence.cpp)
+target_sources(hoidini_core PRIVATE repr/world_motion.cpp eval/metrics.cpp eval/sample_metrics.cpp eval/diversity.cpp
+  eval/motion_view.cpp eval/plausibility.cpp eval/prompt_checks.cpp)
 # Poses edited by inverse kinematics and grasp closing (the demo, synthetic data, start poses).
-target_sources(hoidini_core PRIVATE body/pose.cpp body/ik.cpp body/grasp.cpp)
+target_sources(hoidini_core PRIVATE body/pose.cpp body/ik.cpp body/grasp.cpp body/face.cpp)
 # Motions made by the library (the scripted demo) and the interaction datasets.
 target_sources(hoidini_core PRIVATE data/reach.cpp data/demo_motion.cpp data/sequence.cpp)
 # The synthetic interactions of the embedded profile's training set, labelled like GRAB's.

@@ -139,3 +139,5 @@ hoidini_test(test_generator LABEL integration SOURCES integration/test_generator
 hoidini_test(test_install LABEL integration SOURCES integration/test_install.cpp)
 target_compile_definitions(test_install PRIVATE HOIDINI_CMAKE="${CMAKE_COMMAND}" HOIDINI_BUILD_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(test_install hoidini)
+# The quality checks on hand-made motions (issue 16).
+hoidini_test(test_checks LABEL unit SOURCES unit/test_checks.cpp)

@@ -9,6 +9,8 @@ add_library(hoidini_cli STATIC
   cli/generate_command.cpp
   cli/eval_table.cpp
   cli/eval_command.cpp
+  cli/prompt_set.cpp
+  cli/prompt_eval.cpp
   cli/dataset_objects.cpp
   cli/train_command.cpp
   cli/synthesize.cpp
@@ -17,7 +19,8 @@ add_library(hoidini_cli STATIC
   cli/demo_command.cpp)
 target_include_directories(hoidini_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli)
 target_link_libraries(hoidini_cli PUBLIC hoidini_api hoidini_core PRIVATE hoidini_options)
-set_source_files_properties(cli/eval_command.cpp PROPERTIES COMPILE_DEFINITIONS HOIDINI_VERSION="${PROJECT_VERSION}")
+set_source_files_properties(cli/eval_command.cpp cli/prompt_eval.cpp PROPERTIES COMPILE_DEFINITIONS
+  HOIDINI_VERSION="${PROJECT_VERSION}")
 add_executable(hoidini hoidini.cpp)
 target_link_libraries(hoidini PRIVATE hoidini_cli hoidini_options)
 

@@ -62,4 +62,12 @@ void BodyModel::validate() const {
   }
 }
 
+int dominant_joint(const BodyModel& m, int64_t v) {
+  int joint = -1;
+  float weight = 0;
+  for (int32_t k = m.skin_offsets[v]; k < m.skin_offsets[v + 1]; ++k)
+    if (m.skin_weights[k] > weight) weight = m.skin_weights[k], joint = m.skin_joints[k];
+  return joint;
+}
+
 }  // namespace hoidini::body

@@ -63,4 +63,7 @@ struct BodyModel {
   void validate() const;
 };
 
+// The joint with the largest skin weight of vertex v (the first of equal ones).
+int dominant_joint(const BodyModel& model, int64_t v);
+
 }  // namespace hoidini::body

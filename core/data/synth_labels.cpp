@@ -100,8 +100,13 @@ Sequence synth_sequence(const BodyModel& model, const geometry::Scene& object, c
 }
 
 eval::Metrics sequence_metrics(const BodyModel& model, const geometry::Scene& object, const Sequence& s) {
+  return evaluate_sequence(model, object, s).metrics;
+}
+
+eval::SampleEvaluation evaluate_sequence(const BodyModel& model, const geometry::Scene& object, const Sequence& s,
+                                         const eval::PromptLabels* labels) {
   const int64_t F = s.frames(), V = model.num_vertices();
-  std::vector<float> verts(F * V * 3);
+  std::vector<float> verts(F * V * 3), global(F * kJoints * 9);
   const SkinSet all(model);
   for (int64_t f = 0; f < F; ++f) {
     Pose p;
@@ -112,9 +117,11 @@ eval::Metrics sequence_metrics(const BodyModel& model, const geometry::Scene& ob
       p.set_rotation(j, angle > 0 ? axis_angle_matrix(v, angle) : kIdentity3);
     }
     p.root = {s.trans[f * 3], s.trans[f * 3 + 1], s.trans[f * 3 + 2]};
-    const std::vector<Vec3> world = skin_vertices(all, world_pose(model, p));
+    const WorldPose wp = world_pose(model, p);
+    const std::vector<Vec3> world = skin_vertices(all, wp);
     for (int64_t v = 0; v < V; ++v)
       for (int k = 0; k < 3; ++k) verts[(f * V + v) * 3 + k] = float(world[v][k]);
+    for (int64_t i = 0; i < kJoints * 9; ++i) global[f * kJoints * 9 + i] = float(wp.global[i]);
   }
   std::array<geometry::Vec3d, 4> corners;
   for (int c = 0; c < 4; ++c) corners[c] = {s.table[3 * c], s.table[3 * c + 1], s.table[3 * c + 2]};
@@ -130,7 +137,14 @@ eval::Metrics sequence_metrics(const BodyModel& model, const geometry::Scene& ob
   in.reference_contacts = {s.contacts.data(), nn::Shape{F, kAnchors}};
   eval::MetricOptions options;
   options.fps = s.fps;
-  return eval::compute_metrics(in, options);
+  eval::SampleEvaluation e;
+  e.metrics = eval::compute_metrics(in, options);
+  const eval::MotionView view{&model,   F, s.fps, s.joints.data(), global.data(), verts.data(), s.object_rot.data(),
+                              s.object_trans.data(), &object, &table, &e.metrics.frames};
+  e.plausibility = eval::plausibility(view);
+  e.interaction = eval::interaction_check(view);
+  if (labels) e.prompt = eval::prompt_checks(view, *labels);
+  return e;
 }
 
 }  // namespace hoidini::data

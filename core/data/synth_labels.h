@@ -17,6 +17,7 @@
 #include "data/sequence.h"
 #include "data/synth_motion.h"
 #include "eval/metrics.h"
+#include "eval/sample_metrics.h"
 #include "geometry/scene.h"
 
 namespace hoidini::data {
@@ -34,5 +35,9 @@ Sequence synth_sequence(const body::BodyModel& model, const geometry::Scene& obj
 
 // The metrics of a sequence of the built-in body (penetration, floating, foot skate, ...).
 eval::Metrics sequence_metrics(const body::BodyModel& model, const geometry::Scene& object, const Sequence& s);
+// Its whole evaluation, as a generated sample's (eval/sample_metrics.h): the metrics, plausibility,
+// the interaction and, with labels, the prompt checks.
+eval::SampleEvaluation evaluate_sequence(const body::BodyModel& model, const geometry::Scene& object, const Sequence& s,
+                                         const eval::PromptLabels* labels = nullptr);
 
 }  // namespace hoidini::data

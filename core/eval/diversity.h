@@ -1,33 +1,12 @@
-// Prompt adherence of a motion (`hoidini eval`'s columns, scripts/measure_prompts.py's definitions):
-// the least distance from the head joint to the object's vertices; the largest tilt of the object's
-// up axis; the wrist nearer to the object's bounding-box centre over the frames where the object's
-// lowest vertex is 3 cm above its start ("none" if never); and the diversity of two motions.
+// The diversity of generated motions (`hoidini eval`'s column): the mean distance between the joints
+// of two motions of one prompt and start, over their generated frames.
 #pragma once
 
 #include <cstdint>
-#include <string>
-
-#include "geometry/mesh.h"
 
 namespace hoidini::eval {
 
-// A motion's world trajectory: joints [F, 52, 3], object rotation [F, 3, 3] (column convention)
-// and translation [F, 3], as flat arrays.
-struct Trajectory {
-  int64_t frames = 0;
-  const float* joints = nullptr;
-  const float* object_rot = nullptr;
-  const float* object_trans = nullptr;
-};
-
-struct Adherence {
-  double head_distance_m = 0, max_tilt_deg = 0;
-  std::string carrying_hand = "none";  // "left", "right" or "none"
-};
-
-Adherence prompt_adherence(const Trajectory& motion, const geometry::Mesh& object);
-
-// The mean distance of the joints of two motions of equal length over frames [first, F) (m).
-double motion_distance(const Trajectory& a, const Trajectory& b, int64_t first);
+// The mean distance (m) of the joints [F, 52, 3] of two motions of F frames over frames [first, F).
+double motion_distance(const float* joints_a, const float* joints_b, int64_t frames, int64_t first);
 
 }  // namespace hoidini::eval

@@ -31,11 +31,6 @@ double box_distance(const Bounds& b, const Vec3f& p) {
   return std::sqrt(s);
 }
 
-struct FrameResult {
-  FrameMetrics m;
-  bool hand_contact[2] = {false, false};
-};
-
 void check_frames(nn::CView<float> v, std::initializer_list<int64_t> trailing, int64_t frames,
                   const char* what) {
   nn::Shape s;
@@ -73,15 +68,15 @@ Metrics compute_metrics(const MotionInput& in, const MetricOptions& opt) {
                                                &body.parts.at(body::Part::RightHand)};
   const double dc = opt.contact_distance;
 
-  std::vector<FrameResult> res(static_cast<size_t>(frames));
+  std::vector<FrameMetrics> res(static_cast<size_t>(frames));
 #pragma omp parallel for schedule(dynamic)
   for (int64_t f = 0; f < frames; ++f) {
-    FrameResult& out = res[f];
+    FrameMetrics& out = res[f];
     const float* r = in.object_rot.data + 9 * f;
     const float* t = in.object_trans.data + 3 * f;
     const float* bv = in.body_vertices.data + 3 * nv * f;
 
-    out.m.resting = table.at_table_height(obj, r, t, opt.table_tolerance);
+    out.resting = table.at_table_height(obj, r, t, opt.table_tolerance);
 
     // Body vertices in the object's rest frame, with their distance to its bounding box.
     std::vector<double> box_dist(static_cast<size_t>(nv));
@@ -97,7 +92,7 @@ Metrics compute_metrics(const MotionInput& in, const MetricOptions& opt) {
     };
     for (int h = 0; h < 2; ++h)
       out.hand_contact[h] = std::any_of(hand_parts[h]->begin(), hand_parts[h]->end(), touches);
-    if (out.m.resting) continue;
+    if (out.resting) continue;
 
     double depth = 0;
     bool inside = false;
@@ -127,9 +122,9 @@ Metrics compute_metrics(const MotionInput& in, const MetricOptions& opt) {
       inside = true;
       depth = std::max(depth, std::sqrt(double(body_scene->closest_point(p).sq_dist)));
     }
-    out.m.penetrating = inside;
+    out.penetrating = inside;
     if (inside) {
-      out.m.depth_mm = 1000 * depth;
+      out.depth_mm = 1000 * depth;
       continue;
     }
     // Shortest distance: nearest boxes first, stopping once no box is nearer than the best point.
@@ -141,20 +136,20 @@ Metrics compute_metrics(const MotionInput& in, const MetricOptions& opt) {
       if (lb >= best) break;
       best = std::min(best, std::sqrt(double(in.object->closest_point(rest[v]).sq_dist)));
     }
-    out.m.distance_mm = 1000 * best;
+    out.distance_mm = 1000 * best;
   }
 
   Metrics m;
   double pen_sum = 0, float_sum = 0;
-  for (const FrameResult& fr : res) {
-    m.frames.push_back(fr.m);
-    m.resting_frames += fr.m.resting;
-    if (fr.m.resting) continue;
-    if (fr.m.penetrating) {
-      pen_sum += fr.m.depth_mm;
+  for (const FrameMetrics& fr : res) {
+    m.frames.push_back(fr);
+    m.resting_frames += fr.resting;
+    if (fr.resting) continue;
+    if (fr.penetrating) {
+      pen_sum += fr.depth_mm;
       ++m.penetration_frames;
     } else {
-      float_sum += fr.m.distance_mm;
+      float_sum += fr.distance_mm;
       ++m.floating_frames;
     }
   }

@@ -29,6 +29,7 @@
 //   the reference's when one of its 30 anchors' contact values exceeds 0.5.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -65,6 +66,9 @@ struct MotionInput {
 struct FrameMetrics {
   bool resting = false;
   bool penetrating = false;
+  // Whether each hand (left, right) touches the object: a vertex of its part within
+  // contact_distance of the surface, or inside (geometric, not the motion's own contact labels).
+  std::array<bool, 2> hand_contact{false, false};
   double depth_mm = 0;     // 0 when not penetrating
   double distance_mm = 0;  // shortest body-object distance; 0 when penetrating
 };

@@ -10,7 +10,7 @@ namespace hoidini::eval {
 using nn::CView;
 using nn::View;
 
-Metrics sample_metrics(const SampleMetricsInput& in) {
+SampleEvaluation evaluate_sample(const SampleMetricsInput& in, const PromptLabels* labels) {
   HOI_CHECK(in.body && in.object && !in.contact_vertices.empty() && in.table && in.normalizer,
             "sample metrics: body, object, contact vertices, table and normaliser are required");
   HOI_CHECK(in.features.shape.rank == 2 && in.features.shape[1] == repr::kFeatureDim,
@@ -41,7 +41,14 @@ Metrics sample_metrics(const SampleMetricsInput& in) {
   m.reference_contacts = in.reference_contacts;
   MetricOptions options;
   options.fps = in.fps;
-  return compute_metrics(m, options);
+  SampleEvaluation e;
+  e.metrics = compute_metrics(m, options);
+  const MotionView view{in.body,           F,         in.fps,    w.joints.data(), w.global_rot.data(), w.vertices.data(),
+                        w.object_rot.data(), w.object_trans.data(), in.object, in.table, &e.metrics.frames};
+  e.plausibility = plausibility(view);
+  e.interaction = interaction_check(view);
+  if (labels) e.prompt = prompt_checks(view, *labels);
+  return e;
 }
 
 }  // namespace hoidini::eval

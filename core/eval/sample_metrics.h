@@ -1,12 +1,16 @@
-// The metrics (metrics.h) of one generated sample given as normalised features: decoded with its
-// processor transform, the body posed by forward kinematics and skinned whole, the contact targets
-// built as phase 2 builds them (losses::contact_targets on the object template).
+// The evaluation of one generated sample given as normalised features: decoded with its processor
+// transform, the body posed by forward kinematics and skinned whole, the contact targets built as
+// phase 2 builds them (losses::contact_targets on the object template); its metrics (metrics.h),
+// its physical plausibility (plausibility.h), whether an interaction happened, and with a person's
+// labels of its prompt the prompt checks (prompt_checks.h).
 #pragma once
 
 #include <vector>
 
 #include "body/body_model.h"
 #include "eval/metrics.h"
+#include "eval/plausibility.h"
+#include "eval/prompt_checks.h"
 #include "geometry/mesh.h"
 #include "geometry/scene.h"
 #include "geometry/table.h"
@@ -31,6 +35,13 @@ struct SampleMetricsInput {
   double fps = 20;
 };
 
-Metrics sample_metrics(const SampleMetricsInput& in);
+struct SampleEvaluation {
+  Metrics metrics;
+  Plausibility plausibility;
+  CheckResult interaction;
+  std::optional<PromptChecks> prompt;  // with labels
+};
+
+SampleEvaluation evaluate_sample(const SampleMetricsInput& in, const PromptLabels* labels = nullptr);
 
 }  // namespace hoidini::eval

@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -312,6 +313,7 @@ TEST(DnoModes, EvalWritesTheTableAgainstTheData) {
   EXPECT_NE(r.out.find("| data |"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("| hoidini |"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("| contact (mm) | anchor-surface (mm) |"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("| interaction | adherent | plausible | ≤ 5 mm |"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("Held-out objects (1 of 3 sequences)"), std::string::npos) << r.out;
   EXPECT_EQ(read_all(root + "/out/eval.md"), r.out.substr(r.out.find("| |"), read_all(root + "/out/eval.md").size()));
   const json j = read_json(root + "/out/eval.json");
@@ -329,15 +331,33 @@ TEST(DnoModes, EvalWritesTheTableAgainstTheData) {
     }
   EXPECT_EQ(held_out, 1);
   EXPECT_EQ(j["summary_held_out"]["data"]["floating_mm"]["n"], 1);
-  EXPECT_EQ(j["summary_held_out"]["hoidini"]["floating_mm"]["n"], 2) << "one sequence x two seeds";
-  EXPECT_EQ(j["summary"]["hoidini"]["floating_mm"]["n"], 6) << "every sequence";
+  EXPECT_EQ(j["summary_held_out"]["hoidini"]["interaction"]["n"], 2) << "one sequence x two seeds";
   EXPECT_EQ(j["per_sequence"][0]["outputs"].size(), 4u) << "2 seeds x 2 modes";
   EXPECT_EQ(j["summary"]["data"]["floating_mm"]["n"], 3) << "one per sequence";
-  for (const char* row : {"inference_only", "hoidini"})
-    EXPECT_EQ(j["summary"][row]["floating_mm"]["n"], 6) << row << ": sequences x seeds";
+  EXPECT_EQ(j["summary"]["data"]["interaction"]["ok"], 3) << "the data touches and moves its objects";
+  for (const char* row : {"inference_only", "hoidini"}) {
+    const json& r = j["summary"][row];
+    EXPECT_EQ(r["interaction"]["n"], 6) << row << ": sequences x seeds";
+    // The contact figures count only the outputs with an interaction (at 2 DNO steps the embedded
+    // model's hand may not reach the object it moves); the others count every output.
+    EXPECT_EQ(r["floating_mm"]["n"], r["interaction"]["ok"]) << row;
+    EXPECT_EQ(r["jitter"]["n"], 6) << row;
+  }
   EXPECT_EQ(j["summary"]["hoidini"]["diversity_m"]["n"], 3);
-  EXPECT_EQ(j["summary"]["hoidini"]["adherence"]["drink"]["n"], 2) << "the drink sequence, both seeds";
-  EXPECT_TRUE(j["summary"]["floating_ratio_hoidini_vs_inference_only"].is_number());
+  EXPECT_EQ(j["summary"]["hoidini"]["checks"]["drink"]["n"], 2) << "the drink sequence, both seeds";
+  EXPECT_EQ(j["summary"]["hoidini"]["checks"]["interaction"]["n"], 6) << "every output";
+  EXPECT_EQ(j["summary"]["hoidini"]["adherent"]["n"], 6);
+  EXPECT_EQ(j["summary"]["data"]["checks"]["lift"]["n"], 2) << "the two lift sequences' data";
+  EXPECT_EQ(j["summary"]["data"]["checks"]["lift"]["ok"], 2) << "the data lifts its objects";
+  for (const json& s : j["per_sequence"])
+    for (const json& o : s["outputs"]) {
+      const json& m = o["metrics"];
+      EXPECT_TRUE(m["plausibility"].contains("max_foot_glide_cm"));
+      if (!m["interaction"].get<bool>()) {
+        EXPECT_TRUE(m["contact_distance_mm"].is_null()) << "absent, not 0";
+      }
+    }
+  EXPECT_NE(r.out.find("Prompt checks (outputs that pass / outputs checked):"), std::string::npos) << r.out;
 
   const auto refused = [&](const std::string& args, const std::string& message) {
     SCOPED_TRACE(args);
@@ -356,9 +376,53 @@ TEST(DnoModes, EvalWritesTheTableAgainstTheData) {
   refused(io + " --frames 10", "--frames leaves no frame to generate after the model's 15-frame start (use at least 16), got 10");
   refused(io + " --split val", "no sequence in split 'val'");
   refused("--data /nonexistent --out " + root + "/bad", "/nonexistent");
-  refused("--out " + root + "/bad", "--data DIR and --out DIR are required");
+  refused("--out " + root + "/bad", "--data DIR or --prompts FILE (one of them) and --out DIR are required");
   refused("--data " + root + "/set,,x --out " + root + "/bad", "--data: an empty directory name");
   EXPECT_TRUE(files_in(root + "/bad").empty());
+}
+
+// `hoidini eval --prompts` on the prompt set's smoke subset (few DNO steps: the run, the files, the
+// tables and the resumption, not the quality): every job saved with its prompt checks, a rerun runs
+// nothing, a broken prompt set is one line.
+TEST(DnoModes, EvalOfThePromptSetSavesEveryJobAndResumes) {
+  const std::string out = fresh_dir("dno_modes", "prompts") + "/out";
+  const std::string cmd = std::string(HOIDINI_CLI) + " eval --prompts " + source_dir() +
+                          "/tests/data/prompt_set.json --subset smoke --modes hoidini --dno-steps 10,10 "
+                          "--grasp-refine 10 --threads 2 --seeds 1 --out " + out;
+  const CommandResult r = run_command(cmd);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("| interaction | adherent | plausible | ≤ 5 mm |"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("Adherent jobs by action"), std::string::npos) << r.out;
+  EXPECT_EQ(files_in(out + "/jobs"), (std::vector<std::string>{"drink-can-01__hoidini__s0__t2.json",
+                                                                "lift-mug-01__hoidini__s0__t2.json",
+                                                                "place-box-01__hoidini__s0__t2.json"}));
+  const json job = read_json(out + "/jobs/drink-can-01__hoidini__s0__t2.json");
+  EXPECT_EQ(job["prompt"], "sip the soda");
+  std::vector<std::string> names;
+  for (const json& c : job["metrics"]["prompt_checks"]["checks"]) names.push_back(c["name"]);
+  EXPECT_EQ(names, (std::vector<std::string>{"interaction", "drink", "hand"})) << "its labels' checks";
+  const json summary = read_json(out + "/prompts.json");
+  EXPECT_EQ(summary["jobs"], 3);
+  EXPECT_EQ(summary["summary"]["hoidini"]["interaction"]["n"], 3);
+  EXPECT_EQ(summary["summary"]["hoidini"]["adherent_by_action"]["drink"]["n"], 1);
+  // A rerun finds every job done and rebuilds the same tables.
+  const CommandResult again = run_command(cmd);
+  ASSERT_EQ(again.code, 0) << again.out;
+  EXPECT_NE(again.out.find("3 of 3 jobs already done"), std::string::npos) << again.out;
+  EXPECT_EQ(read_json(out + "/prompts.json")["summary"], summary["summary"]);
+  // Refused in one line: a broken prompt set, an unknown subset, --subset without --prompts.
+  const std::string broken = fresh_dir("dno_modes", "prompts") + "/broken.json";
+  std::ofstream(broken) << R"({"format": "hoidini-prompt-set", "prompts": [{"id": "x-mug-01", "prompt": "p",
+      "object": "mug", "steps": [{"action": "juggle"}], "hand": "either", "end": "held"}]})";
+  for (const auto& [args, message] : std::vector<std::pair<std::string, std::string>>{
+           {"--prompts " + broken + " --out " + out, "x-mug-01: unknown action"},
+           {"--prompts " + broken + " --subset nope --out " + out, "unknown action"},
+           {"--data " + out + " --subset smoke --out " + out, "--subset goes with --prompts"}}) {
+    const CommandResult e = run_command(std::string(HOIDINI_CLI) + " eval " + args);
+    EXPECT_NE(e.code, 0) << args;
+    EXPECT_NE(e.out.find(message), std::string::npos) << args << ": " << e.out;
+    EXPECT_EQ(std::count(e.out.begin(), e.out.end(), '\n'), 1) << e.out;
+  }
 }
 
 }  // namespace

@@ -77,9 +77,15 @@ TEST(Generate, WritesValidSamplesStartingAtTheStartState) {
     EXPECT_EQ(p["root_transforms"].size(), 2u);
     EXPECT_EQ(p["dno"]["mode"], "inference_only");
     EXPECT_EQ(p["goals_applied"], false);
-    for (const char* m : {"penetration_mm", "floating_mm", "contact_distance_mm", "goal_error_cm", "foot_skate_cm",
-                          "jitter"})
+    for (const char* m : {"goal_error_cm", "foot_skate_cm", "jitter", "object_travel_m"})
       EXPECT_TRUE(j["metrics"][m].is_number()) << m;
+    // The contact figures: numbers with an interaction, absent (null) without (a random model's hand
+    // rarely reaches the object).
+    const bool interaction = j["metrics"]["interaction"].get<bool>();
+    for (const char* m : {"penetration_mm", "floating_mm", "contact_distance_mm", "anchor_surface_mm"})
+      EXPECT_EQ(j["metrics"][m].is_number(), interaction) << m;
+    EXPECT_TRUE(j["metrics"]["plausibility"]["passed"].is_boolean());
+    EXPECT_FALSE(j["metrics"].contains("prompt_checks")) << "no labels, no prompt checks";
     // The 15-frame start: the body standing still above the origin, the object resting on the
     // canonical table (top at 0.75 m), before the model's frames.
     const auto& rt = j["root_translation"];

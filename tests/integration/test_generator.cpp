@@ -64,7 +64,7 @@ TEST(Generator, RunsAJobInMemory) {
     EXPECT_EQ(o.json["frames"], 120);
     EXPECT_EQ(o.animation.frames, 120);
     EXPECT_EQ(o.glb.substr(0, 4), "glTF");
-    EXPECT_EQ(o.json["metrics"]["jitter"].get<double>(), o.metrics.jitter);
+    EXPECT_EQ(o.json["metrics"]["jitter"].get<double>(), o.quality.metrics.jitter);
     EXPECT_EQ(o.json["provenance"]["sample"], o.sample);
     EXPECT_EQ(o.json["object"]["mesh"], "mug");
     EXPECT_EQ(o.json["object"]["mesh_scale"], 1.0);

@@ -4,7 +4,8 @@
 // the sequence's own first frames in its own scene, with the data's object position at the last
 // output frame as the requested goal (location only), and each mode runs through the generator; the
 // metrics of every output (mean ± std over sequences and seeds) sit next to the data's own over the
-// same frames, with prompt adherence and the diversity across seeds.
+// same frames, with the quality checks (the prompt's action and hand from the dataset's labels)
+// and the diversity across seeds.
 #include <omp.h>
 
 #include <algorithm>
@@ -15,6 +16,7 @@
 #include "args.h"
 #include "commands.h"
 #include "data/synth_labels.h"
+#include "eval/diversity.h"
 #include "data_paths.h"
 #include "dataset_objects.h"
 #include "eval_table.h"
@@ -23,6 +25,7 @@
 #include "nn/atomic_file.h"
 #include "nn/check.h"
 #include "progress_bar.h"
+#include "prompt_eval.h"
 #include "request_flags.h"
 
 namespace hoidini::cli {
@@ -34,7 +37,8 @@ namespace fs = std::filesystem;
 constexpr int64_t J = body::kJoints, A = body::kAnchors;
 
 struct EvalFlags {
-  std::string data, out, split = "test";
+  std::string data, out, split = "test", prompts, subset;
+  int threads = 0;
   int64_t limit = 16, seeds = 2, frames = 115;
   std::vector<std::string> modes;  // empty: all six
   api::DnoRequest dno;
@@ -42,7 +46,8 @@ struct EvalFlags {
 };
 
 Args eval_args(EvalFlags& f) {
-  Args a("usage: hoidini eval --data DIR[,DIR...] --out DIR [options]");
+  Args a("usage: hoidini eval --data DIR[,DIR...] --out DIR [options]\n"
+         "       hoidini eval --prompts FILE [--subset NAME] --out DIR [options]");
   a.option("--data", f.data, "DIR[,DIR...]",
            "datasets (hoidini synthesize); their held-out sequences are the jobs, and\nthose of the library's "
            "held-out objects also get a table of their own")
@@ -51,7 +56,12 @@ Args eval_args(EvalFlags& f) {
       .option("--sequences", f.limit, "N", "at most N sequences, round-robin over objects (default 16)")
       .option("--seeds", f.seeds, "K", "samples per sequence, seeds 0..K-1 (default 2; diversity needs 2)")
       .option("--frames", f.frames, "N", "output frames, the 15-frame start included (default 115)")
-      .option("--modes", f.modes, "M1,M2,...", "the modes (default all six: docs/dno.md)");
+      .option("--modes", f.modes, "M1,M2,...", "the modes (default all six: docs/dno.md)")
+      .option("--prompts", f.prompts, "FILE",
+              "instead of datasets, a prompt set (tests/data/prompt_set.json): each prompt\nin the canonical "
+              "scene with its labels; a rerun resumes (docs/eval.md)")
+      .option("--subset", f.subset, "NAME", "the prompt set's subset: smoke, ab16, full24 (default all)")
+      .option("--threads", f.threads, "N", "each job's OpenMP threads (default: every core)");
   add_dno_options(a, f.dno);
   a.option("--model", f.paths.model, "PATH", "model file (default $HOIDINI_MODEL, else the data folder's)")
       .option("--data-dir", f.paths.data_dir, "DIR", "the data folder (default $HOIDINI_DATA_DIR, else the install's)");
@@ -107,12 +117,21 @@ std::vector<Pick> eval_sequences(const std::vector<data::Dataset>& datasets, con
   return picked;
 }
 
+// A dataset entry's labels for the prompt checks: its action and hand (the end is the action's own).
+eval::PromptLabels entry_labels(const data::DatasetEntry& e) {
+  eval::PromptLabels l;
+  if (const std::optional<eval::StepKind> s = eval::find_step(e.action)) l.steps.push_back({*s});
+  l.hand = eval::find_hand(e.hand).value_or(eval::HandLabel::Either);
+  return l;
+}
+
 // One sequence's job for a seed and mode.
-api::GenerationRequest sequence_request(const std::shared_ptr<const data::Sequence>& seq,
+api::GenerationRequest sequence_request(const data::DatasetEntry& e, const std::shared_ptr<const data::Sequence>& seq,
                                         const api::ObjectRequest& object, const EvalFlags& f, uint64_t seed,
                                         dno::Mode mode) {
   api::GenerationRequest r;
   r.prompt = seq->prompt;
+  r.labels = entry_labels(e);
   r.object = object;
   r.start.sequence = seq;
   r.frames = std::min(f.frames, seq->frames());
@@ -142,10 +161,6 @@ data::Sequence cut(const data::Sequence& s, int64_t F) {
   return c;
 }
 
-eval::Trajectory trajectory(const api::Animation& a) {
-  return {a.frames, a.joint_positions.data(), a.object_rotation.data(), a.object_translation.data()};
-}
-
 // What the run gathers: the table's rows over every sequence ([0]) and over those of held-out
 // objects ([1]), and eval.json's per-sequence records.
 struct EvalRun {
@@ -166,33 +181,21 @@ void eval_sequence(const Pick& p, const api::Generator& gen, const EvalFlags& f,
   const api::ObjectRequest object = dataset_object(gen.objects(), p.dataset->dir(), seq->object);
   const geometry::Mesh& mesh = object.mesh ? object.mesh->loaded.mesh : gen.objects().mesh(object.library);
   const data::Sequence window = cut(*seq, F);
-  const eval::Metrics dm = data::sequence_metrics(gen.body(), geometry::Scene(mesh), window);
-  const eval::Adherence data_adherence = eval::prompt_adherence(
-      {F, window.joints.data(), window.object_rot.data(), window.object_trans.data()}, mesh);
-  for (int g = 0; g < groups; ++g) {
-    run.data[g].add(dm);
-    run.data[g].add_adherence(e, data_adherence);
-  }
+  const eval::PromptLabels labels = entry_labels(e);
+  const eval::SampleEvaluation de = data::evaluate_sequence(gen.body(), geometry::Scene(mesh), window, &labels);
+  const json data_metrics = api::evaluation_json(de);
+  for (int g = 0; g < groups; ++g) run.data[g].add(data_metrics);
   json seq_json = {{"id", e.id},         {"data_dir", p.dataset->dir()},     {"prompt", e.prompt},
                    {"object", e.object}, {"held_out", p.held_out},           {"frames", F},
-                   {"data", api::metrics_json(dm)}, {"outputs", json::array()}};
+                   {"data", data_metrics}, {"outputs", json::array()}};
   std::vector<std::vector<api::Animation>> per_mode(modes.size());
   for (int64_t seed = 0; seed < f.seeds; ++seed)
     for (size_t m = 0; m < modes.size(); ++m) {
       api::GenerationResult r =
-          gen.run(sequence_request(seq, object, f, static_cast<uint64_t>(seed), modes[m]));
+          gen.run(sequence_request(e, seq, object, f, static_cast<uint64_t>(seed), modes[m]));
       api::SampleOutput& o = r.outputs.front();
-      const eval::Adherence a = eval::prompt_adherence(trajectory(o.animation), mesh);
-      for (int g = 0; g < groups; ++g) {
-        run.rows[g][m].add(o.metrics);
-        run.rows[g][m].add_adherence(e, a);
-      }
-      seq_json["outputs"].push_back({{"mode", dno::mode_name(modes[m])},
-                                     {"seed", seed},
-                                     {"metrics", o.json["metrics"]},
-                                     {"head_distance_m", a.head_distance_m},
-                                     {"max_tilt_deg", a.max_tilt_deg},
-                                     {"carrying_hand", a.carrying_hand}});
+      for (int g = 0; g < groups; ++g) run.rows[g][m].add(o.json["metrics"]);
+      seq_json["outputs"].push_back({{"mode", dno::mode_name(modes[m])}, {"seed", seed}, {"metrics", o.json["metrics"]}});
       per_mode[m].push_back(std::move(o.animation));
       done(e.id + " seed " + std::to_string(seed) + " " + dno::mode_name(modes[m]));
     }
@@ -201,7 +204,7 @@ void eval_sequence(const Pick& p, const api::Generator& gen, const EvalFlags& f,
     int64_t pairs = 0;
     for (size_t a = 0; a < per_mode[m].size(); ++a)
       for (size_t b = a + 1; b < per_mode[m].size(); ++b, ++pairs)
-        sum += eval::motion_distance(trajectory(per_mode[m][a]), trajectory(per_mode[m][b]), C);
+        sum += eval::motion_distance(per_mode[m][a].joint_positions.data(), per_mode[m][b].joint_positions.data(), F, C);
     if (pairs)
       for (int g = 0; g < groups; ++g) run.rows[g][m].diversity.push_back(sum / double(pairs));
   }
@@ -256,7 +259,7 @@ void check_requests(const std::vector<Pick>& picks, const api::Generator& gen, c
     const auto seq = std::make_shared<const data::Sequence>(p.dataset->load(p.entry));
     const api::ObjectRequest object = dataset_object(gen.objects(), p.dataset->dir(), seq->object);
     for (dno::Mode m : modes) {
-      const std::vector<api::FieldViolation> v = gen.check(sequence_request(seq, object, f, 0, m));
+      const std::vector<api::FieldViolation> v = gen.check(sequence_request(p.entry, seq, object, f, 0, m));
       if (!v.empty()) throw api::JobError(v);
     }
   }
@@ -265,6 +268,12 @@ void check_requests(const std::vector<Pick>& picks, const api::Generator& gen, c
 int run_eval(const EvalFlags& f) {
   try {
     const std::vector<dno::Mode> modes = eval_modes(f.modes);
+    if (!f.prompts.empty()) {
+      const PromptEvalOptions o{f.prompts, f.subset, f.out,     f.seeds, modes,
+                                f.dno,     f.threads, api::resolve_data_paths(f.paths)};
+      std::printf("%s", run_prompt_eval(o).c_str());
+      return 0;
+    }
     HOI_CHECK(!fs::exists(f.out) || fs::is_directory(f.out), f.out, ": exists and is not a directory");
     std::vector<data::Dataset> datasets;
     for (size_t a = 0; a <= f.data.size();) {
@@ -306,7 +315,10 @@ int eval_command(const Words& words) {
   EvalFlags f;
   Args args = eval_args(f);
   const auto check = [&] {
-    if (f.data.empty() || f.out.empty()) throw UsageError("--data DIR and --out DIR are required");
+    if (f.data.empty() == f.prompts.empty() || f.out.empty())
+      throw UsageError("--data DIR or --prompts FILE (one of them) and --out DIR are required");
+    if (!f.subset.empty() && f.prompts.empty()) throw UsageError("--subset goes with --prompts");
+    if (f.threads < 0 || f.threads > 256) throw UsageError("--threads must be in [0, 256], got " + std::to_string(f.threads));
     if (f.frames < 1 || f.frames > 4000) throw UsageError("--frames must be in [1, 4000], got " + std::to_string(f.frames));
     if (f.limit < 1 || f.limit > 10000) throw UsageError("--sequences must be in [1, 10000], got " + std::to_string(f.limit));
     if (f.seeds < 1 || f.seeds > 16) throw UsageError("--seeds must be in [1, 16], got " + std::to_string(f.seeds));

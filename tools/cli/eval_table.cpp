@@ -1,6 +1,7 @@
 #include "eval_table.h"
 
 #include <cmath>
+#include <set>
 
 namespace hoidini::cli {
 
@@ -10,6 +11,7 @@ using nlohmann::json;
 const char* const kMetricNames[kEvalMetrics] = {"penetration_mm", "floating_mm",   "contact_distance_mm",
                                                 "anchor_surface_mm", "goal_error_cm", "foot_skate_cm",
                                                 "jitter"};
+constexpr double kWithin = 5;  // mm: the per-job bar of contact, penetration and floating
 
 json mean_std(const std::vector<double>& v) {
   if (v.empty()) return {{"mean", nullptr}, {"std", nullptr}, {"n", 0}};
@@ -31,30 +33,43 @@ std::string fraction(const json& f) {
   return std::to_string(f["ok"].get<int64_t>()) + "/" + std::to_string(f["n"].get<int64_t>());
 }
 
+json frac(int64_t ok, int64_t n) { return {{"ok", ok}, {"n", n}}; }
+
 }  // namespace
 
-void EvalRow::add(const eval::Metrics& m) {
-  metrics.push_back({m.penetration_mm, m.floating_mm, m.contact_distance_mm, m.anchor_surface_mm, m.goal_error_cm,
-                     m.foot_skate_cm, m.jitter});
-}
-
-void EvalRow::add_adherence(const data::DatasetEntry& e, const eval::Adherence& a) {
-  if (e.action == "drink") ++drink_n, drink_ok += a.head_distance_m <= 0.15;
-  if (e.action == "pour") ++pour_n, pour_ok += a.max_tilt_deg > 60;
-  if (e.hand == "left" || e.hand == "right") ++hand_n, hand_ok += a.carrying_hand == e.hand;
+void EvalRow::add(const json& m) {
+  std::array<std::optional<double>, kEvalMetrics> values;
+  for (size_t k = 0; k < kEvalMetrics; ++k)  // null: a contact figure without an interaction
+    if (m[kMetricNames[k]].is_number()) values[k] = m[kMetricNames[k]].get<double>();
+  metrics.push_back(values);
+  ++outputs;
+  const bool contact = m["interaction"].get<bool>();
+  interactions += contact;
+  plausible += m["plausibility"]["passed"].get<bool>();
+  within_5mm += contact && *values[3] <= kWithin && *values[0] <= kWithin && *values[1] <= kWithin;
+  if (!m.contains("prompt_checks")) return;
+  adherent += m["prompt_checks"]["passed"].get<bool>();
+  for (const json& c : m["prompt_checks"]["checks"]) {
+    std::array<int64_t, 2>& n = checks[c["name"].get<std::string>()];
+    n[0] += c["passed"].get<bool>(), ++n[1];
+  }
 }
 
 json row_json(const EvalRow& r) {
   json j = json::object();
   for (size_t k = 0; k < kEvalMetrics; ++k) {
     std::vector<double> v;
-    for (const auto& m : r.metrics) v.push_back(m[k]);
+    for (const auto& m : r.metrics)
+      if (m[k]) v.push_back(*m[k]);
     j[kMetricNames[k]] = mean_std(v);
   }
-  const auto frac = [](int64_t ok, int64_t n) { return json{{"ok", ok}, {"n", n}}; };
-  j["adherence"] = {{"drink", frac(r.drink_ok, r.drink_n)},
-                    {"pour", frac(r.pour_ok, r.pour_n)},
-                    {"hand", frac(r.hand_ok, r.hand_n)}};
+  j["interaction"] = frac(r.interactions, r.outputs);
+  j["adherent"] = frac(r.adherent, r.checks.empty() ? 0 : r.outputs);
+  j["plausible"] = frac(r.plausible, r.outputs);
+  j["within_5mm"] = frac(r.within_5mm, r.outputs);
+  json checks = json::object();
+  for (const auto& [name, n] : r.checks) checks[name] = frac(n[0], n[1]);
+  j["checks"] = checks;
   j["diversity_m"] = mean_std(r.diversity);
   return j;
 }
@@ -72,16 +87,29 @@ json eval_summary(const EvalRow& data, const std::vector<std::string>& modes, co
 std::string eval_table(const json& sum, const std::vector<std::string>& names) {
   std::string t =
       "| | penetration (mm) | floating (mm) | contact (mm) | anchor-surface (mm) | goal (cm) | "
-      "foot skate (cm) | jitter (m/s³) | drink | pour | hand | diversity (m) |\n"
-      "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+      "foot skate (cm) | jitter (m/s³) | interaction | adherent | plausible | ≤ 5 mm | diversity (m) |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  std::set<std::string> checks;
   for (const std::string& n : names) {
     const json& r = sum[n];
     const bool data = n == "data";
     t += "| " + n + " | " + cell(r["penetration_mm"]) + " | " + cell(r["floating_mm"]) + " | " +
          (data ? "–" : cell(r["contact_distance_mm"])) + " | " + (data ? "–" : cell(r["anchor_surface_mm"])) + " | " +
          (data ? "–" : cell(r["goal_error_cm"], 2)) + " | " + cell(r["foot_skate_cm"], 2) + " | " +
-         cell(r["jitter"], 0) + " | " + fraction(r["adherence"]["drink"]) + " | " + fraction(r["adherence"]["pour"]) +
-         " | " + fraction(r["adherence"]["hand"]) + " | " + cell(r["diversity_m"], 3) + " |\n";
+         cell(r["jitter"], 0) + " | " + fraction(r["interaction"]) + " | " + fraction(r["adherent"]) + " | " +
+         fraction(r["plausible"]) + " | " + fraction(r["within_5mm"]) + " | " + cell(r["diversity_m"], 3) + " |\n";
+    for (const auto& [name, v] : r["checks"].items()) checks.insert(name);
+  }
+  if (checks.empty()) return t;
+  t += "\nPrompt checks (outputs that pass / outputs checked):\n\n|";
+  for (const std::string& c : checks) t += " | " + c;
+  t += " |\n|---";
+  for (size_t i = 0; i < checks.size(); ++i) t += "|---";
+  t += "|\n";
+  for (const std::string& n : names) {
+    t += "| " + n;
+    for (const std::string& c : checks) t += " | " + (sum[n]["checks"].contains(c) ? fraction(sum[n]["checks"][c]) : "–");
+    t += " |\n";
   }
   return t;
 }

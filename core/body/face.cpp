@@ -1,0 +1,36 @@
+#include "body/face.h"
+
+#include <cmath>
+
+#include "body/skeleton.h"
+#include "nn/check.h"
+
+namespace hoidini::body {
+
+std::array<double, 3> rest_mouth_point(const BodyModel& m) {
+  const float* head = m.rest_joints.data() + 3 * kHead;
+  double best = -1e9;
+  std::array<double, 3> mouth{};
+  for (int64_t v = 0; v < m.num_vertices(); ++v) {
+    const float* p = m.rest_vertices.data() + 3 * v;
+    if (std::abs(p[0] - head[0]) > 0.02 || p[2] < head[2] - 0.03 || p[2] > head[2] + 0.01) continue;
+    if (dominant_joint(m, v) != kHead || p[1] <= best) continue;
+    best = p[1];
+    mouth = {p[0], p[1], p[2]};
+  }
+  HOI_CHECK(best > -1e9, m.name, ": no head vertex near the midline at the head joint's height (no mouth point)");
+  return mouth;
+}
+
+std::array<double, 3> posed_on_joint(const BodyModel& m, int j, const std::array<double, 3>& rest, const float* joints,
+                                     const float* global_rot) {
+  const float* r = global_rot + 9 * j;
+  const float* t = joints + 3 * j;
+  const float* rj = m.rest_joints.data() + 3 * j;
+  const double d[3] = {rest[0] - rj[0], rest[1] - rj[1], rest[2] - rj[2]};
+  std::array<double, 3> out;
+  for (int i = 0; i < 3; ++i) out[i] = t[i] + r[3 * i] * d[0] + r[3 * i + 1] * d[1] + r[3 * i + 2] * d[2];
+  return out;
+}
+
+}  // namespace hoidini::body

@@ -1,0 +1,273 @@
+#include "eval/prompt_checks.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "body/face.h"
+#include "body/skeleton.h"
+
+namespace hoidini::eval {
+
+namespace {
+
+using V3 = std::array<double, 3>;
+constexpr double kDeg = 180 / M_PI;
+
+double length(const V3& a) { return std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]); }
+V3 sub(const V3& a, const V3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+double dot(const V3& a, const V3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+constexpr std::pair<StepKind, const char*> kSteps[] = {
+    {StepKind::Lift, "lift"},   {StepKind::Place, "place"}, {StepKind::Drink, "drink"},       {StepKind::Inspect, "inspect"},
+    {StepKind::Pour, "pour"},   {StepKind::Shake, "shake"}, {StepKind::Pass, "pass"},         {StepKind::Carry, "carry"},
+    {StepKind::PutDown, "put_down"}, {StepKind::PutBack, "put_back"}};
+constexpr std::pair<Direction, const char*> kDirections[] = {
+    {Direction::Left, "left"}, {Direction::Right, "right"}, {Direction::Away, "away"}, {Direction::Toward, "toward"}};
+constexpr std::pair<HandLabel, const char*> kHands[] = {
+    {HandLabel::Either, "either"}, {HandLabel::Left, "left"}, {HandLabel::Right, "right"}, {HandLabel::Both, "both"}};
+constexpr std::pair<EndLabel, const char*> kEnds[] = {{EndLabel::Unspecified, "unspecified"},
+                                                      {EndLabel::Held, "held"},
+                                                      {EndLabel::OnTable, "on_table"},
+                                                      {EndLabel::AtStart, "at_start"}};
+
+template <class E, size_t N>
+std::optional<E> find(const std::pair<E, const char*> (&table)[N], const std::string& name) {
+  for (const auto& [e, n] : table)
+    if (name == n) return e;
+  return std::nullopt;
+}
+template <class E, size_t N>
+const char* name_of(const std::pair<E, const char*> (&table)[N], E e) {
+  for (const auto& [x, n] : table)
+    if (x == e) return n;
+  return "?";
+}
+
+// What every check reads, computed once: per frame the object's lowest height, its posed
+// bounding-box centre and its up axis's tilt, and which frames are lifted.
+struct Track {
+  std::vector<double> low, tilt_deg;
+  std::vector<V3> centre;
+  std::vector<bool> lifted;
+  int64_t lifted_frames = 0;
+};
+
+Track track(const MotionView& m, const PromptCheckLimits& lim) {
+  Track t;
+  const geometry::Bounds box = geometry::bounds(m.object->mesh());
+  const geometry::Vec3d c = box.center();
+  const float cf[3] = {float(c[0]), float(c[1]), float(c[2])};
+  for (int64_t f = 0; f < m.frames; ++f) {
+    t.low.push_back(m.object_low(f));
+    t.centre.push_back(m.object_point(f, cf));
+    t.tilt_deg.push_back(std::acos(std::clamp(double(m.object_rot[9 * f + 8]), -1.0, 1.0)) * kDeg);
+  }
+  for (int64_t f = 0; f < m.frames; ++f) {
+    t.lifted.push_back(t.low[f] >= t.low[0] + lim.lift_height / 2);
+    t.lifted_frames += t.lifted.back();
+  }
+  return t;
+}
+
+// The share of lifted frames in which hand h touches (both hands at once for h = 2).
+double hold_share(const MotionView& m, const Track& t, int h) {
+  if (t.lifted_frames == 0) return 0;
+  int64_t n = 0;
+  for (int64_t f = 0; f < m.frames; ++f)
+    if (t.lifted[f]) n += h == 2 ? m.touches(f, 0) && m.touches(f, 1) : m.touches(f, h);
+  return double(n) / double(t.lifted_frames);
+}
+
+double drink_distance(const MotionView& m, const PromptCheckLimits& lim) {
+  const geometry::Mesh& mesh = m.object->mesh();
+  const geometry::Bounds box = geometry::bounds(mesh);
+  const double top = box.hi[2] - lim.rim_fraction * (double(box.hi[2]) - box.lo[2]);
+  const V3 mouth_rest = body::rest_mouth_point(*m.body);
+  double best = std::numeric_limits<double>::infinity();
+  for (int64_t f = 0; f < m.frames; ++f) {
+    const V3 mouth = body::posed_on_joint(*m.body, body::kHead, mouth_rest, m.joints + 3 * f * body::kJoints,
+                                          m.global_rot + 9 * f * body::kJoints);
+    for (int64_t v = 0; v < mesh.num_vertices(); ++v)
+      if (mesh.vertex(v)[2] >= top) best = std::min(best, length(sub(m.object_point(f, mesh.vertex(v)), mouth)));
+  }
+  return best;
+}
+
+// The smallest angle between the head's facing and the object, over lifted frames near the head.
+double gaze_angle(const MotionView& m, const Track& t, const PromptCheckLimits& lim) {
+  double best = 180;
+  for (int64_t f = 0; f < m.frames; ++f) {
+    if (!t.lifted[f]) continue;
+    const float* head = m.joint(f, body::kHead);
+    const V3 to = sub(t.centre[f], {head[0], head[1], head[2]});
+    if (length(to) > lim.inspect_distance) continue;
+    const float* r = m.global_rot + 9 * (f * body::kJoints + body::kHead);
+    const V3 facing{r[1], r[4], r[7]};  // R (0, 1, 0)
+    best = std::min(best, std::acos(std::clamp(dot(facing, to) / length(to), -1.0, 1.0)) * kDeg);
+  }
+  return best;
+}
+
+// Swings of the centre about its moving average along its main direction of motion.
+int64_t shake_swings(const MotionView& m, const Track& t, const PromptCheckLimits& lim) {
+  const int64_t F = m.frames, half = std::max<int64_t>(1, std::llround(lim.shake_window * m.fps / 2));
+  std::vector<V3> d(F);
+  for (int64_t f = 0; f < F; ++f) {
+    V3 avg{0, 0, 0};
+    int64_t n = 0;
+    for (int64_t g = std::max<int64_t>(0, f - half); g <= std::min(F - 1, f + half); ++g, ++n)
+      for (int k = 0; k < 3; ++k) avg[k] += t.centre[g][k];
+    for (int k = 0; k < 3; ++k) d[f][k] = t.centre[f][k] - avg[k] / double(n);
+  }
+  // Per axis (a lift's ramps swing once along z and would own a common main direction), the
+  // alternations between the two sides past the amplitude; the most of the three.
+  int64_t most = 0;
+  for (int k = 0; k < 3; ++k) {
+    int64_t swings = 0;
+    int side = 0;
+    for (const V3& x : d) {
+      if (x[k] >= lim.shake_amplitude && side != 1) ++swings, side = 1;
+      if (x[k] <= -lim.shake_amplitude && side != -1) ++swings, side = -1;
+    }
+    most = std::max(most, swings);
+  }
+  return most;
+}
+
+// The hands that alone hold the object at its first and last lifted frames held by exactly one.
+std::array<int, 2> first_and_last_holder(const MotionView& m, const Track& t) {
+  std::array<int, 2> h{-1, -1};
+  for (int64_t f = 0; f < m.frames; ++f) {
+    if (!t.lifted[f] || m.touches(f, 0) == m.touches(f, 1)) continue;
+    const int who = m.touches(f, 0) ? 0 : 1;
+    if (h[0] < 0) h[0] = who;
+    h[1] = who;
+  }
+  return h;
+}
+
+// The move over the whole motion: how far the object's centre went horizontally, and along a
+// direction of the person's frame.
+double moved(const Track& t) {
+  const V3 d = sub(t.centre.back(), t.centre.front());
+  return std::hypot(d[0], d[1]);
+}
+double moved_along(const MotionView& m, const Track& t, Direction dir) {
+  const PersonFrame p = person_frame(m);
+  const V3 u = dir == Direction::Right ? p.right
+               : dir == Direction::Left ? V3{-p.right[0], -p.right[1], 0}
+               : dir == Direction::Away ? p.forward
+                                        : V3{-p.forward[0], -p.forward[1], 0};
+  const V3 d = sub(t.centre.back(), t.centre.front());
+  return d[0] * u[0] + d[1] * u[1];
+}
+
+// put_down's figure: the object's motion over the last still_seconds (m), and whether it rests then.
+bool rests_at_end(const MotionView& m, const PromptCheckLimits& lim, double& motion) {
+  const int64_t F = m.frames, n = std::min<int64_t>(F - 1, std::llround(lim.still_seconds * m.fps));
+  motion = 0;
+  for (int64_t f = F - 1 - n; f < F; ++f) motion = std::max(motion, m.object_motion(F - 1, f));
+  const int64_t last = F - 1;
+  const bool at_table = m.table->at_table_height(m.object->mesh(), m.object_rot + 9 * last, m.object_trans + 3 * last);
+  return at_table && motion <= lim.still_motion && !m.touches(last);
+}
+
+CheckResult step_check(const MotionView& m, const Track& t, const AskedStep& s, const PromptCheckLimits& lim) {
+  CheckResult c{step_name(s.kind), false, 0};
+  double motion = 0;
+  switch (s.kind) {
+    case StepKind::Lift: {
+      double rise = 0;
+      for (double low : t.low) rise = std::max(rise, low - t.low[0]);
+      c.value = rise, c.passed = rise >= lim.lift_height;
+      break;
+    }
+    case StepKind::Drink:
+      c.value = drink_distance(m, lim), c.passed = c.value <= lim.mouth_distance;
+      break;
+    case StepKind::Inspect:
+      c.value = gaze_angle(m, t, lim), c.passed = c.value <= lim.gaze_angle;
+      break;
+    case StepKind::Pour:
+      c.value = *std::max_element(t.tilt_deg.begin(), t.tilt_deg.end()), c.passed = c.value >= lim.pour_tilt;
+      break;
+    case StepKind::Shake:
+      c.value = double(shake_swings(m, t, lim)), c.passed = c.value >= lim.shake_swings;
+      break;
+    case StepKind::Pass: {
+      const std::array<int, 2> h = first_and_last_holder(m, t);
+      c.value = h[0] >= 0 && h[1] >= 0 && h[0] != h[1], c.passed = c.value > 0;
+      break;
+    }
+    case StepKind::Place:
+    case StepKind::Carry: {
+      const bool rests = rests_at_end(m, lim, motion);
+      const double total = moved(t);
+      c.value = s.direction == Direction::None ? total : moved_along(m, t, s.direction);
+      bool ok = rests && total >= lim.place_distance && c.value >= lim.place_distance;
+      if (s.direction != Direction::None) ok = ok && c.value >= lim.direction_share * total;
+      if (s.distance_m) ok = ok && std::abs(c.value - *s.distance_m) <= std::max(0.05, lim.distance_tolerance * *s.distance_m);
+      if (s.kind == StepKind::Carry) ok = ok && hold_share(m, t, 2) >= lim.carry_share;
+      c.passed = ok;
+      break;
+    }
+    case StepKind::PutDown:
+      c.passed = rests_at_end(m, lim, motion), c.value = motion;
+      break;
+    case StepKind::PutBack:
+      c.passed = rests_at_end(m, lim, motion), c.value = length(sub(t.centre.back(), t.centre.front()));
+      c.passed = c.passed && c.value <= lim.back_distance;
+      break;
+  }
+  return c;
+}
+
+CheckResult hand_check(const MotionView& m, const Track& t, HandLabel hand, const PromptCheckLimits& lim) {
+  const double left = hold_share(m, t, 0), right = hold_share(m, t, 1);
+  CheckResult c{"hand", false, 0};
+  switch (hand) {
+    case HandLabel::Left: c.value = left, c.passed = left >= lim.hold_share && left > right; break;
+    case HandLabel::Right: c.value = right, c.passed = right >= lim.hold_share && right > left; break;
+    case HandLabel::Both: c.value = std::min(left, right), c.passed = c.value >= lim.hold_share; break;
+    case HandLabel::Either: c.value = std::max(left, right), c.passed = c.value >= lim.hold_share; break;
+  }
+  return c;
+}
+
+}  // namespace
+
+const char* step_name(StepKind k) { return name_of(kSteps, k); }
+std::optional<StepKind> find_step(const std::string& n) { return find(kSteps, n); }
+std::optional<Direction> find_direction(const std::string& n) { return find(kDirections, n); }
+std::optional<HandLabel> find_hand(const std::string& n) { return find(kHands, n); }
+std::optional<EndLabel> find_end(const std::string& n) { return find(kEnds, n); }
+const char* hand_name(HandLabel h) { return name_of(kHands, h); }
+const char* end_name(EndLabel e) { return name_of(kEnds, e); }
+
+bool PromptChecks::passed() const {
+  return std::all_of(checks.begin(), checks.end(), [](const CheckResult& c) { return c.passed; });
+}
+
+CheckResult interaction_check(const MotionView& m, const PromptCheckLimits& lim) {
+  double travel = 0;
+  for (int64_t f = 1; f < m.frames; ++f) travel = std::max(travel, m.object_motion(0, f));
+  return {"interaction", contact_span(m)[0] >= 0 && travel >= lim.min_travel, travel};
+}
+
+PromptChecks prompt_checks(const MotionView& m, const PromptLabels& labels, const PromptCheckLimits& lim) {
+  PromptChecks out;
+  out.checks.push_back(interaction_check(m, lim));
+  const Track t = track(m, lim);
+  for (const AskedStep& s : labels.steps) out.checks.push_back(step_check(m, t, s, lim));
+  out.checks.push_back(hand_check(m, t, labels.hand, lim));
+  double motion = 0;
+  CheckResult end{"end", true, 0};
+  if (labels.end == EndLabel::Held) end.passed = m.touches(m.frames - 1), end.value = end.passed;
+  if (labels.end == EndLabel::OnTable) end.passed = rests_at_end(m, lim, motion), end.value = motion;
+  if (labels.end == EndLabel::AtStart) end = step_check(m, t, {StepKind::PutBack}, lim), end.name = "end";
+  if (labels.end != EndLabel::Unspecified) out.checks.push_back(end);
+  return out;
+}
+
+}  // namespace hoidini::eval
