@@ -51,7 +51,7 @@ GenerationResult run_job(const GenerationRequest& req, const PreparedJob& job, c
   const double t_prepare = seconds_since(t_start);
 
   const Clock::time_point t_cond = Clock::now();
-  JobCondition condition(model, req.prompt, *job.mesh, K, job.seed, req.guidance);
+  JobCondition condition(model, job.prompt.text, *job.mesh, K, job.seed, req.guidance);
   const double t_condition = seconds_since(t_cond);
 
   const Clock::time_point t_samp = Clock::now();

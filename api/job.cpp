@@ -113,6 +113,18 @@ PreparedJob prepare_job(const GenerationRequest& r, const GenerationModel& model
   job.seed = r.seed ? *r.seed : (uint64_t{std::random_device{}()} << 32) ^ std::random_device{}();
   job.threads = r.threads > 0 ? r.threads : omp_get_max_threads();
   job.warnings = ignored_options(r);
+  job.prompt = nn::read_prompt(r.prompt, nn::WordTokenizer(model.config().compact_text.vocab));
+  if (job.prompt.changed()) {
+    std::string how;
+    for (const auto& [from, to] : job.prompt.replaced) how += (how.empty() ? "" : ", ") + from + " -> " + to;
+    for (const std::string& d : job.prompt.dropped) how += (how.empty() ? "" : ", ") + d + " dropped";
+    job.warnings.push_back("prompt read as '" + job.prompt.text + "' (" + how + ")");
+  }
+  if (!job.prompt.unknown.empty()) {
+    std::string words;
+    for (const std::string& u : job.prompt.unknown) words += (words.empty() ? "'" : ", '") + u + "'";
+    job.warnings.push_back("prompt: the model does not know " + words);
+  }
   resolve_object(r, objects, job);
   resolve_start(r, model, body, job);
   for (const GoalRequest& g : r.goals) {

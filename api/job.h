@@ -12,11 +12,13 @@
 #include "generation.h"
 #include "generation_request.h"
 #include "geometry/mesh.h"
+#include "nn/prompt_reading.h"
 #include "object_library.h"
 
 namespace hoidini::api {
 
 struct PreparedJob {
+  nn::PromptReading prompt;  // the request's prompt read onto the model's vocabulary
   uint64_t seed = 0;  // the request's, or drawn
   int threads = 1;    // resolved: the request's, or the calling thread's OpenMP default
   const geometry::Mesh* mesh = nullptr;  // the library's or the request's (outlives the job)

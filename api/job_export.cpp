@@ -97,6 +97,13 @@ json job_provenance(const GenerationRequest& req, const PreparedJob& job, const 
             {"pred_len", cfg.pred_len}}},
           {"dno", dno_json(req.mode, job.options, job.segments)},
           {"goals_applied", req.mode != dno::Mode::InferenceOnly},
+          {"prompt_reading",
+           {{"text", job.prompt.text},
+            {"replaced", job.prompt.replaced},
+            {"dropped", job.prompt.dropped},
+            {"unknown", job.prompt.unknown},
+            {"understood",
+             {{"action", job.prompt.action}, {"object", job.prompt.object}, {"hand", job.prompt.hand}}}}},
           {"warnings", job.warnings}};
 }
 

@@ -15,6 +15,7 @@ add_library(hoidini_core STATIC
   nn/transformer.cpp
   nn/embeddings.cpp
   nn/text_encoder.cpp
+  nn/prompt_reading.cpp
   nn/cphoi_config.cpp
   nn/cphoi.cpp
   nn/guided_denoiser.cpp

@@ -141,3 +141,4 @@ target_compile_definitions(test_install PRIVATE HOIDINI_CMAKE="${CMAKE_COMMAND}"
 add_dependencies(test_install hoidini)
 # The quality checks on hand-made motions (issue 16).
 hoidini_test(test_checks LABEL unit SOURCES unit/test_checks.cpp)
+hoidini_test(test_prompt_reading LABEL unit SOURCES unit/test_prompt_reading.cpp)

@@ -1,0 +1,143 @@
+#include "nn/prompt_reading.h"
+
+#include <algorithm>
+#include <cctype>
+#include <map>
+#include <set>
+
+namespace hoidini::nn {
+
+namespace {
+
+// Words without content for the model's prompts.
+const std::set<std::string>& fillers() {
+  static const std::set<std::string> s = {
+      "please", "pls",  "could", "would", "will",  "you",   "kindly", "just",   "now",  "go",    "ahead", "ok",
+      "okay",   "hey",  "i",     "me",    "we",    "let's", "lets",   "let",    "want", "like",  "so",    "some",
+      "bit",    "little", "of",  "for",   "quick", "quickly", "gently", "carefully", "slowly", "then", "also", "too",
+      "again",  "there", "here", "that",  "this",  "thing",  "object", "item",  "yourself", "be", "able", "do",
+      "have",   "has",   "what's", "was",  "were",  "where", "if",    "as",     "all",  "around", "by", "about",
+      "good",   "second", "high", "else",
+      // What an object is made of or holds, where its kind is the word that counts ("the water bottle").
+      "water",  "tea",   "cracker", "crackers", "slim", "tall", "small", "big"};
+  return s;
+}
+
+// Replacements of words the vocabularies of our models may lack, by the vocabulary words they mean.
+const std::map<std::string, std::string>& lexicon() {
+  static const std::map<std::string, std::string> s = {
+      // actions
+      {"grab", "pick up"}, {"grasp", "pick up"}, {"get", "pick up"}, {"fetch", "pick up"}, {"hoist", "lift"},
+      {"elevate", "lift"}, {"raise", "lift"}, {"pick", "pick"}, {"gulp", "drink"}, {"swig", "sip"},
+      {"quaff", "drink"}, {"sup", "sip"}, {"taste", "sip"}, {"tip", "tilt"}, {"empty", "pour"}, {"spill", "pour"},
+      {"decant", "pour"}, {"jiggle", "shake"}, {"rattle", "shake"}, {"wiggle", "shake"}, {"waggle", "shake"},
+      {"jostle", "shake"}, {"agitate", "shake"}, {"switch", "pass"}, {"swap", "pass"}, {"transfer", "pass"},
+      {"handover", "pass"}, {"check", "examine"}, {"study", "examine"}, {"observe", "examine"},
+      {"scrutinize", "examine"}, {"scrutinise", "examine"}, {"view", "look"}, {"see", "look"}, {"peer", "look"},
+      {"shift", "move"}, {"slide", "move"}, {"push", "move"}, {"nudge", "move"}, {"shove", "move"},
+      {"reposition", "relocate"}, {"transport", "carry"}, {"haul", "carry"}, {"lug", "carry"},
+      {"lower", "put down"}, {"drop", "put down"}, {"return", "put back"}, {"replace", "put back"},
+      {"hold", "held"}, {"keep", "held"}, {"rotate", "turning"}, {"turn", "turning"}, {"spin", "turning"},
+      // objects
+      {"cup", "mug"}, {"teacup", "mug"}, {"coffee", "mug"}, {"soda", "can"}, {"coke", "can"}, {"cola", "can"},
+      {"tin", "can"}, {"somewhere", "elsewhere"}, {"one", "hand"}, {"beer", "can"}, {"flask", "bottle"}, {"goblet", "glass"}, {"wineglass", "wine glass"},
+      {"camcorder", "camera"}, {"cellphone", "phone"}, {"smartphone", "phone"}, {"mobile", "phone"},
+      {"carton", "box"}, {"package", "box"}, {"crate", "box"}, {"basin", "bowl"}, {"dish", "bowl"},
+      {"mallet", "hammer"}, {"sphere", "ball"},
+      // hands and places
+      {"your", "the"}, {"my", "the"}, {"his", "the"}, {"her", "the"}, {"their", "the"}, {"an", "a"},
+      {"onto", "on"}, {"into", "in"}, {"lefthand", "left hand"}, {"righthand", "right hand"}};
+  return s;
+}
+
+// Candidate base forms of a word, most specific first.
+std::vector<std::string> base_forms(const std::string& w) {
+  std::vector<std::string> out;
+  const auto ends = [&](const std::string& s) { return w.size() > s.size() + 1 && w.compare(w.size() - s.size(), s.size(), s) == 0; };
+  const auto cut = [&](size_t n) { return w.substr(0, w.size() - n); };
+  if (ends("'s")) out.push_back(cut(2));
+  if (ends("ies")) out.push_back(cut(3) + "y");
+  if (ends("es")) out.push_back(cut(2));
+  if (ends("s")) out.push_back(cut(1));
+  if (ends("ing")) out.push_back(cut(3)), out.push_back(cut(3) + "e");
+  if (ends("ed")) out.push_back(cut(2)), out.push_back(cut(1));
+  // A doubled last consonant: "dropping" -> "drop", "shipped" -> "ship".
+  for (const std::string& b : std::vector<std::string>(out))
+    if (b.size() > 2 && b[b.size() - 1] == b[b.size() - 2]) out.push_back(b.substr(0, b.size() - 1));
+  return out;
+}
+
+// Every word of a replacement is known.
+bool all_known(const std::string& words, const WordTokenizer& v) {
+  for (const std::string& p : WordTokenizer::split(words))
+    if (v.encode(p, 3)[1] == v.unk_id()) return false;
+  return true;
+}
+
+bool known(const std::string& piece, const WordTokenizer& v) { return v.encode(piece, 3)[1] != v.unk_id(); }
+
+// The reading's action, object and hand from the words it gives the model.
+void understand(PromptReading& r) {
+  static const std::map<std::string, std::string> actions = {
+      {"lift", "lift"},      {"raise", "lift"},    {"pick", "lift"},      {"drink", "drink"},  {"sip", "drink"},
+      {"pour", "pour"},      {"tilt", "pour"},     {"shake", "shake"},    {"pass", "pass"},    {"move", "place"},
+      {"relocate", "place"}, {"place", "place"},   {"put", "place"},      {"set", "place"},    {"carry", "carry"},
+      {"examine", "inspect"}, {"inspect", "inspect"}, {"look", "inspect"}};
+  static const std::set<std::string> objects = {"mug",   "bottle", "box",  "ball",  "bowl",  "can",
+                                                "phone", "camera", "hammer", "glass", "cup"};
+  for (const std::string& p : WordTokenizer::split(r.text)) {
+    if (r.action.empty() && actions.count(p)) r.action = actions.at(p);
+    if (r.object.empty() && objects.count(p)) r.object = p == "glass" ? "wine_glass" : p;
+    if (r.hand.empty() && (p == "left" || p == "right")) r.hand = p;
+    if (p == "both" || p == "two") r.hand = "both";
+  }
+}
+
+}  // namespace
+
+PromptReading read_prompt(const std::string& prompt, const WordTokenizer& v) {
+  PromptReading r;
+  const std::vector<std::string> pieces = WordTokenizer::split(prompt);
+  std::vector<std::string> words;
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    const std::string& p = pieces[i];
+    const bool modal_can = p == "can" && i + 1 < pieces.size() &&
+                           (pieces[i + 1] == "you" || pieces[i + 1] == "i" || pieces[i + 1] == "we");
+    if (known(p, v) && !modal_can) {
+      words.push_back(p);
+      continue;
+    }
+    const bool punctuation = p.size() == 1 && !std::isalnum(static_cast<unsigned char>(p[0]));
+    if (fillers().count(p) || modal_can || punctuation) {
+      r.dropped.push_back(p);
+      continue;
+    }
+    std::string with;
+    for (const std::string& b : base_forms(p))
+      if (with.empty() && known(b, v)) with = b;
+    for (const std::string& form : [&] {
+           std::vector<std::string> f{p};
+           for (const std::string& b : base_forms(p)) f.push_back(b);
+           return f;
+         }()) {
+      const auto it = lexicon().find(form);
+      if (with.empty() && it != lexicon().end() && all_known(it->second, v)) with = it->second;
+    }
+    if (with.empty()) {
+      r.unknown.push_back(p);
+      words.push_back(p);
+      continue;
+    }
+    r.replaced.emplace_back(p, with);
+    words.push_back(with);
+  }
+  if (r.changed()) {
+    for (const std::string& w : words) r.text += (r.text.empty() ? "" : " ") + w;
+  } else {
+    r.text = prompt;
+  }
+  understand(r);
+  return r;
+}
+
+}  // namespace hoidini::nn

@@ -1,0 +1,33 @@
+// A prompt read onto a model's vocabulary before the text encoder sees it, so that a user's own words
+// reach the model (docs/generate.md, "How the prompt is read"). Pieces are WordTokenizer::split's.
+// Each piece, in order:
+//   known     the vocabulary has it: it stays;
+//   filler    a word without content for the model (please, could, you, just, ...; "can" before
+//             "you" or "I"), or a punctuation mark the vocabulary lacks: dropped;
+//   base      its base form (-s, -es, -ies, -ing, -ed, -'s) is in the vocabulary: that;
+//   synonym   the lexicon's replacement for it or its base form ("grab" -> "pick up", "cup" ->
+//             "mug", "sip" stays, "soda" -> "can"), when every word of it is in the vocabulary;
+//   unknown   it stays, encodes as [UNK], and the reading names it.
+// The reading also says how the prompt was understood: the first action, object and hand words of
+// the text it gives the model.
+#pragma once
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "nn/text_encoder.h"
+
+namespace hoidini::nn {
+
+struct PromptReading {
+  std::string text;  // what the text encoder gets: the prompt itself when every piece is known
+  std::vector<std::pair<std::string, std::string>> replaced;  // piece -> replacement (base or synonym)
+  std::vector<std::string> dropped, unknown;
+  std::string action, object, hand;  // "lift", "drink", ...; "mug", ...; "left", "right", "both"; "" for none
+  bool changed() const { return !replaced.empty() || !dropped.empty(); }
+};
+
+PromptReading read_prompt(const std::string& prompt, const WordTokenizer& vocabulary);
+
+}  // namespace hoidini::nn

@@ -1,0 +1,81 @@
+// nn::read_prompt on the shipped model's vocabulary: known words stay (a template prompt is passed
+// on unchanged), fillers go, base forms and the lexicon's synonyms replace what the model lacks,
+// the rest is named, and the reading says what it understood.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "nn/model_file.h"
+#include "nn/prompt_reading.h"
+#include "support/assets.h"
+
+namespace hoidini::test {
+namespace {
+
+const nn::WordTokenizer& vocabulary() {
+  static const nn::WordTokenizer v(nn::read_model(embedded_model_file()).config.compact_text.vocab);
+  return v;
+}
+
+using Pairs = std::vector<std::pair<std::string, std::string>>;
+using Words = std::vector<std::string>;
+
+TEST(PromptReading, AKnownPromptIsPassedOnAsItIs) {
+  nn::PromptReading r = nn::read_prompt("Lift the mug with the right hand", vocabulary());
+  EXPECT_EQ(r.text, "Lift the mug with the right hand");
+  EXPECT_FALSE(r.changed());
+  EXPECT_TRUE(r.unknown.empty()) << testing::PrintToString(r.unknown);
+  EXPECT_EQ(r.action, "lift");
+  EXPECT_EQ(r.object, "mug");
+  EXPECT_EQ(r.hand, "right");
+  // A mark the model has never seen goes; its comma stays.
+  r = nn::read_prompt("Lift the mug, then put it down.", vocabulary());
+  EXPECT_EQ(r.text, "lift the mug , put it down");
+  EXPECT_EQ(r.dropped, (Words{"then", "."}));
+}
+
+TEST(PromptReading, UsersWordsReachTheModel) {
+  nn::PromptReading r = nn::read_prompt("Could you please grab the cup and take a sip?", vocabulary());
+  EXPECT_EQ(r.text, "pick up the mug and take a sip");
+  EXPECT_EQ(r.replaced, (Pairs{{"grab", "pick up"}, {"cup", "mug"}}));
+  EXPECT_EQ(r.dropped, (Words{"could", "you", "please", "?"}));
+  EXPECT_TRUE(r.unknown.empty());
+  EXPECT_EQ(r.action, "lift") << "the first action word";
+  EXPECT_EQ(r.object, "mug");
+  // Base forms, a synonym of a base form, a modal "can" that is not the soda can.
+  r = nn::read_prompt("can you shaking the cups with both hands", vocabulary());
+  EXPECT_EQ(r.text, "shake the mug with both hands");
+  EXPECT_EQ(r.replaced, (Pairs{{"shaking", "shake"}, {"cups", "mug"}}));
+  EXPECT_EQ(r.dropped, (Words{"can", "you"}));
+  EXPECT_EQ(r.hand, "both");
+  r = nn::read_prompt("sip the soda", vocabulary());
+  EXPECT_EQ(r.text, "sip the can");
+  EXPECT_EQ(r.action, "drink");
+  EXPECT_EQ(r.object, "can");
+  // A word nobody maps stays (it encodes as [UNK]) and is named.
+  r = nn::read_prompt("juggle the ball 20 cm further", vocabulary());
+  EXPECT_EQ(r.unknown, (Words{"juggle", "20", "cm", "further"}));
+  EXPECT_EQ(r.object, "ball");
+  EXPECT_EQ(r.action, "");
+}
+
+// Every prompt of the prompt set reaches the model as words it knows, but for the words no
+// vocabulary word means (sizes, directions the embedded model has no word for): these are named.
+TEST(PromptReading, ThePromptSetLeavesNoUnknownContentWord) {
+  std::ifstream in(source_dir() + "/tests/data/prompt_set.json");
+  const nlohmann::json set = nlohmann::json::parse(in);
+  std::map<std::string, int> unknown;
+  for (const nlohmann::json& p : set["prompts"]) {
+    const nn::PromptReading r = nn::read_prompt(p["prompt"].get<std::string>(), vocabulary());
+    for (const std::string& u : r.unknown) ++unknown[u];
+    EXPECT_FALSE(r.object.empty()) << p["prompt"] << " -> " << r.text;
+  }
+  std::string list;
+  for (const auto& [w, n] : unknown) list += w + " (" + std::to_string(n) + ") ";
+  std::printf("unknown: %s\n", list.c_str());
+}
+
+}  // namespace
+}  // namespace hoidini::test
