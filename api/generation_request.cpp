@@ -37,6 +37,7 @@ void validate_dno(const DnoRequest& d, const RequestLimits& limits, std::vector<
   check_range(out, "dno.cgScale", d.cg_scale, 0.0, 100.0);
   if (d.contact_refit) check_range(out, "dno.contactRefit", *d.contact_refit, int64_t{0}, limits.max_dno_steps);
   if (d.grasp_refine) check_range(out, "dno.graspRefine", *d.grasp_refine, int64_t{0}, limits.max_dno_steps);
+  if (d.contact_candidates) check_range(out, "dno.contactCandidates", *d.contact_candidates, int64_t{1}, int64_t{64});
 }
 
 void validate_goals(const GenerationRequest& r, std::vector<FieldViolation>& out) {
@@ -168,7 +169,7 @@ std::vector<GoalRequest> parse_goals(const json& j, FieldReader& r) {
 
 DnoRequest parse_dno(const json& j, FieldReader& r) {
   DnoRequest d;
-  if (!r.object(j, "dno", {"steps", "lr", "cg_scale", "contact_refit", "grasp_refine"})) return d;
+  if (!r.object(j, "dno", {"steps", "lr", "cg_scale", "contact_refit", "grasp_refine", "contact_candidates"})) return d;
   std::string f;
   if (const json* v = r.member(j, "steps", "dno", f)) {
     if (!v->is_array() || v->size() != 2) {
@@ -183,6 +184,7 @@ DnoRequest parse_dno(const json& j, FieldReader& r) {
     if (const auto x = r.number(*v, f)) d.cg_scale = *x;
   if (const json* v = r.member(j, "contact_refit", "dno", f)) d.contact_refit = r.integer(*v, f);
   if (const json* v = r.member(j, "grasp_refine", "dno", f)) d.grasp_refine = r.integer(*v, f);
+  if (const json* v = r.member(j, "contact_candidates", "dno", f)) d.contact_candidates = r.integer(*v, f);
   return d;
 }
 
@@ -222,7 +224,8 @@ json DnoRequest::to_json() const {
           {"lr", optional_json(lr)},
           {"cgScale", cg_scale},
           {"contactRefit", optional_json(contact_refit)},
-          {"graspRefine", optional_json(grasp_refine)}};
+          {"graspRefine", optional_json(grasp_refine)},
+          {"contactCandidates", optional_json(contact_candidates)}};
 }
 
 std::vector<FieldViolation> GenerationRequest::validate(const RequestLimits& limits) const {

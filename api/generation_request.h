@@ -70,7 +70,9 @@ struct DnoRequest {
   std::optional<int64_t> contact_refit;
   // Phase 3's steps, 0 for none (dno::kEmbeddedGraspRefineSteps, paper 0).
   std::optional<int64_t> grasp_refine;
-  // {"steps", "lr", "cgScale", "contactRefit", "graspRefine"}, unset ones null.
+  // Noise candidates per sample, 1 for the seed's alone (dno::kEmbeddedContactCandidates, paper 1).
+  std::optional<int64_t> contact_candidates;
+  // {"steps", "lr", "cgScale", "contactRefit", "graspRefine", "contactCandidates"}, unset ones null.
   nlohmann::json to_json() const;
 };
 

@@ -78,8 +78,9 @@ GenerationResult run_job(const GenerationRequest& req, const PreparedJob& job, c
   const MetricScene metric_scene{&body, &object_scene, &loss_scene, &model.normalizer};
   const ExportContext ctx{&model,       &body,
                           &job,         &metric_scene,
-                          &out.goals,   !req.goals.empty(),
-                          req.labels ? &*req.labels : nullptr, &result.provenance};
+                          &out.goals,   !job.goals.empty(),
+                          req.labels ? &*req.labels : nullptr, &out.noise_seeds,
+                          &out.candidates_tried,  &result.provenance};
   const dno::ContactPlan* plan = out.plan ? &*out.plan : nullptr;
   for (int64_t k = 0; k < K; ++k) {
     const std::string name = "sample_" + std::to_string(k);

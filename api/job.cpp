@@ -42,6 +42,8 @@ std::vector<std::string> ignored_options(const GenerationRequest& r) {
   if (r.dno.lr && !dno) w.push_back(concat("dno.lr has no effect in mode ", mode));
   if (r.dno.contact_refit && !phase3) w.push_back(concat("dno.contactRefit has no effect in mode ", mode));
   if (r.dno.grasp_refine && !phase3) w.push_back(concat("dno.graspRefine has no effect in mode ", mode));
+  const bool candidates = r.mode == dno::Mode::Hoidini || r.mode == dno::Mode::Phase2Only;
+  if (r.dno.contact_candidates && !candidates) w.push_back(concat("dno.contactCandidates has no effect in mode ", mode));
   if (!r.goals.empty() && r.mode == dno::Mode::InferenceOnly)
     w.push_back(concat("goals are not applied in mode ", mode));
   return w;
@@ -96,6 +98,18 @@ void resolve_start(const GenerationRequest& r, const GenerationModel& model, con
   }
 }
 
+// A prompt that asks to put the object back (nn::PromptReading::end) gets the goal of being there:
+// its start position at the last frame, location only, as a requested goal (docs/dno.md, "Goals").
+// Not when the request names goals of its own, nor from a sequence's start.
+void add_prompt_goals(const GenerationRequest& r, PreparedJob& job) {
+  if (job.prompt.end != "at_start" || !r.goals.empty() || r.start.sequence || r.mode == dno::Mode::InferenceOnly) return;
+  dno::GoalTarget g{r.frames - 1, {}, std::nullopt};
+  for (int k = 0; k < 3; ++k) g.translation[k] = job.scene.object->translation[k];
+  job.goals.push_back(g);
+  job.goals_from_prompt = 1;
+  job.warnings.push_back("prompt: asks to put it back: a goal at the last frame where the object starts");
+}
+
 }  // namespace
 
 PreparedJob prepare_job(const GenerationRequest& r, const GenerationModel& model, const body::BodyModel& body,
@@ -138,6 +152,7 @@ PreparedJob prepare_job(const GenerationRequest& r, const GenerationModel& model
     }
     job.goals.push_back(t);
   }
+  add_prompt_goals(r, job);
   job.options = pipeline_options(model, r.mode, r.dno);
   job.segments = diffusion::rollout_segments(r.frames, model.config().context_len, model.config().pred_len);
   return job;

@@ -40,6 +40,7 @@ json dno_json(dno::Mode mode, const dno::PipelineOptions& o, int64_t segments) {
                    {"refit_every", g.refit_every}};
   }
   if (mode == dno::Mode::ClassifierGuidance) j["cg_scale"] = o.guidance_step;
+  if (o.candidates() > 1) j["contact_candidates"] = o.candidates();
   if (mode != dno::Mode::InferenceOnly) {
     const std::array<double, dno::kTerms> w = o.weights.by_term();
     json weights = json::object();
@@ -103,7 +104,11 @@ json job_provenance(const GenerationRequest& req, const PreparedJob& job, const 
             {"dropped", job.prompt.dropped},
             {"unknown", job.prompt.unknown},
             {"understood",
-             {{"action", job.prompt.action}, {"object", job.prompt.object}, {"hand", job.prompt.hand}}}}},
+             {{"action", job.prompt.action},
+              {"object", job.prompt.object},
+              {"hand", job.prompt.hand},
+              {"end", job.prompt.end}}}}},
+          {"goals_from_prompt", job.goals_from_prompt},
           {"warnings", job.warnings}};
 }
 
@@ -123,6 +128,7 @@ SampleOutput export_output(const ExportContext& c, const diffusion::Rollout<floa
   for (int64_t s = 0; s < S; ++s)
     tfms.push_back(std::vector<float>(r.root_tfms.begin() + (k * S + s) * 16, r.root_tfms.begin() + (k * S + s + 1) * 16));
   prov["root_transforms"] = tfms;
+  if (c.noise_seeds) prov["noise"] = {{"seed", (*c.noise_seeds)[k]}, {"candidates_tried", (*c.candidates_tried)[k]}};
   out.json = animation_to_json(out.animation, "builtin", evaluation_json(out.quality), prov);
   const std::vector<uint8_t> glb =
       encode_glb(*c.body, out.animation, job.mesh, {StaticMesh{"table", job.scene.table.mesh()}});

@@ -26,6 +26,9 @@ struct ExportContext {
   const std::vector<losses::GoalPose>* goals = nullptr;  // the pipeline's (dno::job_goals)
   bool goals_requested = false;
   const eval::PromptLabels* labels = nullptr;  // the request's, for the prompt checks
+  // Per sample the seed its noise came from and the candidates drawn for it (the pipeline's).
+  const std::vector<uint64_t>* noise_seeds = nullptr;
+  const std::vector<int64_t>* candidates_tried = nullptr;
   const nlohmann::json* provenance = nullptr;
 };
 

@@ -110,13 +110,19 @@ uint64_t noise_seed(uint64_t seed, int64_t segment, int64_t sample) {
 }
 
 template <class T>
-void segment_noise(View<T> z, uint64_t seed, int64_t segment) {
+void segment_noise(View<T> z, const std::vector<uint64_t>& seeds, int64_t segment) {
   HOI_CHECK(z.shape.rank >= 1, "segment noise: z needs a batch dimension");
   const int64_t B = z.shape[0], n = z.numel() / std::max<int64_t>(B, 1);
+  HOI_CHECK(static_cast<int64_t>(seeds.size()) == B, "segment noise: ", seeds.size(), " seeds for ", B, " samples");
   for (int64_t b = 0; b < B; ++b) {
-    nn::Rng rng(noise_seed(seed, segment, b));
+    nn::Rng rng(noise_seed(seeds[b], segment, b));
     for (int64_t i = 0; i < n; ++i) z.data[b * n + i] = T(rng.normal());
   }
+}
+
+template <class T>
+void segment_noise(View<T> z, uint64_t seed, int64_t segment) {
+  segment_noise(z, std::vector<uint64_t>(z.shape.rank >= 1 ? size_t(z.shape[0]) : 0, seed), segment);
 }
 
 template <class T>
@@ -151,7 +157,10 @@ Rollout<T> rollout(SegmentModel<T>& model, const Schedule& schedule, const repr:
       std::copy_n(sample + (len - C) * F, C * F, window.begin() + b * C * F);
     }
     model.set_root_transforms(CView<T>(tfms.data(), {B, 4, 4}));
-    segment_noise<T>(View<T>(z.data(), {B, P, F}), options.seed, k);
+    if (options.sample_seeds.empty())
+      segment_noise<T>(View<T>(z.data(), {B, P, F}), options.seed, k);
+    else
+      segment_noise<T>(View<T>(z.data(), {B, P, F}), options.sample_seeds, k);
     const CView<T> win(window.data(), {B, C, F});
     const View<T> x0v(x0.data(), {B, P, F});
     if (sampler) {
@@ -178,6 +187,7 @@ Rollout<T> rollout(SegmentModel<T>& model, const Schedule& schedule, const repr:
   template void set_root_transforms<T>(const nn::Cphoi<T>&, nn::CphoiMemory<T>&, CView<T>, nn::Arena&);   \
   template class CphoiSegmentModel<T>;                                                                    \
   template void segment_noise<T>(View<T>, uint64_t, int64_t);                                             \
+  template void segment_noise<T>(View<T>, const std::vector<uint64_t>&, int64_t);                          \
   template Rollout<T> rollout<T>(SegmentModel<T>&, const Schedule&, const repr::Normalizer&, CView<T>,    \
                                  CView<T>, const RolloutOptions&, const SegmentSampler<T>&);
 HOI_INSTANTIATE(float)

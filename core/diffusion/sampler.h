@@ -118,10 +118,14 @@ int64_t rollout_segments(int64_t n_frames, int64_t context_len, int64_t pred_len
 uint64_t noise_seed(uint64_t seed, int64_t segment, int64_t sample);
 template <class T>
 void segment_noise(View<T> z, uint64_t seed, int64_t segment);
+// The same with sample b's seed seeds[b] (noise_seed(seeds[b], segment, b)).
+template <class T>
+void segment_noise(View<T> z, const std::vector<uint64_t>& seeds, int64_t segment);
 
 struct RolloutOptions {
   int64_t n_frames = 115;  // output frames, the prefix included (> context_len)
   uint64_t seed = 0;
+  std::vector<uint64_t> sample_seeds;  // sample b's noise seed; empty: `seed` for every sample
   SampleHooks hooks;
 };
 

@@ -1,8 +1,10 @@
 #include "dno/pipeline.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
+#include "body/skeleton.h"
 #include "nn/rng.h"
 #include "repr/features.h"
 
@@ -56,6 +58,35 @@ class Pipeline {
       rollout_.hooks.progress = [this](int64_t segment, int64_t step, int64_t total) {
         hooks_.progress({Phase::Sampling, segment, segments(), step, total, 0.0, {}, {}, {}, {}});
       };
+  }
+
+  // Per sample the first of options_.candidates() noise candidates whose plain sample has a contact
+  // label on in its generated frames (candidate 0 when none has); the rollouts report no progress.
+  void choose_noise(int64_t B, int64_t prefix_frames) {
+    std::vector<uint64_t> seeds(B, seed_);
+    std::vector<int64_t> tried(B, 1);
+    std::vector<bool> found(B, false);
+    const int64_t N = options_.candidates(), A = body::kAnchors;
+    diffusion::RolloutOptions quiet = rollout_;
+    quiet.hooks.progress = nullptr;
+    for (int64_t c = 0; c < N; ++c) {
+      for (int64_t b = 0; b < B; ++b)
+        if (!found[b]) seeds[b] = candidate_seed(seed_, c), tried[b] = c + 1;
+      quiet.sample_seeds = seeds;
+      const diffusion::Rollout<float> r =
+          diffusion::rollout<float>(model_, schedule_, normalizer_, prefix_, decode_tfm_, quiet, {});
+      const ContactPlan plan =
+          plan_from_features(CView<float>(r.features.data(), {B, r.frames, D}), decode_tfm_, normalizer_);
+      for (int64_t b = 0; b < B; ++b)
+        for (int64_t i = (b * r.frames + prefix_frames) * A; !found[b] && i < (b + 1) * r.frames * A; ++i)
+          found[b] = plan.contacts[i] > 0.5f;
+      if (std::all_of(found.begin(), found.end(), [](bool f) { return f; })) break;
+    }
+    for (int64_t b = 0; b < B; ++b)
+      if (!found[b]) seeds[b] = seed_;
+    rollout_.sample_seeds = seeds;
+    result_.noise_seeds = seeds;
+    result_.candidates_tried = tried;
   }
 
   // A rollout with a sampler (plain DDIM when empty), timed under the phase's name.
@@ -211,6 +242,10 @@ const char* phase_name(Phase phase) {
   HOI_FAIL("DNO: unknown phase");
 }
 
+uint64_t candidate_seed(uint64_t seed, int64_t candidate) {
+  return candidate == 0 ? seed : nn::splitmix64(seed ^ nn::splitmix64(0x63616e64ull + uint64_t(candidate)));
+}
+
 int64_t pipeline_steps(const PipelineOptions& o, int64_t segments, int64_t denoiser_steps) {
   const int64_t T = denoiser_steps;
   // Classifier guidance logs the unguided reference, then its T guided steps.
@@ -296,6 +331,9 @@ PipelineResult run_pipeline(diffusion::CphoiSegmentModel<float>& model, const di
   PipelineResult result;
   result.goals = job_goals(prefix, decode_tfm, normalizer, n_frames, goals);
   Pipeline p(model, schedule, normalizer, scene, prefix, decode_tfm, n_frames, seed, options, hooks, result);
+  result.noise_seeds.assign(prefix.shape[0], seed);
+  result.candidates_tried.assign(prefix.shape[0], 1);
+  if (options.candidates() > 1) p.choose_noise(prefix.shape[0], prefix.shape[1]);
   result.phase0 = p.run(Phase::Sampling);
   const std::vector<losses::GoalPose>& g = result.goals;
   const int64_t B = result.phase0.batch;

@@ -62,6 +62,10 @@ inline constexpr int64_t kEmbeddedContactRefitEvery = 50;
 // The embedded profile's phase-3 steps (grasp_refine.h; about 8 s for a 115-frame job on 2 cores,
 // docs/dno.md); the paper profile runs no phase 3.
 inline constexpr int64_t kEmbeddedGraspRefineSteps = 300;
+// The embedded profile draws up to this many noise candidates per sample by plain sampling and keeps
+// the first whose sample plans a contact (PipelineOptions::contact_candidates; docs/dno.md); the
+// paper profile samples once, as the reference does.
+inline constexpr int64_t kEmbeddedContactCandidates = 8;
 
 // A requested object pose at one absolute frame (the mesh frame's), for every sample.
 struct GoalTarget {
@@ -96,6 +100,13 @@ struct PipelineOptions {
   // Phase 3 after the merge (steps 0: none). Like the refit, not in nn_contacts, whose points define
   // the baseline.
   GraspRefineOptions grasp_refine;
+  // Noise candidates per sample (hoidini and phase2_only; 1: the seed's noise alone). Before the
+  // phases, candidate c's noise (c = 0 is the seed's) is sampled plainly, and a sample keeps the
+  // first candidate whose generated frames have a contact label on; with none, candidate 0.
+  int64_t contact_candidates = 1;
+  int64_t candidates() const {
+    return mode == Mode::Hoidini || mode == Mode::Phase2Only ? std::max<int64_t>(1, contact_candidates) : 1;
+  }
   // The steps phase 3 runs: grasp_refine.steps in hoidini and phase2_only, else 0.
   int64_t phase3_steps() const {
     return runs_phase2(mode) && mode != Mode::NnContacts ? grasp_refine.steps : 0;
@@ -133,7 +144,12 @@ struct PipelineHooks {
   std::function<bool()> cancelled;  // checked before every denoiser call and DNO step
 };
 
+// The noise seed of candidate c of a job's seed: the seed itself for c = 0.
+uint64_t candidate_seed(uint64_t seed, int64_t candidate);
+
 struct PipelineResult {
+  std::vector<uint64_t> noise_seeds;      // per sample: the candidate's seed its noise comes from
+  std::vector<int64_t> candidates_tried;  // per sample
   diffusion::Rollout<float> final;
   diffusion::Rollout<float> phase0;
   std::optional<diffusion::Rollout<float>> phase1;  // modes with a plan

@@ -25,20 +25,21 @@ void foot(const MotionView& m, int j, const PlausibilityLimits& lim, Plausibilit
   double lowest = 1e9;
   for (int64_t f = 0; f < m.frames; ++f) lowest = std::min(lowest, double(m.joint(f, j)[2]));
   bool planted = false, had = false;
-  double glide = 0, end_x = 0, end_y = 0;
+  double start_x = 0, start_y = 0, end_x = 0, end_y = 0;
   for (int64_t f = 0; f < m.frames; ++f) {
     const float* a = m.joint(f, j);
     const bool now = a[2] - lowest < lim.plant_height;
     if (now && !planted) {  // a new stretch: a step when it lands away from where the last one ended
       if (had && std::hypot(a[0] - end_x, a[1] - end_y) >= lim.step_distance) ++out.steps;
-      glide = 0;
+      start_x = a[0], start_y = a[1];
       had = true;
-    } else if (now) {
-      const float* b = m.joint(f - 1, j);
-      glide += std::hypot(double(a[0]) - b[0], double(a[1]) - b[1]);
-      out.max_foot_glide_cm = std::max(out.max_foot_glide_cm, 100 * glide);
     }
-    if (now) end_x = a[0], end_y = a[1];
+    if (now) {
+      // The glide is how far the planted ankle gets from where the stretch began (its path length
+      // would count the model's frame-to-frame jitter, centimetres over a few seconds, as sliding).
+      out.max_foot_glide_cm = std::max(out.max_foot_glide_cm, 100 * std::hypot(a[0] - start_x, a[1] - start_y));
+      end_x = a[0], end_y = a[1];
+    }
     planted = now;
   }
 }

@@ -1,8 +1,9 @@
 // Physical plausibility of one motion, the figures that averages hide (docs/eval.md, "Checks"):
 //   feet        each foot (its ankle joint) is planted while within plant_height of its lowest
-//               height; a planted stretch's glide is the ankle's horizontal path over it; the
-//               largest glide (cm), and the steps: planted stretches after the first whose ankle
-//               landed step_distance or more from where the previous stretch ended;
+//               height; a planted stretch's glide is the farthest its ankle gets (horizontally)
+//               from where the stretch began; the largest glide (cm), and the steps: planted
+//               stretches after the first whose ankle landed step_distance or more from where the
+//               previous stretch ended;
 //   table       the table as a solid top slab (table_thickness under the quad, its footprint): the
 //               deepest any body vertex but the hands' and head's gets into it (cm), measured to the
 //               nearest of its top, bottom and edge faces;

@@ -85,7 +85,10 @@ void understand(PromptReading& r) {
       {"examine", "inspect"}, {"inspect", "inspect"}, {"look", "inspect"}};
   static const std::set<std::string> objects = {"mug",   "bottle", "box",  "ball",  "bowl",  "can",
                                                 "phone", "camera", "hammer", "glass", "cup"};
+  bool putting = false;  // a put / set / place verb since the last end word
   for (const std::string& p : WordTokenizer::split(r.text)) {
+    if (p == "put" || p == "set" || p == "place") putting = true;
+    if (putting && (p == "back" || p == "down")) r.end = p == "back" ? "at_start" : "on_table", putting = false;
     if (r.action.empty() && actions.count(p)) r.action = actions.at(p);
     if (r.object.empty() && objects.count(p)) r.object = p == "glass" ? "wine_glass" : p;
     if (r.hand.empty() && (p == "left" || p == "right")) r.hand = p;

@@ -9,7 +9,7 @@
 //             "mug", "sip" stays, "soda" -> "can"), when every word of it is in the vocabulary;
 //   unknown   it stays, encodes as [UNK], and the reading names it.
 // The reading also says how the prompt was understood: the first action, object and hand words of
-// the text it gives the model.
+// the text it gives the model, and the end state asked for.
 #pragma once
 
 #include <string>
@@ -25,6 +25,9 @@ struct PromptReading {
   std::vector<std::pair<std::string, std::string>> replaced;  // piece -> replacement (base or synonym)
   std::vector<std::string> dropped, unknown;
   std::string action, object, hand;  // "lift", "drink", ...; "mug", ...; "left", "right", "both"; "" for none
+  // "at_start" when the text asks to put it back ("put ... back", "set ... back"), "on_table" for
+  // "put ... down" (the last such request wins), "" otherwise.
+  std::string end;
   bool changed() const { return !replaced.empty() || !dropped.empty(); }
 };
 

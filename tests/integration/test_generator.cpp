@@ -8,9 +8,14 @@
 
 #include <omp.h>
 
+#include <map>
 #include <thread>
 
 #include "generator.h"
+#include "nn/init.h"
+#include "nn/model_file.h"
+#include "repr/features.h"
+#include "repr/normalizer.h"
 #include "output_folder.h"
 #include "support/assets.h"
 #include "support/generate_fixture.h"
@@ -237,6 +242,98 @@ TEST(Generator, ConcurrentJobsGiveTheBytesOfJobsRunOneAtATime) {
   EXPECT_EQ(text_of(cb.outputs[0]), text_of(rb.outputs[0]));
   EXPECT_EQ(api::losses_csv(cb.log), api::losses_csv(rb.log));
   EXPECT_NE(text_of(ca.outputs[0]), text_of(cb.outputs[0]));
+}
+
+// A tiny model whose contact features decode low (the normaliser's mean for them -1.25, where some
+// of its samples plan a contact and some do not): some noise candidates miss.
+const api::Generator& shy_generator() {
+  static const std::unique_ptr<api::Generator> g = [] {
+    const std::string path = work_dir("generator") + "/shy.safetensors";
+    const nn::CphoiConfig cfg = tiny_generate_config();
+    nn::ParamStore<float> params(nn::cphoi_layout(cfg));
+    nn::init_default(params, 11);
+    std::vector<float> mean(repr::kFeatureDim, 0.f), sd(repr::kFeatureDim, 1.f);
+    for (int64_t i = 0; i < repr::kContacts.size; ++i) mean[repr::kContacts.begin + i] = -1.25f;
+    nn::SafeTensorsWriter w;
+    repr::Normalizer(mean, sd).write_to(w);
+    nn::write_model(path, cfg, params, {{"purpose", "test fixture"}}, std::move(w));
+    return std::make_unique<api::Generator>(api::load_generation_model(path), builtin_body(),
+                                            api::ObjectLibrary::open(library_dir()));
+  }();
+  return *g;
+}
+
+// Whether sample k of an output has a contact label on in its generated frames.
+bool has_contact(const json& j) {
+  const json& on = j["contacts"]["on"];
+  for (size_t f = 15; f < on.size(); ++f)
+    for (const json& v : on[f])
+      if (v.get<int>() == 1) return true;
+  return false;
+}
+
+TEST(Generator, KeepsTheFirstNoiseCandidateThatPlansAContact) {
+  api::GenerationRequest r = request();
+  r.samples = 4;
+  r.keep_phases = true;
+  r.dno.contact_candidates = 6;
+  const auto noise_of = [](const api::GenerationResult& res) {
+    std::map<int64_t, std::pair<int64_t, uint64_t>> n;  // sample -> (tried, seed)
+    for (const api::SampleOutput& o : res.outputs)
+      n[o.sample] = {o.json["provenance"]["noise"]["candidates_tried"], o.json["provenance"]["noise"]["seed"]};
+    return n;
+  };
+  const api::GenerationResult res = shy_generator().run(r);
+  EXPECT_EQ(res.provenance["dno"]["contact_candidates"], 6);
+  const auto noise = noise_of(res);
+  int redrawn = 0, found = 0;
+  for (const api::SampleOutput& o : res.outputs) {
+    if (o.name.find("_phase0") == std::string::npos) continue;
+    const auto [tried, seed] = noise.at(o.sample);
+    redrawn += tried > 1;
+    // The kept candidate's plain sample (phase 0, decoded by the export) plans a contact; when no
+    // candidate did, the seed's own noise is kept.
+    const bool kept = seed == dno::candidate_seed(3, tried - 1);
+    found += kept;
+    EXPECT_EQ(has_contact(o.json), kept) << o.name << " tried " << tried;
+    if (!kept) {
+      EXPECT_EQ(seed, 3u) << o.name;
+    }
+  }
+  EXPECT_GT(redrawn, 0) << "the fixture should make some sample redraw";
+  EXPECT_GT(found, 0);
+  // With fewer candidates a sample that needed more falls back to the seed's noise after trying
+  // them all (none of the earlier ones plans a contact); the others keep theirs.
+  r.dno.contact_candidates = 2;
+  const auto fewer = noise_of(shy_generator().run(r));
+  for (const auto& [k, n] : noise) {
+    if (n.first <= 2) {
+      EXPECT_EQ(fewer.at(k), n) << "sample " << k;
+    } else {
+      EXPECT_EQ(fewer.at(k), (std::pair<int64_t, uint64_t>{2, 3})) << "sample " << k;
+    }
+  }
+  // Off (1 candidate): every sample keeps the seed's noise.
+  r.dno.contact_candidates = 1;
+  for (const api::SampleOutput& o : shy_generator().run(r).outputs)
+    EXPECT_EQ(o.json["provenance"]["noise"]["seed"], 3) << o.name;
+}
+
+TEST(Generator, APromptThatAsksToPutItBackGetsThatGoal) {
+  api::GenerationRequest r = request();
+  r.prompt = "lift the mug and put it back";
+  const api::GenerationResult res = generator().run(r);
+  EXPECT_EQ(res.provenance["prompt_reading"]["understood"]["end"], "at_start");
+  EXPECT_EQ(res.provenance["goals_from_prompt"], 1);
+  EXPECT_EQ(res.outputs[0].json["metrics"]["goal_frames"], 1) << "the last frame's";
+  EXPECT_NE(res.warnings.back().find("put it back"), std::string::npos);
+  // Not with goals of the request's own, nor in plain sampling.
+  r.goals = {{30, {0.1, 0.5, 0.8}}};
+  EXPECT_EQ(generator().run(r).provenance["goals_from_prompt"], 0);
+  r.goals.clear();
+  r.mode = dno::Mode::InferenceOnly;
+  r.dno = {};
+  EXPECT_EQ(generator().run(r).provenance["goals_from_prompt"], 0);
 }
 
 }  // namespace

@@ -213,6 +213,10 @@ TEST(Checks, FeetGlideOrStep) {
   EXPECT_NEAR(p.max_foot_glide_cm, 10, 1e-3);
   EXPECT_EQ(p.steps, 0);
   EXPECT_FALSE(p.passed());
+  // A planted foot that only jitters (2 mm back and forth every frame) does not glide.
+  Scenario j(60);
+  for (int64_t f = 0; f < j.F; ++f) j.joint(f, 7)[0] += f % 2 ? 0.002f : -0.002f;
+  EXPECT_LT(eval::plausibility(j.view()).max_foot_glide_cm, 0.5) << "its path is 24 cm, its glide 4 mm";
   // A step: the left ankle rises 8 cm over frames [20, 30) and lands 25 cm ahead.
   Scenario t(60);
   for (int64_t f = 20; f < 60; ++f) {

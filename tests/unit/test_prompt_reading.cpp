@@ -54,6 +54,11 @@ TEST(PromptReading, UsersWordsReachTheModel) {
   EXPECT_EQ(r.text, "sip the can");
   EXPECT_EQ(r.action, "drink");
   EXPECT_EQ(r.object, "can");
+  // The end it asks for.
+  EXPECT_EQ(nn::read_prompt("lift the mug and put it back", vocabulary()).end, "at_start");
+  EXPECT_EQ(nn::read_prompt("raise the box, then set it down", vocabulary()).end, "on_table");
+  EXPECT_EQ(nn::read_prompt("return the cup", vocabulary()).end, "at_start") << "return -> put back";
+  EXPECT_EQ(nn::read_prompt("look back at the mug", vocabulary()).end, "") << "no put";
   // A word nobody maps stays (it encodes as [UNK]) and is named.
   r = nn::read_prompt("juggle the ball 20 cm further", vocabulary());
   EXPECT_EQ(r.unknown, (Words{"juggle", "20", "cm", "further"}));

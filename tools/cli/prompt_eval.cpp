@@ -124,7 +124,8 @@ std::string run_prompt_eval(const PromptEvalOptions& o) {
     const json record = {{"id", j.prompt->id},           {"prompt", j.prompt->prompt},    {"object", j.prompt->object},
                          {"mode", dno::mode_name(j.mode)}, {"seed", j.seed},              {"threads", threads},
                          {"frames", j.prompt->frames},    {"metrics", r.outputs[0].json["metrics"]},
-                         {"timings", r.timings}};
+                         {"noise", r.outputs[0].json["provenance"]["noise"]},
+                         {"prompt_reading", r.provenance["prompt_reading"]}, {"timings", r.timings}};
     nn::write_file_atomically(j.file, [&](std::ostream& out) { out << record.dump(1) << "\n"; });
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     bar.update(int64_t(i) + 1, s / double(i + 1), j.prompt->id);

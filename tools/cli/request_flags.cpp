@@ -49,7 +49,10 @@ void add_dno_options(Args& args, api::DnoRequest& d) {
               "embedded model, 0 for the paper's; docs/dno.md)")
       .option("--grasp-refine", d.grasp_refine, "N",
               "phase 3 (hoidini, phase2_only): N steps of the grasp refinement of the\narms and fingers, 0 for none "
-              "(default 300 for the embedded model, 0 for\nthe paper's; docs/dno.md)");
+              "(default 300 for the embedded model, 0 for\nthe paper's; docs/dno.md)")
+      .option("--contact-candidates", d.contact_candidates, "N",
+              "hoidini, phase2_only: noise candidates per sample; the first whose plain\nsample plans a contact is "
+              "kept (default 8 for the embedded model, 1 for the\npaper's; docs/dno.md)");
 }
 
 std::string parse_goal(const std::string& text, api::GoalRequest& g) {
@@ -84,7 +87,7 @@ std::string flag_message(const api::FieldViolation& v, const FlagNames& names) {
       {"tableHeight", "--table-height"}, {"mode", "--mode"},            {"threads", "--threads"},
       {"dno.steps[0]", "--dno-steps P1"}, {"dno.steps[1]", "--dno-steps P2"}, {"dno.lr[0]", "--dno-lr L1"},
       {"dno.lr[1]", "--dno-lr L2"},     {"dno.cgScale", "--cg-scale"},  {"dno.contactRefit", "--contact-refit"},
-      {"dno.graspRefine", "--grasp-refine"}};
+      {"dno.graspRefine", "--grasp-refine"}, {"dno.contactCandidates", "--contact-candidates"}};
   for (const auto& [field, flag] : kFlags)
     if (v.field == field || (starts_with(v.field, field) && v.field[std::string(field).size()] == '.'))
       return std::string(flag) + " " + v.description;
