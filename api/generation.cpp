@@ -83,6 +83,7 @@ dno::PipelineOptions pipeline_options(const GenerationModel& model, dno::Mode mo
   o.contact_refit_every = request.contact_refit.value_or(embedded ? dno::kEmbeddedContactRefitEvery : 0);
   o.grasp_refine.steps = request.grasp_refine.value_or(embedded ? dno::kEmbeddedGraspRefineSteps : 0);
   o.contact_candidates = request.contact_candidates.value_or(embedded ? dno::kEmbeddedContactCandidates : 1);
+  o.object_rest = request.object_rest.value_or(embedded);
   o.guidance_step = request.cg_scale;
   return o;
 }

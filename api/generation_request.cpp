@@ -169,7 +169,8 @@ std::vector<GoalRequest> parse_goals(const json& j, FieldReader& r) {
 
 DnoRequest parse_dno(const json& j, FieldReader& r) {
   DnoRequest d;
-  if (!r.object(j, "dno", {"steps", "lr", "cg_scale", "contact_refit", "grasp_refine", "contact_candidates"})) return d;
+  if (!r.object(j, "dno", {"steps", "lr", "cg_scale", "contact_refit", "grasp_refine", "contact_candidates",
+                           "object_rest"})) return d;
   std::string f;
   if (const json* v = r.member(j, "steps", "dno", f)) {
     if (!v->is_array() || v->size() != 2) {
@@ -185,6 +186,7 @@ DnoRequest parse_dno(const json& j, FieldReader& r) {
   if (const json* v = r.member(j, "contact_refit", "dno", f)) d.contact_refit = r.integer(*v, f);
   if (const json* v = r.member(j, "grasp_refine", "dno", f)) d.grasp_refine = r.integer(*v, f);
   if (const json* v = r.member(j, "contact_candidates", "dno", f)) d.contact_candidates = r.integer(*v, f);
+  if (const json* v = r.member(j, "object_rest", "dno", f)) d.object_rest = r.boolean(*v, f);
   return d;
 }
 
@@ -225,7 +227,8 @@ json DnoRequest::to_json() const {
           {"cgScale", cg_scale},
           {"contactRefit", optional_json(contact_refit)},
           {"graspRefine", optional_json(grasp_refine)},
-          {"contactCandidates", optional_json(contact_candidates)}};
+          {"contactCandidates", optional_json(contact_candidates)},
+          {"objectRest", optional_json(object_rest)}};
 }
 
 std::vector<FieldViolation> GenerationRequest::validate(const RequestLimits& limits) const {

@@ -72,7 +72,10 @@ struct DnoRequest {
   std::optional<int64_t> grasp_refine;
   // Noise candidates per sample, 1 for the seed's alone (dno::kEmbeddedContactCandidates, paper 1).
   std::optional<int64_t> contact_candidates;
-  // {"steps", "lr", "cgScale", "contactRefit", "graspRefine", "contactCandidates"}, unset ones null.
+  // The object rests until the hand moves it and after it is released (dno/object_rest.h; embedded on, paper off).
+  std::optional<bool> object_rest;
+  // {"steps", "lr", "cgScale", "contactRefit", "graspRefine", "contactCandidates", "objectRest"},
+  // unset ones null.
   nlohmann::json to_json() const;
 };
 

@@ -44,6 +44,7 @@ std::vector<std::string> ignored_options(const GenerationRequest& r) {
   if (r.dno.grasp_refine && !phase3) w.push_back(concat("dno.graspRefine has no effect in mode ", mode));
   const bool candidates = r.mode == dno::Mode::Hoidini || r.mode == dno::Mode::Phase2Only;
   if (r.dno.contact_candidates && !candidates) w.push_back(concat("dno.contactCandidates has no effect in mode ", mode));
+  if (r.dno.object_rest && !candidates) w.push_back(concat("dno.objectRest has no effect in mode ", mode));
   if (!r.goals.empty() && r.mode == dno::Mode::InferenceOnly)
     w.push_back(concat("goals are not applied in mode ", mode));
   return w;

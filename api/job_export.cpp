@@ -41,6 +41,7 @@ json dno_json(dno::Mode mode, const dno::PipelineOptions& o, int64_t segments) {
   }
   if (mode == dno::Mode::ClassifierGuidance) j["cg_scale"] = o.guidance_step;
   if (o.candidates() > 1) j["contact_candidates"] = o.candidates();
+  if (o.rests_object()) j["object_rest"] = true;
   if (mode != dno::Mode::InferenceOnly) {
     const std::array<double, dno::kTerms> w = o.weights.by_term();
     json weights = json::object();

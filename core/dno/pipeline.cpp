@@ -368,12 +368,16 @@ PipelineResult run_pipeline(diffusion::CphoiSegmentModel<float>& model, const di
   const ContactPlan decoded = *result.plan;  // what the merged result's contact features decode to
   if (options.mode == Mode::NnContacts)
     nearest_neighbour_contacts(*result.plan, phase1, tfm, normalizer, scene);
+  const std::vector<uint8_t> rested =
+      options.rests_object() ? rest_object(*result.plan, prefix.shape[1], scene.object_template, scene.table)
+                             : std::vector<uint8_t>();
   SegmentObjective<float> human(scene, normalizer, tfm, Objective::Human, options.weights, g, &*result.plan,
                                 options.phase2_refit_every());
   result.final = merge(p.run(Phase::HumanDno, p.dno(Phase::HumanDno, human, options.phase2)), *result.phase1);
   if (options.phase3_steps() > 0)
     p.refine(result.final, options.weights, g, *result.plan, options.grasp_refine);
   write_plan_contacts(result.final, *result.plan, decoded, normalizer, prefix.shape[1]);
+  if (!rested.empty()) write_plan_object(result.final, *result.plan, rested, normalizer, prefix.shape[1]);
   return result;
 }
 

@@ -25,6 +25,7 @@
 #include "diffusion/chain_grad.h"
 #include "diffusion/sampler.h"
 #include "dno/grasp_refine.h"
+#include "dno/object_rest.h"
 #include "dno/objective.h"
 #include "dno/optimizer.h"
 
@@ -104,6 +105,10 @@ struct PipelineOptions {
   // phases, candidate c's noise (c = 0 is the seed's) is sampled plainly, and a sample keeps the
   // first candidate whose generated frames have a contact label on; with none, candidate 0.
   int64_t contact_candidates = 1;
+  // The object rests until the hand moves it and after it is released (object_rest.h; hoidini and
+  // phase2_only): the plan's poses there, and so the result's.
+  bool object_rest = false;
+  bool rests_object() const { return object_rest && (mode == Mode::Hoidini || mode == Mode::Phase2Only); }
   int64_t candidates() const {
     return mode == Mode::Hoidini || mode == Mode::Phase2Only ? std::max<int64_t>(1, contact_candidates) : 1;
   }

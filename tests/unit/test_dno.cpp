@@ -14,11 +14,13 @@
 #include "dno/contact_hold.h"
 #include "dno/contact_refit.h"
 #include "dno/decorrelation.h"
+#include "dno/object_rest.h"
 #include "dno/objective.h"
 #include "dno/optimizer.h"
 #include "dno/pipeline.h"
 #include "geometry/mesh_io.h"
 #include "losses/contact.h"
+#include "repr/features.h"
 #include "support/meshes.h"
 
 namespace hoidini::test {
@@ -274,6 +276,76 @@ TEST(Dno, ModesParseByName) {
   for (dno::Mode m : dno::kModes) EXPECT_EQ(dno::find_mode(dno::mode_name(m)), m);
   EXPECT_FALSE(dno::find_mode("fast").has_value());
   EXPECT_EQ(dno::mode_names(), "hoidini, inference_only, phase2_only, single_phase, nn_contacts, classifier_guidance");
+}
+
+// dno::rest_object on a plan whose untouched box drifts 1 cm at table height, is lifted, and lands
+// 3 mm into the top and slides on: it rests at its start until the lift, the lift blends in without
+// a jump, and after landing it stays where it landed, on the top; write_plan_object puts the poses
+// into features that decode to them.
+TEST(Dno, TheObjectRestsUntilTheHandMovesItAndAfterItIsReleased) {
+  const geometry::Mesh box = [] {
+    geometry::Mesh m = box_mesh({0.03f, 0.03f, 0.05f});
+    for (size_t i = 2; i < m.vertices.size(); i += 3) m.vertices[i] += 0.05f;  // its base at z = 0
+    return m;
+  }();
+  const geometry::Table table = geometry::Table::canonical();
+  const int64_t F = 60, C = 5;
+  dno::ContactPlan plan;
+  plan.batch = 1, plan.frames = F;
+  plan.contacts.assign(F * body::kAnchors, 0.f);
+  plan.local_points.assign(F * body::kAnchors * 3, 0.f);
+  for (int64_t f = 0; f < F; ++f) {
+    plan.object_rot.insert(plan.object_rot.end(), {1, 0, 0, 0, 1, 0, 0, 0, 1});
+    float x = 0.1f, y = 0.5f, z = 0.75f;
+    if (f >= C) x += 0.01f * float(std::min<int64_t>(f - C, 15)) / 15;  // the drift
+    if (f >= 20 && f < 40) z += 0.1f * float(std::sin(M_PI * double(f - 20) / 20));  // the lift
+    if (f >= 40) z -= 0.003f, y += 0.002f * float(f - 40);  // sunk, sliding
+    plan.object_trans.insert(plan.object_trans.end(), {x, y, z});
+  }
+  const dno::ContactPlan before = plan;
+  const std::vector<uint8_t> changed = dno::rest_object(plan, C, box, table);
+  const auto t = [&](const dno::ContactPlan& p, int64_t f, int k) { return p.object_trans[3 * f + k]; };
+  for (int64_t f = 0; f < C; ++f) EXPECT_FALSE(changed[f]) << "the start stays";
+  for (int64_t f = C; f < 21; ++f) {  // resting until the first lifted frame (21: 3 mm up)
+    EXPECT_TRUE(changed[f]);
+    EXPECT_FLOAT_EQ(t(plan, f, 0), 0.1f) << f;
+    EXPECT_FLOAT_EQ(t(plan, f, 2), 0.75f) << f;
+  }
+  for (int64_t f = 1; f < F; ++f)
+    EXPECT_LT(std::hypot(t(plan, f, 0) - t(plan, f - 1, 0), t(plan, f, 1) - t(plan, f - 1, 1)), 0.0021)
+        << "no jump at frame " << f;
+  EXPECT_FLOAT_EQ(t(plan, 35, 2), t(before, 35, 2)) << "the lift's height is the plan's";
+  EXPECT_NEAR(t(plan, 35, 0), t(before, 35, 0), 1e-6) << "the drift's offset has faded";
+  for (int64_t f = 41; f < F; ++f) {  // landed at 40: stays, raised onto the top
+    EXPECT_FLOAT_EQ(t(plan, f, 1), t(plan, 40, 1)) << f;
+    EXPECT_NEAR(t(plan, f, 2), 0.75f, 1e-6) << f;
+  }
+  // Into features and back: an identity normaliser, the start's rows written as they are.
+  diffusion::Rollout<float> r;
+  r.batch = 1, r.frames = F;
+  r.features.assign(F * repr::kFeatureDim, 0.f);
+  const repr::Normalizer identity(std::vector<float>(repr::kFeatureDim, 0.f), std::vector<float>(repr::kFeatureDim, 1.f));
+  dno::write_plan_object(r, plan, std::vector<uint8_t>(F, 1), identity, 1);
+  for (int k = 0; k < 3; ++k) r.features[repr::kObjectTrans.begin + k] = t(plan, 0, k);
+  r.features[repr::kObjectRot6d.begin] = r.features[repr::kObjectRot6d.begin + 4] = 1.f;
+  const std::vector<float> tfm = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  const dno::ContactPlan back =
+      dno::plan_from_features(nn::CView<float>(r.features.data(), {1, F, repr::kFeatureDim}),
+                              nn::CView<float>(tfm.data(), {1, 4, 4}), identity);
+  for (int64_t f = 0; f < F; ++f)
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(back.object_trans[3 * f + k], t(plan, f, k), 1e-6) << f;
+  // Never lifted nor touched: it rests throughout.
+  dno::ContactPlan still = before;
+  for (int64_t f = 20; f < 40; ++f) still.object_trans[3 * f + 2] = 0.75f;
+  dno::ContactPlan slid = still;
+  dno::rest_object(still, C, box, table);
+  for (int64_t f = C; f < F; ++f) EXPECT_FLOAT_EQ(still.object_trans[3 * f + 1], 0.5f) << f;
+  // Slid along the top with a contact on over frames [40, 55): the slide is kept, then it rests.
+  for (int64_t f = 40; f < 55; ++f) slid.contacts[f * body::kAnchors + 7] = 1.f;
+  dno::rest_object(slid, C, box, table);
+  EXPECT_FLOAT_EQ(t(slid, 39, 1), 0.5f) << "at rest until the hand touches it";
+  for (int64_t f = 50; f < 55; ++f) EXPECT_FLOAT_EQ(t(slid, f, 1), t(before, f, 1)) << "the slide, " << f;
+  for (int64_t f = 56; f < F; ++f) EXPECT_FLOAT_EQ(t(slid, f, 1), t(slid, 55, 1)) << "released, " << f;
 }
 
 }  // namespace

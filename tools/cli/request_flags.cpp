@@ -52,7 +52,17 @@ void add_dno_options(Args& args, api::DnoRequest& d) {
               "(default 300 for the embedded model, 0 for\nthe paper's; docs/dno.md)")
       .option("--contact-candidates", d.contact_candidates, "N",
               "hoidini, phase2_only: noise candidates per sample; the first whose plain\nsample plans a contact is "
-              "kept (default 8 for the embedded model, 1 for the\npaper's; docs/dno.md)");
+              "kept (default 8 for the embedded model, 1 for the\npaper's; docs/dno.md)")
+      .custom(
+          "--object-rest",
+          [&d](const std::string& v) {
+            if (v != "on" && v != "off") return std::string("must be on or off, got '") + v + "'";
+            d.object_rest = v == "on";
+            return std::string();
+          },
+          "on|off",
+          "hoidini, phase2_only: the object rests until the hand moves it and after\nit is released (default on for the "
+          "embedded model, off for the paper's; docs/dno.md)");
 }
 
 std::string parse_goal(const std::string& text, api::GoalRequest& g) {
@@ -87,7 +97,8 @@ std::string flag_message(const api::FieldViolation& v, const FlagNames& names) {
       {"tableHeight", "--table-height"}, {"mode", "--mode"},            {"threads", "--threads"},
       {"dno.steps[0]", "--dno-steps P1"}, {"dno.steps[1]", "--dno-steps P2"}, {"dno.lr[0]", "--dno-lr L1"},
       {"dno.lr[1]", "--dno-lr L2"},     {"dno.cgScale", "--cg-scale"},  {"dno.contactRefit", "--contact-refit"},
-      {"dno.graspRefine", "--grasp-refine"}, {"dno.contactCandidates", "--contact-candidates"}};
+      {"dno.graspRefine", "--grasp-refine"}, {"dno.contactCandidates", "--contact-candidates"},
+      {"dno.objectRest", "--object-rest"}};
   for (const auto& [field, flag] : kFlags)
     if (v.field == field || (starts_with(v.field, field) && v.field[std::string(field).size()] == '.'))
       return std::string(flag) + " " + v.description;

@@ -1,0 +1,149 @@
+#include "dno/object_rest.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "body/skeleton.h"
+#include "body/rotations.h"
+#include "repr/features.h"
+
+namespace hoidini::dno {
+
+namespace {
+
+constexpr int64_t D = repr::kFeatureDim;
+
+// r = a * b (row-major 3x3).
+void mul(float* r, const float* a, const float* b) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r[3 * i + j] = a[3 * i] * b[j] + a[3 * i + 1] * b[3 + j] + a[3 * i + 2] * b[6 + j];
+}
+
+// r = a * b^T.
+void mul_t(float* r, const float* a, const float* b) {
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r[3 * i + j] = a[3 * i] * b[3 * j] + a[3 * i + 1] * b[3 * j + 1] + a[3 * i + 2] * b[3 * j + 2];
+}
+
+// The rotation d scaled to a fraction s of its angle.
+void scaled(float* out, const float* d, double s) {
+  double r[9], aa[3];
+  for (int i = 0; i < 9; ++i) r[i] = d[i];
+  body::matrix_to_axis_angle<double>(aa, r);
+  for (double& a : aa) a *= s;
+  body::axis_angle_to_matrix<double>(r, aa);
+  for (int i = 0; i < 9; ++i) out[i] = float(r[i]);
+}
+
+struct SamplePlan {
+  float* rot;             // [F, 9]
+  float* trans;           // [F, 3]
+  const float* contacts;  // [F, kAnchors]
+};
+
+// How deep the object posed at frame f is under the table's top plane (0 when above it).
+double sunk(const geometry::Mesh& m, const SamplePlan& p, int64_t f, const geometry::Table& table) {
+  double deepest = 0;
+  const float* r = p.rot + 9 * f;
+  const float* t = p.trans + 3 * f;
+  for (int64_t v = 0; v < m.num_vertices(); ++v) {
+    const float* x = m.vertex(v);
+    geometry::Vec3d w;
+    for (int k = 0; k < 3; ++k) w[k] = double(r[3 * k]) * x[0] + double(r[3 * k + 1]) * x[1] + double(r[3 * k + 2]) * x[2] + t[k];
+    deepest = std::max(deepest, -table.signed_height(w));
+  }
+  return deepest;
+}
+
+void rest_sample(SamplePlan p, int64_t C, int64_t F, const geometry::Mesh& m, const geometry::Table& table,
+                 int64_t blend, uint8_t* changed) {
+  // Moved by the hand: lifted off the top, or with a contact on (a slide along the top).
+  const auto moved = [&](int64_t f) {
+    const float* c = p.contacts + f * body::kAnchors;
+    return std::any_of(c, c + body::kAnchors, [](float v) { return v > 0.5f; }) ||
+           !table.at_table_height(m, p.rot + 9 * f, p.trans + 3 * f);
+  };
+  int64_t first = -1, last = -1;
+  for (int64_t f = C; f < F; ++f)
+    if (moved(f)) {
+      if (first < 0) first = f;
+      last = f;
+    }
+  const float* r0 = p.rot + 9 * (C - 1);
+  const float* t0 = p.trans + 3 * (C - 1);
+  const int64_t until = first < 0 ? F : first;  // never moved: it rests throughout
+  if (until > C) {
+    // The offset at the last resting frame, faded over the blend.
+    float d_rot[9], d_trans[3];
+    mul_t(d_rot, r0, p.rot + 9 * (until - 1));
+    for (int k = 0; k < 3; ++k) d_trans[k] = t0[k] - p.trans[3 * (until - 1) + k];
+    for (int64_t f = C; f < until; ++f) {
+      std::copy_n(r0, 9, p.rot + 9 * f);
+      std::copy_n(t0, 3, p.trans + 3 * f);
+      changed[f] = 1;
+    }
+    for (int64_t f = until; f < std::min(F, until + blend); ++f) {
+      const double keep = 1 - double(f - until + 1) / double(blend + 1);
+      float part[9], rot[9];
+      scaled(part, d_rot, keep);
+      mul(rot, part, p.rot + 9 * f);
+      std::copy_n(rot, 9, p.rot + 9 * f);
+      for (int k = 0; k < 3; ++k) p.trans[3 * f + k] += float(keep * d_trans[k]);
+      changed[f] = 1;
+    }
+  }
+  if (first < 0) return;
+  // Back at table height and released after the last such frame: it stays as it landed, on the top.
+  const int64_t landed = last + 1;
+  if (landed >= F) return;
+  const double sink = sunk(m, p, landed, table);
+  if (sink > 0) p.trans[3 * landed + 2] += float(sink / table.normal()[2]), changed[landed] = 1;
+  for (int64_t f = landed + 1; f < F; ++f) {
+    std::copy_n(p.rot + 9 * landed, 9, p.rot + 9 * f);
+    std::copy_n(p.trans + 3 * landed, 3, p.trans + 3 * f);
+    changed[f] = 1;
+  }
+}
+
+}  // namespace
+
+std::vector<uint8_t> rest_object(ContactPlan& plan, int64_t prefix_frames, const geometry::Mesh& object,
+                                 const geometry::Table& table, int64_t blend) {
+  HOI_CHECK(prefix_frames >= 1 && prefix_frames <= plan.frames, "object rest: the start has ", prefix_frames,
+            " of the plan's ", plan.frames, " frames");
+  const int64_t F = plan.frames;
+  std::vector<uint8_t> changed(plan.batch * F, 0);
+  for (int64_t b = 0; b < plan.batch; ++b)
+    rest_sample({plan.object_rot.data() + b * F * 9, plan.object_trans.data() + b * F * 3,
+                 plan.contacts.data() + b * F * body::kAnchors},
+                prefix_frames, F, object, table, blend, changed.data() + b * F);
+  return changed;
+}
+
+void write_plan_object(diffusion::Rollout<float>& r, const ContactPlan& plan, const std::vector<uint8_t>& changed,
+                       const repr::Normalizer& normalizer, int64_t prefix_frames) {
+  const int64_t F = r.frames;
+  HOI_CHECK(plan.frames == F && plan.batch == r.batch, "object rest: the plan does not match the rollout");
+  const std::vector<float>&mean = normalizer.mean(), &sd = normalizer.stddev();
+  const auto put = [&](int64_t row, int64_t c, double v) { r.features[row * D + c] = float((v - mean[c]) / sd[c]); };
+  for (int64_t b = 0; b < r.batch; ++b)
+    for (int64_t f = prefix_frames; f < F; ++f) {  // the start stays as given
+      const bool next = f + 1 < F && changed[b * F + f + 1];
+      if (!changed[b * F + f] && !next) continue;
+      const int64_t row = b * F + f;
+      const float* rot = plan.object_rot.data() + row * 9;
+      const float* t = plan.object_trans.data() + row * 3;
+      for (int i = 0; i < 3; ++i) {  // the 6D of R^T (the reference's row convention)
+        put(row, repr::kObjectRot6d.begin + i, rot[i * 3]);
+        put(row, repr::kObjectRot6d.begin + 3 + i, rot[i * 3 + 1]);
+        put(row, repr::kObjectTrans.begin + i, t[i]);
+      }
+      // The velocity feature leads into the next frame (the last frame repeats the one before).
+      const int64_t v = f + 1 < F ? f : f - 1;
+      for (int i = 0; i < 3; ++i)
+        put(row, repr::kObjectVel.begin + i,
+            double(plan.object_trans[(b * F + v + 1) * 3 + i]) - plan.object_trans[(b * F + v) * 3 + i]);
+    }
+}
+
+}  // namespace hoidini::dno

@@ -1,0 +1,31 @@
+// The object rests where nothing moves it (ours, embedded profile; docs/dno.md "Object rest"): in the
+// contact plan, from the end of the start until the object is first moved by the hand (lifted off
+// the top, geometry::Table::at_table_height, or with a contact label on: a slide), it keeps the
+// start's last pose, and the motion blends in over `blend` frames (the offset the drift had built up
+// fades out, so the path has no jump); after the last such frame, it keeps the pose of the frame
+// after it, raised onto the top when it sank under it. The model's plans let an untouched object drift and sink a centimetre
+// or two at table height before the hand arrives (docs/results.md, issue 16).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "dno/objective.h"
+#include "geometry/mesh.h"
+#include "geometry/table.h"
+#include "repr/normalizer.h"
+
+namespace hoidini::dno {
+
+// Edits sample b's generated frames [prefix_frames, frames) of the plan in place. Returns, per
+// sample and frame [B * frames], whether the frame's object pose changed.
+std::vector<uint8_t> rest_object(ContactPlan& plan, int64_t prefix_frames, const geometry::Mesh& object,
+                                 const geometry::Table& table, int64_t blend = 10);
+
+// Writes the plan's object poses of the changed generated frames (and of the frame before each, whose
+// velocity feature leads into it) into r's normalised features, so that they decode to the plan's
+// poses; the start's frames stay as given.
+void write_plan_object(diffusion::Rollout<float>& r, const ContactPlan& plan, const std::vector<uint8_t>& changed,
+                       const repr::Normalizer& normalizer, int64_t prefix_frames);
+
+}  // namespace hoidini::dno
