@@ -12,6 +12,7 @@ endif()
 
 option(HOIDINI_NATIVE "Compile for this CPU (-march=native); without it Eigen falls back to SSE2" ON)
 option(HOIDINI_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(HOIDINI_TSAN "Build with ThreadSanitizer (run at one OpenMP thread: libgomp is not instrumented)" OFF)
 option(HOIDINI_BUILD_TESTS "Build the test suite" ON)
 
 include(GNUInstallDirs)
@@ -41,6 +42,13 @@ target_compile_options(hoidini_options INTERFACE
   # binaries (an installed tree moves). The build tree's map comes last, so it wins inside it.
   -ffile-prefix-map=${PROJECT_SOURCE_DIR}/=
   -ffile-prefix-map=${CMAKE_BINARY_DIR}/=build/)
+if(HOIDINI_SANITIZE AND HOIDINI_TSAN)
+  message(FATAL_ERROR "HOIDINI_SANITIZE (ASan) and HOIDINI_TSAN cannot be combined")
+endif()
+if(HOIDINI_TSAN)
+  target_compile_options(hoidini_options INTERFACE -fsanitize=thread -fno-omit-frame-pointer)
+  target_link_options(hoidini_options INTERFACE -fsanitize=thread)
+endif()
 if(HOIDINI_SANITIZE)
   target_compile_options(hoidini_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
   target_link_options(hoidini_options INTERFACE -fsanitize=address,undefined)
@@ -49,6 +57,7 @@ endif()
 add_subdirectory(core)
 add_subdirectory(api)
 add_subdirectory(tools)
+add_subdirectory(server)
 
 # The data the binaries find beside themselves (api/data_paths.h): installed as
 # <prefix>/<datadir>/hoidini, at HOIDINI_DATA_FROM_BIN from <prefix>/<bindir>; in the build tree the

@@ -83,7 +83,8 @@ std::string utf8_or_replaced(const std::string& s) {
 ObjectRequest parse_object(const json& j, FieldReader& r, const MeshResolver& resolve, const JsonRequestLimits& limits) {
   ObjectRequest o;
   if (!r.object(j, "object", {"library", "mesh_id", "mesh"})) return o;
-  if (j.contains("library") + j.contains("meshId") + j.contains("mesh") != 1) {
+  const auto set = [&](const char* k) { return j.contains(k) && !j[k].is_null(); };  // null is unset
+  if (set("library") + set("meshId") + set("mesh") != 1) {
     r.add("object", "must have exactly one of library, meshId and mesh");
     return o;
   }

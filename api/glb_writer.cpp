@@ -168,6 +168,39 @@ void to_gltf_frame(std::vector<float>& rotations, std::vector<float>& translatio
   }
 }
 
+// Static meshes keep their world vertices; their node carries the change of frame.
+void add_statics(GlbBuilder& g, const std::vector<StaticMesh>& statics, std::vector<int>& roots) {
+  if (statics.empty()) return;
+  tinygltf::Model& m = g.model;
+  const std::vector<float> q = gltf_quaternions(std::vector<float>(geometry::kGltfFrame, geometry::kGltfFrame + 9), 1, 1);
+  for (const StaticMesh& st : statics) {
+    st.mesh.validate();
+    tinygltf::Node n;
+    n.name = st.name;
+    n.mesh = g.mesh(st.name.c_str(), st.mesh.vertices, st.mesh.faces,
+                    g.material(st.name.c_str(), {st.color[0], st.color[1], st.color[2], st.color[3]}, 0.8), nullptr);
+    n.rotation = {q[0], q[1], q[2], q[3]};
+    m.nodes.push_back(n);
+    roots.push_back(static_cast<int>(m.nodes.size()) - 1);
+  }
+}
+
+// The model as GLB bytes, `roots` its one scene.
+std::vector<uint8_t> serialise(GlbBuilder& g, const std::vector<int>& roots) {
+  tinygltf::Model& m = g.model;
+  tinygltf::Scene scene;
+  scene.nodes = roots;
+  m.scenes.push_back(scene);
+  m.defaultScene = 0;
+  m.buffers[0].data.resize((m.buffers[0].data.size() + 3) / 4 * 4, 0);
+  std::ostringstream os;
+  tinygltf::TinyGLTF writer;
+  HOI_CHECK(writer.WriteGltfSceneToStream(&m, os, /*prettyPrint=*/false, /*writeBinary=*/true) && os.good(),
+            "GLB: tinygltf could not serialise the model");
+  const std::string s = os.str();
+  return std::vector<uint8_t>(s.begin(), s.end());
+}
+
 }  // namespace
 
 SkinAttributes top4_skin(const body::BodyModel& body) {
@@ -281,37 +314,16 @@ std::vector<uint8_t> encode_glb(const body::BodyModel& body, const Animation& an
       g.channel(a, time, g.floats(t, 3, TINYGLTF_TYPE_VEC3, 0, false), node, "translation");
     }
   }
-  // Static meshes keep their world vertices; their node carries the change of frame.
-  if (!statics.empty()) {
-    std::vector<float> frame(geometry::kGltfFrame, geometry::kGltfFrame + 9), none;
-    to_gltf_frame(frame, none);  // identity rotation moved into glTF's frame = the change of frame itself
-    const std::vector<float> q =
-        gltf_quaternions(std::vector<float>(geometry::kGltfFrame, geometry::kGltfFrame + 9), 1, 1);
-    for (const StaticMesh& st : statics) {
-      st.mesh.validate();
-      tinygltf::Node n;
-      n.name = st.name;
-      n.mesh = g.mesh(st.name.c_str(), st.mesh.vertices, st.mesh.faces,
-                      g.material(st.name.c_str(), {st.color[0], st.color[1], st.color[2], st.color[3]}, 0.8),
-                      nullptr);
-      n.rotation = {q[0], q[1], q[2], q[3]};
-      m.nodes.push_back(n);
-      roots.push_back(static_cast<int>(m.nodes.size()) - 1);
-    }
-  }
+  add_statics(g, statics, roots);
   m.animations.push_back(a);
-  tinygltf::Scene scene;
-  scene.nodes = roots;
-  m.scenes.push_back(scene);
-  m.defaultScene = 0;
-  m.buffers[0].data.resize((m.buffers[0].data.size() + 3) / 4 * 4, 0);
+  return serialise(g, roots);
+}
 
-  std::ostringstream os;
-  tinygltf::TinyGLTF writer;
-  HOI_CHECK(writer.WriteGltfSceneToStream(&m, os, /*prettyPrint=*/false, /*writeBinary=*/true) && os.good(),
-            "GLB: tinygltf could not serialise the model");
-  const std::string s = os.str();
-  return std::vector<uint8_t>(s.begin(), s.end());
+std::vector<uint8_t> encode_static_glb(const std::vector<StaticMesh>& statics) {
+  GlbBuilder g;
+  std::vector<int> roots;
+  add_statics(g, statics, roots);
+  return serialise(g, roots);
 }
 
 void write_glb(const std::string& path, const body::BodyModel& body, const Animation& anim,

@@ -33,6 +33,8 @@ struct StaticMesh {
 std::vector<uint8_t> encode_glb(const body::BodyModel& body, const Animation& anim,
                                 const geometry::Mesh* object_mesh,
                                 const std::vector<StaticMesh>& statics = {});
+// A GLB of static meshes alone (a library object for a viewer), in glTF's frame.
+std::vector<uint8_t> encode_static_glb(const std::vector<StaticMesh>& statics);
 // Writes encode_glb atomically (a temporary file renamed into place).
 void write_glb(const std::string& path, const body::BodyModel& body, const Animation& anim,
                const geometry::Mesh* object_mesh, const std::vector<StaticMesh>& statics = {});

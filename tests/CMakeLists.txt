@@ -138,7 +138,23 @@ hoidini_test(test_generator LABEL integration SOURCES integration/test_generator
 # The installed tree, moved and run with the source and build trees out of reach.
 hoidini_test(test_install LABEL integration SOURCES integration/test_install.cpp)
 target_compile_definitions(test_install PRIVATE HOIDINI_CMAKE="${CMAKE_COMMAND}" HOIDINI_BUILD_DIR="${CMAKE_BINARY_DIR}")
-add_dependencies(test_install hoidini)
+add_dependencies(test_install hoidini hoidini-server)
 # The quality checks on hand-made motions (issue 16).
 hoidini_test(test_checks LABEL unit SOURCES unit/test_checks.cpp)
 hoidini_test(test_prompt_reading LABEL unit SOURCES unit/test_prompt_reading.cpp)
+# api/openapi.yaml linted by the Redocly CLI pinned in tests/openapi (npm ci by scripts/install-deps).
+add_test(NAME openapi_lint COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/openapi/lint.sh)
+set_tests_properties(openapi_lint PROPERTIES LABELS unit TIMEOUT 120)
+# hoidini-server end to end (tests/server, pytest): the real binary and its embedded model on
+# loopback, one job at a time on one thread (the cores lock keeps other timing-sensitive tests
+# off the machine meanwhile). pytest's exit code 5 (no tests collected) fails the test like any
+# other non-zero code. Needs Debian's python3-pytest, -requests, -jsonschema, -yaml,
+# -prometheus-client and prometheus (scripts/install-deps).
+add_test(NAME server_pytest
+         COMMAND ${HOIDINI_PYTHON} -m pytest -q -x ${CMAKE_CURRENT_SOURCE_DIR}/server)
+set_tests_properties(server_pytest PROPERTIES
+  ENVIRONMENT "HOIDINI_SERVER=$<TARGET_FILE:hoidini-server>;HOIDINI_CLI=$<TARGET_FILE:hoidini>"
+  LABELS integration PROCESSORS 2 RESOURCE_LOCK cores TIMEOUT 900)
+# Building this target builds what the suite runs.
+add_custom_target(server_pytest_binaries ALL)
+add_dependencies(server_pytest_binaries hoidini-server hoidini)

@@ -1,9 +1,13 @@
+# hoidini_args: the option parser and the one-line failure message, shared by `hoidini` and
+# `hoidini-server` (server/), which has its own flags but the same parsing and wording.
+add_library(hoidini_args STATIC cli/args.cpp cli/messages.cpp)
+target_include_directories(hoidini_args PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli)
+target_link_libraries(hoidini_args PRIVATE hoidini_options)
+
 # hoidini_cli: the command line's pieces (argument parsing, the progress bar, the subcommands), a
 # library so that tests can reach them; `hoidini` is its main().
 add_library(hoidini_cli STATIC
-  cli/args.cpp
   cli/interrupt.cpp
-  cli/messages.cpp
   cli/progress_bar.cpp
   cli/request_flags.cpp
   cli/generate_command.cpp
@@ -18,7 +22,7 @@ add_library(hoidini_cli STATIC
   cli/info_command.cpp
   cli/demo_command.cpp)
 target_include_directories(hoidini_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli)
-target_link_libraries(hoidini_cli PUBLIC hoidini_api hoidini_core PRIVATE hoidini_options)
+target_link_libraries(hoidini_cli PUBLIC hoidini_args hoidini_api hoidini_core PRIVATE hoidini_options)
 set_source_files_properties(cli/eval_command.cpp cli/prompt_eval.cpp PROPERTIES COMPILE_DEFINITIONS
   HOIDINI_VERSION="${PROJECT_VERSION}")
 add_executable(hoidini hoidini.cpp)

@@ -1,6 +1,7 @@
 // Writing a file so that no reader ever sees it half-written under its final name: the content goes
 // to "<path>.partial", which is renamed into place only when everything was written; on failure the
-// partial file is removed and an Error names the path.
+// partial file is removed and an Error names the path. The content is synced (fsync) before the
+// rename and the folder after it, so that a finished file survives a crash of the machine too.
 #pragma once
 
 #include <functional>

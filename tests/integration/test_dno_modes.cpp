@@ -92,8 +92,10 @@ TEST(DnoModes, InferenceOnlyIsPhaseZeroByteForByte) {
   EXPECT_EQ(read_json(plain + "/sample_0.json")["provenance"]["goals_applied"], false);
 }
 
+// The merge as the paper has it: without the object rest (dno/object_rest.h, test_dno), which would
+// replace phase 1's resting frames.
 TEST(DnoModes, HoidiniMergesPhaseTwosBodyWithPhaseOnesObject) {
-  const std::string dir = run_mode("hoidini", "--dno-steps 4,5 --grasp-refine 3 --keep-phases");
+  const std::string dir = run_mode("hoidini", "--dno-steps 4,5 --grasp-refine 3 --keep-phases --object-rest off");
   const json fin = read_json(dir + "/sample_0.json"), p1 = read_json(dir + "/sample_0_phase1.json"),
              p0 = read_json(dir + "/sample_0_phase0.json");
   EXPECT_EQ(fin["object"], p1["object"]);
@@ -180,7 +182,7 @@ TEST(DnoModes, ContactRefitWritesItsPointsIntoTheOutput) {
 
 TEST(DnoModes, Phase2OnlyKeepsPhaseZerosObject) {
   const std::string dir =
-      run_mode("phase2_only", "--mode phase2_only --dno-steps 1,4 --grasp-refine 2 --keep-phases");
+      run_mode("phase2_only", "--mode phase2_only --dno-steps 1,4 --grasp-refine 2 --keep-phases --object-rest off");
   const json fin = read_json(dir + "/sample_0.json"), p0 = read_json(dir + "/sample_0_phase0.json");
   EXPECT_EQ(fin["object"], p0["object"]);
   EXPECT_NE(fin["root_translation"], p0["root_translation"]);

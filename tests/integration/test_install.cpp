@@ -1,7 +1,8 @@
-// `cmake --install` gives a tree that runs on its own: bin/hoidini and share/hoidini (model, body,
-// objects, scripts); the binary holds no source or build path; the tree, moved elsewhere, runs
-// `hoidini generate` from another working directory with the source and build trees out of reach
-// (hidden under empty mounts in a private mount namespace when `unshare` may make one).
+// `cmake --install` gives a tree that runs on its own: bin/hoidini, bin/hoidini-server and
+// share/hoidini (model, body, objects, scripts); the binaries hold no source or build path; the tree,
+// moved elsewhere, runs `hoidini generate` and starts `hoidini-server` from another working
+// directory with the source and build trees out of reach (hidden under empty mounts in a private
+// mount namespace when `unshare` may make one).
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -47,16 +48,18 @@ TEST(Install, TheInstalledTreeRunsOnItsOwnFromAnotherPlace) {
   // Moved after installing: nothing may depend on the prefix it was installed to.
   const std::string root = tmp + "/moved";
   fs::rename(tmp + "/a", root);
-  for (const char* f : {"bin/hoidini", "share/hoidini/models/embedded.safetensors",
+  for (const char* f : {"bin/hoidini", "bin/hoidini-server", "share/hoidini/models/embedded.safetensors",
                         "share/hoidini/body/builtin_body.safetensors", "share/hoidini/objects/index.json",
                         "share/hoidini/objects/mug.ply", "share/hoidini/scripts/plot_training.py"})
     EXPECT_TRUE(fs::is_regular_file(root + "/" + f)) << f;
   EXPECT_FALSE(fs::is_symlink(root + "/share/hoidini/objects")) << "copied, not linked to the sources";
   // No path of the source or build tree is compiled in.
-  const std::string binary = read_all(root + "/bin/hoidini");
-  ASSERT_GT(binary.size(), 1000u);
-  EXPECT_EQ(binary.find(src), std::string::npos) << "the binary names the source tree " << src;
-  EXPECT_EQ(binary.find(build), std::string::npos) << "the binary names the build tree " << build;
+  for (const char* b : {"bin/hoidini", "bin/hoidini-server"}) {
+    const std::string binary = read_all(root + "/" + b);
+    ASSERT_GT(binary.size(), 1000u) << b;
+    EXPECT_EQ(binary.find(src), std::string::npos) << b << " names the source tree " << src;
+    EXPECT_EQ(binary.find(build), std::string::npos) << b << " names the build tree " << build;
+  }
 
   const std::string work = tmp + "/work";
   fs::create_directories(work);
@@ -72,7 +75,15 @@ TEST(Install, TheInstalledTreeRunsOnItsOwnFromAnotherPlace) {
                         << "env -u HOIDINI_MODEL -u HOIDINI_DATA_DIR -u HOIDINI_OBJECTS -u HOIDINI_BUILTIN_BODY "
                         << quoted(root + "/bin/hoidini")
                         << " generate --prompt 'lift the mug' --object mug --frames 40 --mode inference_only"
-                           " --out out\n";
+                           " --out out\n"
+                        // The service finds its model the same way: ready, and /v1/info names it.
+                        << quoted(root + "/bin/hoidini-server") << " --port 0 --data-dir sd > server.out &\n"
+                        << "pid=$!\nfor i in $(seq 300); do\n"
+                        << "  port=$(sed -n 's/^listening on http:.*:\\([0-9]*\\)$/\\1/p' server.out)\n"
+                        << "  [ -n \"$port\" ] && curl -fs http://127.0.0.1:$port/readyz >/dev/null && break\n"
+                        << "  sleep 0.1\ndone\n"
+                        << "curl -fs http://127.0.0.1:$port/v1/info > info.json\n"
+                        << "kill -TERM $pid\nwait $pid\n";
   const std::string run = (can_hide ? "unshare --mount --propagation private sh " : "sh ") + quoted(script);
   const CommandResult r = run_command(run);
   ASSERT_EQ(r.code, 0) << run << "\n" << r.out;
@@ -80,6 +91,9 @@ TEST(Install, TheInstalledTreeRunsOnItsOwnFromAnotherPlace) {
   EXPECT_EQ(j["frames"], 40);
   EXPECT_EQ(j["provenance"]["model"]["fnv1a64"], fnv1a64_of_file(embedded_model_file()));
   EXPECT_EQ(j["provenance"]["model"]["file"], "embedded.safetensors");
+  const nlohmann::json info = nlohmann::json::parse(read_all(work + "/info.json"));
+  EXPECT_EQ(info["ready"], true);
+  EXPECT_EQ(info["model"], "embedded.safetensors@" + j["provenance"]["model"]["fnv1a64"].get<std::string>());
 }
 
 }  // namespace

@@ -1,0 +1,106 @@
+#include "mesh_store.h"
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "hash.h"
+#include "job_store.h"
+#include "nn/atomic_file.h"
+#include "nn/check.h"
+
+namespace hoidini::server {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+std::string mesh_id(const std::string& bytes, const std::string& format, geometry::Units units) {
+  std::string id = api::hex64(api::fnv1a64(bytes)) + "-" + format;
+  if (units != geometry::Units::Auto) id += std::string("-") + geometry::units_name(units);
+  return id;
+}
+
+void write_bytes(const std::string& path, const std::string& bytes) {
+  nn::write_file_atomically(path, [&](std::ostream& o) { o.write(bytes.data(), std::streamsize(bytes.size())); });
+}
+
+}  // namespace
+
+json mesh_description(const std::string& id, const api::MeshObject& m, int64_t size_bytes) {
+  const geometry::Mesh& mesh = m.loaded.mesh;
+  const geometry::Bounds b = geometry::bounds(mesh);
+  const geometry::Vec3d size = b.size();
+  return {{"id", id},
+          {"name", "meshes/" + id},
+          {"format", m.loaded.format},
+          {"sizeBytes", std::to_string(size_bytes)},
+          {"vertices", mesh.num_vertices()},
+          {"faces", mesh.num_faces()},
+          {"boundsMin", {b.lo[0], b.lo[1], b.lo[2]}},
+          {"boundsMax", {b.hi[0], b.hi[1], b.hi[2]}},
+          {"sizeMetres", {size[0], size[1], size[2]}},
+          {"units", geometry::units_name(m.loaded.units)},
+          {"scale", m.loaded.scale},
+          {"unitsNote", m.loaded.units_note.empty() ? json(nullptr) : json(m.loaded.units_note)},
+          {"yUpConverted", m.loaded.converted_y_up}};
+}
+
+MeshStore::MeshStore(std::string dir, geometry::MeshLimits limits) : dir_(std::move(dir)), limits_(limits) {}
+
+json MeshStore::put(const std::string& bytes, const std::string& format, geometry::Units units) {
+  const std::string id = mesh_id(bytes, format, units);
+  if (auto d = describe(id)) return *d;
+  geometry::MeshLoadOptions options;
+  options.limits = limits_;
+  options.units = units;
+  std::shared_ptr<const api::MeshObject> m = api::mesh_object_from_memory(bytes, format, id, options);
+  const json d = mesh_description(id, *m, static_cast<int64_t>(bytes.size()));
+  json meta = d;
+  meta["requestedUnits"] = geometry::units_name(units);
+  write_bytes(dir_ + "/" + id + ".bin", bytes);  // the bytes first: a description always has its mesh
+  write_bytes(dir_ + "/" + id + ".json", meta.dump(1) + "\n");
+  std::lock_guard lock(mutex_);
+  loaded_[id] = std::move(m);
+  return d;
+}
+
+std::optional<json> MeshStore::describe(const std::string& id) const {
+  if (!valid_id(id)) return std::nullopt;
+  std::ifstream in(dir_ + "/" + id + ".json");
+  if (!in) return std::nullopt;
+  std::ostringstream s;
+  s << in.rdbuf();
+  json meta = json::parse(s.str(), nullptr, false);
+  if (!meta.is_object()) return std::nullopt;
+  meta.erase("requestedUnits");
+  return meta;
+}
+
+std::shared_ptr<const api::MeshObject> MeshStore::get(const std::string& id) const {
+  if (!valid_id(id)) return nullptr;
+  {
+    std::lock_guard lock(mutex_);
+    if (auto it = loaded_.find(id); it != loaded_.end()) return it->second;
+  }
+  std::ifstream meta_in(dir_ + "/" + id + ".json"), in(dir_ + "/" + id + ".bin", std::ios::binary);
+  if (!meta_in || !in) return nullptr;
+  std::ostringstream ms, bs;
+  ms << meta_in.rdbuf();
+  bs << in.rdbuf();
+  const json meta = json::parse(ms.str(), nullptr, false);
+  if (!meta.is_object() || !meta.contains("format")) return nullptr;
+  geometry::MeshLoadOptions options;
+  options.limits = limits_;
+  options.units = api::parse_units(meta.value("requestedUnits", "auto")).value_or(geometry::Units::Auto);
+  try {
+    auto m = api::mesh_object_from_memory(bs.str(), meta["format"].get<std::string>(), id, options);
+    std::lock_guard lock(mutex_);
+    return loaded_[id] = std::move(m);
+  } catch (const std::exception&) {
+    return nullptr;  // a stored mesh that no longer loads (a changed loader): as if unknown
+  }
+}
+
+}  // namespace hoidini::server

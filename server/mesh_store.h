@@ -1,0 +1,41 @@
+// Uploaded meshes (POST /v1/meshes), stored by content in <data>/meshes so that a page uploads once
+// and submits many jobs ({"object": {"meshId": ID}}). A mesh is validated as the command line does
+// (geometry::load_mesh_from_memory: readable, not empty, finite, within the limits, of a plausible
+// size in metres or a recognised unit) before it is stored; its id is its bytes' FNV-1a hash, the
+// format and the units asked for, so the same upload gives the same id. Thread-safe.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+
+#include "generation_request.h"
+
+namespace hoidini::server {
+
+class MeshStore {
+ public:
+  MeshStore(std::string dir, geometry::MeshLimits limits);
+
+  // Validates and stores the mesh; returns its description (id, format, sizeBytes, vertices, faces,
+  // bounds in metres, units, scale, unitsNote). Throws hoidini::Error with the loader's message when
+  // the mesh is refused (the caller answers 400 naming the body).
+  nlohmann::json put(const std::string& bytes, const std::string& format, geometry::Units units);
+  // The stored mesh as a request object, or null when no such id (or a malformed one).
+  std::shared_ptr<const api::MeshObject> get(const std::string& id) const;
+  std::optional<nlohmann::json> describe(const std::string& id) const;
+
+ private:
+  std::string dir_;
+  geometry::MeshLimits limits_;
+  mutable std::mutex mutex_;
+  mutable std::map<std::string, std::shared_ptr<const api::MeshObject>> loaded_;
+};
+
+// A mesh's description for the API (object sizes, the unit decision).
+nlohmann::json mesh_description(const std::string& id, const api::MeshObject& m, int64_t size_bytes);
+
+}  // namespace hoidini::server

@@ -1,0 +1,178 @@
+// The worker's side of the queue (job_queue.h): running one job through api::Generator::run, its
+// progress into the job's events, its result into the store, and retention.
+#include <algorithm>
+#include <numeric>
+
+#include "job_queue.h"
+#include "log.h"
+#include "nn/check.h"
+
+namespace hoidini::server {
+
+using nlohmann::json;
+using detail::concat;
+
+namespace {
+
+double since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+// The job's result as its record and GET show it: per sample its files and quality, the warnings,
+// how the prompt was read, the timings (the files hold everything else).
+json result_summary(const std::string& id, const api::GenerationResult& result, int64_t bytes) {
+  json samples = json::array();
+  const std::string base = "/v1/jobs/" + id;
+  for (const api::SampleOutput& o : result.outputs) {
+    const std::string k = o.name.substr(std::string("sample_").size());
+    samples.push_back({{"name", o.name},
+                       {"sample", o.sample},
+                       {"jsonUri", base + "/samples/" + k + ".json"},
+                       {"glbUri", base + "/samples/" + k + ".glb"},
+                       {"glbSizeBytes", std::to_string(o.glb.size())},
+                       {"frames", o.animation.frames},
+                       {"metrics", o.json.value("metrics", json(nullptr))}});
+  }
+  return {{"samples", samples},
+          {"lossesUri", base + "/losses.csv"},
+          {"warnings", result.warnings},
+          {"promptReading", result.provenance.value("prompt_reading", json(nullptr))},
+          {"seed", result.provenance.contains("seed") ? json(result.provenance["seed"].dump()) : json(nullptr)},  // proto3: a string
+          {"timings", result.timings},
+          {"sizeBytes", std::to_string(bytes)}};
+}
+
+}  // namespace
+
+void JobQueue::run(const std::shared_ptr<Job>& job) {
+  Job& j = *job;
+  {
+    std::lock_guard lock(j.mutex);
+    if (j.state != JobState::Queued) return;  // cancelled while it was handed over
+    ++j.attempts;
+    j.start_time = Clock::now();
+    j.run_started = std::chrono::steady_clock::now();
+    j.progress.reset();
+    metrics_.queue_wait(std::chrono::duration<double>(*j.start_time - j.create_time).count());
+    transition_locked(j, JobState::Running);
+  }
+  std::vector<api::FieldViolation> violations;
+  api::GenerationRequest request = api::request_from_json(
+      j.body, violations, [&](const std::string& mesh_id) { return meshes_.get(mesh_id); }, config_.request_limits);
+  request.threads = config_.threads_per_job;
+
+  bool timed_out = false;
+  auto last_event = std::chrono::steady_clock::now() - std::chrono::hours(1);
+  auto last_step = std::chrono::steady_clock::now();
+  std::string last_phase;
+  api::JobHooks hooks;
+  hooks.cancel = &j.cancel;
+  hooks.progress = [&](const api::JobProgress& p) {
+    metrics_.dno_steps(1, since(last_step));
+    last_step = std::chrono::steady_clock::now();
+    if (since(j.run_started) > config_.job_timeout_s) timed_out = true, j.cancel.cancel();
+    std::lock_guard lock(j.mutex);
+    JobProgressView v{dno::phase_name(p.phase), p.segment, p.segments, p.step, p.steps, p.done, p.total, std::nullopt};
+    if (!p.loss.empty()) v.loss = std::accumulate(p.loss.begin(), p.loss.end(), 0.0) / double(p.loss.size());
+    j.progress = v;
+    const bool due = since(last_event) >= config_.progress_interval_s || v.phase != last_phase || p.done == p.total;
+    if (!due) return;
+    last_event = std::chrono::steady_clock::now();
+    last_phase = v.phase;
+    j.push_event_locked("progress");
+  };
+
+  std::optional<JobError> error;
+  json summary;
+  try {
+    if (!violations.empty()) throw api::JobError(violations);
+    const api::GenerationResult result = generator_->run(request, hooks);
+    int64_t bytes = 0;
+    try {
+      bytes = store_.write_result(j.id, result);
+    } catch (const std::exception& e) {
+      throw api::JobError(api::ErrorKind::Internal, std::string("cannot store the result: ") + e.what());
+    }
+    summary = result_summary(j.id, result, bytes);
+    if (result.timings.contains("phases"))
+      for (const auto& [phase, s] : result.timings["phases"].items())
+        metrics_.phase(phase.substr(0, phase.size() - 2), s.get<double>());  // "phase1_s" -> "phase1"
+    if (result.timings.contains("export_s")) metrics_.phase("export", result.timings["export_s"].get<double>());
+  } catch (const api::JobError& e) {
+    json v = json::array();
+    for (const api::FieldViolation& f : e.violations()) v.push_back({{"field", f.field}, {"description", f.description}});
+    switch (e.kind()) {
+      case api::ErrorKind::InvalidArgument: error = JobError{RpcCode::InvalidArgument, e.what(), v}; break;
+      case api::ErrorKind::Cancelled:
+        error = timed_out ? JobError{RpcCode::DeadlineExceeded, concat("The job ran past its time limit of ",
+                                                                       config_.job_timeout_s, " s")}
+                          : JobError{RpcCode::Cancelled, "Cancelled by the client"};
+        break;
+      case api::ErrorKind::Internal: error = JobError{RpcCode::Internal, e.what()}; break;
+    }
+  } catch (const std::exception& e) {
+    error = JobError{RpcCode::Internal, e.what()};
+  }
+
+  bool stopping;
+  {
+    std::lock_guard lock(mutex_);
+    stopping = stopping_;
+  }
+  std::unique_lock lock(j.mutex);
+  if (error && error->code == RpcCode::Cancelled && stopping && j.state == JobState::Running) {
+    // The server is stopping, not the client: the record still says RUNNING, so the next start reruns it.
+    log_event("info", {{"event", "job_interrupted"}, {"job", j.id}});
+    return;
+  }
+  const double seconds = since(j.run_started);
+  if (!error) {
+    j.result = std::move(summary);
+    j.error.reset();
+    transition_locked(j, JobState::Succeeded);
+    metrics_.job_finished(JobState::Succeeded, seconds);
+    lock.unlock();  // the queue's lock is never taken under a job's (the order is queue, then job)
+    std::lock_guard queue_lock(mutex_);
+    mean_job_s_ = 0.7 * mean_job_s_ + 0.3 * seconds;
+    return;
+  }
+  j.error = *error;
+  const JobState to = error->code == RpcCode::Cancelled ? JobState::Cancelled : JobState::Failed;
+  transition_locked(j, to);
+  metrics_.job_finished(to, seconds);
+  if (to == JobState::Failed)
+    log_event("warning", {{"event", "job_failed"}, {"job", j.id}, {"code", rpc_status_name(error->code)},
+                          {"error", error->message}});
+}
+
+void JobQueue::expire() {
+  const Clock::time_point now = Clock::now();
+  std::vector<std::shared_ptr<Job>> finished;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& [id, job] : jobs_) {
+      std::lock_guard job_lock(job->mutex);
+      if (terminal(job->state) && !job->expired) finished.push_back(job);
+    }
+  }
+  // Newest first: what is kept is a prefix.
+  std::sort(finished.begin(), finished.end(), [](const auto& a, const auto& b) { return a->end_time > b->end_time; });
+  int64_t kept = 0, bytes = 0;
+  for (const std::shared_ptr<Job>& job : finished) {
+    std::lock_guard job_lock(job->mutex);
+    const int64_t size = job->result.is_object() ? std::stoll(job->result.value("sizeBytes", "0")) : 0;
+    const bool old = job->expire_time && *job->expire_time <= now;
+    if (!old && kept < config_.retention_jobs && bytes + size <= config_.retention_bytes) {
+      ++kept, bytes += size;
+      continue;
+    }
+    store_.remove_result(job->id);
+    job->expired = true;
+    job->result = nullptr;
+    persist_locked(*job);
+    log_event("info", {{"event", "job_expired"}, {"job", job->id}});
+  }
+  metrics_.results_retained(kept, bytes);
+}
+
+}  // namespace hoidini::server
