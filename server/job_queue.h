@@ -98,7 +98,14 @@ class JobQueue {
 
  private:
   void worker_loop();
+  // One job on this worker (worker.cpp): begin (QUEUED -> RUNNING, false when it was cancelled
+  // meanwhile), execute (Generator::run with the progress relayed into the job's events, the result
+  // stored; the error, if any), finish (the terminal state, or left RUNNING when the server stops).
   void run(const std::shared_ptr<Job>& job);
+  bool begin(Job& job);
+  api::JobHooks hooks(Job& job, bool& timed_out);
+  std::optional<JobError> execute(Job& job, nlohmann::json& summary, bool& timed_out);
+  void finish(Job& job, const std::optional<JobError>& error, nlohmann::json summary);
   // Moves the job to `to` (caller holds job->mutex), persists it, pushes the state or completed
   // event and counts it.
   void transition_locked(Job& job, JobState to);

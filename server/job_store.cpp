@@ -1,5 +1,9 @@
 #include "job_store.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
@@ -125,7 +129,18 @@ JobStore::JobStore(std::string dir) : dir_(std::move(dir)) {
   HOI_CHECK(!ec, dir_, ": cannot create the data folder (", ec.message(), ")");
   fs::create_directories(meshes_dir(), ec);
   HOI_CHECK(!ec, meshes_dir(), ": cannot create (", ec.message(), ")");
+  // One server per folder: two would run the same queued jobs and overwrite each other's records.
+  lock_fd_ = ::open((dir_ + "/LOCK").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  HOI_CHECK(lock_fd_ >= 0, dir_, "/LOCK: cannot open");
+  if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
+    ::close(lock_fd_);
+    HOI_FAIL(dir_, ": another hoidini-server uses this data folder (its LOCK is held); give this one another --data-dir");
+  }
   check_format(dir_);
+}
+
+JobStore::~JobStore() {
+  if (lock_fd_ >= 0) ::close(lock_fd_);  // releases the lock
 }
 
 std::string JobStore::job_dir(const std::string& id) const {

@@ -1,5 +1,6 @@
 // The service's data folder (docs/http-api.md#durability), the only place jobs live between runs:
 //   <dir>/FORMAT                 {"format": "hoidini-server-data", "version": 1}; a newer version is refused
+//   <dir>/LOCK                   held (flock) by the one server using the folder; a second is refused
 //   <dir>/jobs/<id>/job.json     the job's record: its accepted body, state, times, error, result summary
 //   <dir>/jobs/<id>/result/      the result folder (api/output_folder.h: sample_<k>.json|.glb, losses.csv, run.json)
 //   <dir>/meshes/<id>.bin|.json  uploaded meshes and their descriptions (mesh_store.h)
@@ -27,6 +28,9 @@ class JobStore {
   // Creates the folder (and its FORMAT) when missing; refuses a folder of another format or a
   // newer version with an Error that says which.
   explicit JobStore(std::string dir);
+  ~JobStore();
+  JobStore(const JobStore&) = delete;
+  JobStore& operator=(const JobStore&) = delete;
 
   // Every job on disk, in acceptance order, as it was last written; a record that cannot be read
   // is skipped with a warning line on stderr (`warnings` gets it too).
@@ -48,6 +52,7 @@ class JobStore {
  private:
   std::string job_dir(const std::string& id) const;
   std::string dir_;
+  int lock_fd_ = -1;
 };
 
 // The record's JSON (job.json) and back; from_record throws Error on a malformed record.

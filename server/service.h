@@ -71,6 +71,9 @@ class Service {
   void install_middleware();
   void install_system_routes();   // routes_system.cpp: health, ready, metrics, info, objects
   void install_job_routes();      // routes_jobs.cpp: create, get, list, cancel, delete, wait
+  void create_job(const httplib::Request& req, httplib::Response& res);
+  void list_jobs(const httplib::Request& req, httplib::Response& res);
+  void wait_job(const httplib::Request& req, httplib::Response& res);
   void install_stream_routes();   // routes_stream.cpp: streamEvents
   void install_file_routes();     // routes_files.cpp: samples, losses, meshes
   // The job of the path's first match, or an error reply (404 JOB_NOT_FOUND / JOB_EXPIRED).

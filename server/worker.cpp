@@ -46,47 +46,58 @@ json result_summary(const std::string& id, const api::GenerationResult& result, 
 
 void JobQueue::run(const std::shared_ptr<Job>& job) {
   Job& j = *job;
-  {
-    std::lock_guard lock(j.mutex);
-    if (j.state != JobState::Queued) return;  // cancelled while it was handed over
-    ++j.attempts;
-    j.start_time = Clock::now();
-    j.run_started = std::chrono::steady_clock::now();
-    j.progress.reset();
-    metrics_.queue_wait(std::chrono::duration<double>(*j.start_time - j.create_time).count());
-    transition_locked(j, JobState::Running);
-  }
-  std::vector<api::FieldViolation> violations;
-  api::GenerationRequest request = api::request_from_json(
-      j.body, violations, [&](const std::string& mesh_id) { return meshes_.get(mesh_id); }, config_.request_limits);
-  request.threads = config_.threads_per_job;
-
+  if (!begin(j)) return;
+  json summary;
   bool timed_out = false;
-  auto last_event = std::chrono::steady_clock::now() - std::chrono::hours(1);
-  auto last_step = std::chrono::steady_clock::now();
-  std::string last_phase;
-  api::JobHooks hooks;
-  hooks.cancel = &j.cancel;
-  hooks.progress = [&](const api::JobProgress& p) {
-    metrics_.dno_steps(1, since(last_step));
-    last_step = std::chrono::steady_clock::now();
+  const std::optional<JobError> error = execute(j, summary, timed_out);
+  finish(j, error, std::move(summary));
+}
+
+bool JobQueue::begin(Job& j) {
+  std::lock_guard lock(j.mutex);
+  if (j.state != JobState::Queued) return false;  // cancelled while it was handed over
+  ++j.attempts;
+  j.start_time = Clock::now();
+  j.run_started = std::chrono::steady_clock::now();
+  j.progress.reset();
+  metrics_.queue_wait(std::chrono::duration<double>(*j.start_time - j.create_time).count());
+  transition_locked(j, JobState::Running);
+  return true;
+}
+
+api::JobHooks JobQueue::hooks(Job& j, bool& timed_out) {
+  struct Relay {  // the progress callback's state between steps
+    std::chrono::steady_clock::time_point last_event = std::chrono::steady_clock::now() - std::chrono::hours(1);
+    std::chrono::steady_clock::time_point last_step = std::chrono::steady_clock::now();
+    std::string last_phase;
+  };
+  api::JobHooks h;
+  h.cancel = &j.cancel;
+  h.progress = [this, &j, &timed_out, r = std::make_shared<Relay>()](const api::JobProgress& p) {
+    metrics_.dno_steps(1, since(r->last_step));
+    r->last_step = std::chrono::steady_clock::now();
     if (since(j.run_started) > config_.job_timeout_s) timed_out = true, j.cancel.cancel();
     std::lock_guard lock(j.mutex);
     JobProgressView v{dno::phase_name(p.phase), p.segment, p.segments, p.step, p.steps, p.done, p.total, std::nullopt};
     if (!p.loss.empty()) v.loss = std::accumulate(p.loss.begin(), p.loss.end(), 0.0) / double(p.loss.size());
     j.progress = v;
-    const bool due = since(last_event) >= config_.progress_interval_s || v.phase != last_phase || p.done == p.total;
+    const bool due = since(r->last_event) >= config_.progress_interval_s || v.phase != r->last_phase || p.done == p.total;
     if (!due) return;
-    last_event = std::chrono::steady_clock::now();
-    last_phase = v.phase;
+    r->last_event = std::chrono::steady_clock::now();
+    r->last_phase = v.phase;
     j.push_event_locked("progress");
   };
+  return h;
+}
 
-  std::optional<JobError> error;
-  json summary;
+std::optional<JobError> JobQueue::execute(Job& j, json& summary, bool& timed_out) {
+  std::vector<api::FieldViolation> violations;
+  api::GenerationRequest request = api::request_from_json(
+      j.body, violations, [&](const std::string& mesh_id) { return meshes_.get(mesh_id); }, config_.request_limits);
+  request.threads = config_.threads_per_job;
   try {
     if (!violations.empty()) throw api::JobError(violations);
-    const api::GenerationResult result = generator_->run(request, hooks);
+    const api::GenerationResult result = generator_->run(request, hooks(j, timed_out));
     int64_t bytes = 0;
     try {
       bytes = store_.write_result(j.id, result);
@@ -98,22 +109,25 @@ void JobQueue::run(const std::shared_ptr<Job>& job) {
       for (const auto& [phase, s] : result.timings["phases"].items())
         metrics_.phase(phase.substr(0, phase.size() - 2), s.get<double>());  // "phase1_s" -> "phase1"
     if (result.timings.contains("export_s")) metrics_.phase("export", result.timings["export_s"].get<double>());
+    return std::nullopt;
   } catch (const api::JobError& e) {
     json v = json::array();
     for (const api::FieldViolation& f : e.violations()) v.push_back({{"field", f.field}, {"description", f.description}});
     switch (e.kind()) {
-      case api::ErrorKind::InvalidArgument: error = JobError{RpcCode::InvalidArgument, e.what(), v}; break;
+      case api::ErrorKind::InvalidArgument: return JobError{RpcCode::InvalidArgument, e.what(), v};
       case api::ErrorKind::Cancelled:
-        error = timed_out ? JobError{RpcCode::DeadlineExceeded, concat("The job ran past its time limit of ",
-                                                                       config_.job_timeout_s, " s")}
-                          : JobError{RpcCode::Cancelled, "Cancelled by the client"};
-        break;
-      case api::ErrorKind::Internal: error = JobError{RpcCode::Internal, e.what()}; break;
+        return timed_out ? JobError{RpcCode::DeadlineExceeded,
+                                    concat("The job ran past its time limit of ", config_.job_timeout_s, " s")}
+                         : JobError{RpcCode::Cancelled, "Cancelled by the client"};
+      case api::ErrorKind::Internal: return JobError{RpcCode::Internal, e.what()};
     }
+    return JobError{RpcCode::Internal, e.what()};
   } catch (const std::exception& e) {
-    error = JobError{RpcCode::Internal, e.what()};
+    return JobError{RpcCode::Internal, e.what()};
   }
+}
 
+void JobQueue::finish(Job& j, const std::optional<JobError>& error, json summary) {
   bool stopping;
   {
     std::lock_guard lock(mutex_);

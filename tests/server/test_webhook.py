@@ -1,5 +1,5 @@
-"""Completion webhooks (server/webhook.h) and the fixes found by the suite's first runs: a busy port,
-the phase outputs' links, the first event's queue position, an unencoded list filter."""
+"""Completion webhooks (server/webhook.h) and the fixes found by the suite's first runs: a busy port, a data
+folder in use, the phase outputs' links, the first event's queue position, an unencoded list filter."""
 import hashlib
 import hmac
 import http.server
@@ -134,3 +134,12 @@ def test_list_filter_unencoded(server):
     head, body = raw.split(b"\r\n\r\n", 1)
     assert head.startswith(b"HTTP/1.1 200"), head
     assert [j["id"] for j in json.loads(body)["jobs"]] == [done["id"]]
+
+
+def test_a_data_folder_in_use_is_refused(server):
+    """A second server on a data folder another one holds exits 1 naming the folder (its LOCK)."""
+    s = server()
+    p = subprocess.run([helpers.SERVER, "--port", "0", "--data-dir", str(s.data_dir)], capture_output=True,
+                       text=True, timeout=30)
+    assert p.returncode == 1 and "another hoidini-server uses this data folder" in p.stderr, (p.returncode, p.stderr)
+    assert s.get("/healthz").status_code == 200
