@@ -158,7 +158,10 @@ TEST(Generate, SceneFileAndTableHeight) {
 
 TEST(Generate, CtrlCCancelsTheJobAndWritesNothing) {
   const std::string dir = fresh_dir("sigint") + "/out";
-  const CommandResult r = run_command("timeout --preserve-status -s INT 4 " + std::string(HOIDINI_CLI) + " generate " +
+  // --foreground: one SIGINT, to the command alone. Without it timeout also signals its process group,
+  // so a second SIGINT can land after the first has restored the default action (a flake under load).
+  const CommandResult r = run_command("timeout --foreground --preserve-status -s INT 4 " + std::string(HOIDINI_CLI) +
+                                      " generate " +
                                       with_model("--prompt 'a person lifts the mug' --object mug --mode hoidini "
                                                  "--dno-steps 5000,5000 --out " + dir));
   EXPECT_EQ(r.code, 130) << r.out;

@@ -23,7 +23,10 @@ SERVER = os.environ.get("HOIDINI_SERVER") or str((HERE / "../../build/bin/hoidin
 CLI = os.environ.get("HOIDINI_CLI") or str((HERE / "../../build/bin/hoidini").resolve())
 NODE_VALIDATOR = REPO / "tests/js/validate_glb.mjs"
 
-HTTP_TIMEOUT = 10  # seconds, every HTTP call unless told otherwise
+# Every deadline of the suite is multiplied by $HOIDINI_TEST_TIME_SCALE (scripts/tsan-server sets it:
+# a ThreadSanitizer build runs about 13 times slower).
+TIME_SCALE = float(os.environ.get("HOIDINI_TEST_TIME_SCALE", "1"))
+HTTP_TIMEOUT = 10 * TIME_SCALE  # seconds, every HTTP call unless told otherwise
 TERMINAL = {"SUCCEEDED", "FAILED", "CANCELLED"}
 
 # Every JSON answer the suite saw: (method, path, status, body); SSE events as ("SSE", path, event, data).
@@ -125,7 +128,7 @@ class ServerProcess:
         self.proc = subprocess.Popen(self.argv, stdout=subprocess.PIPE, stderr=self._stderr_file,
                                      stdin=subprocess.DEVNULL, env=self.env, bufsize=0)
         register(self)
-        line = self._read_stdout_line(deadline=time.monotonic() + timeout)
+        line = self._read_stdout_line(deadline=time.monotonic() + timeout * TIME_SCALE)
         prefix = "listening on http://"
         if not line.startswith(prefix):
             self.fail(f"unexpected first line {line!r}")
@@ -159,7 +162,7 @@ class ServerProcess:
         pytest.fail(f"hoidini-server {why} (exit code {rc}); argv {self.argv}\nstderr:\n{self.stderr()[-4000:]}")
 
     def wait_ready(self, timeout=60):
-        deadline = time.monotonic() + timeout
+        deadline = time.monotonic() + timeout * TIME_SCALE
         while True:
             if self.proc.poll() is not None:
                 self.fail("died before it was ready")
@@ -233,6 +236,7 @@ class ServerProcess:
 
     def wait(self, job_id, timeout=60, **kw):
         """Long-polls :wait until the job is terminal; the job."""
+        timeout *= TIME_SCALE
         deadline = time.monotonic() + timeout
         while True:
             left = deadline - time.monotonic()
@@ -247,6 +251,7 @@ class ServerProcess:
 
     def wait_state(self, job_id, states, timeout=30, **kw):
         """Polls GET until the job's state is one of `states`; the job."""
+        timeout *= TIME_SCALE
         states = {states} if isinstance(states, str) else set(states)
         deadline = time.monotonic() + timeout
         while True:
@@ -344,6 +349,7 @@ class EventStream:
 
     def events(self, deadline_s=60):
         """Yields every event as {"id", "event", "data", "t"} until the stream ends."""
+        deadline_s *= TIME_SCALE
         deadline = time.monotonic() + deadline_s
         block = {}
         data = []
