@@ -30,16 +30,11 @@ void reply_bytes(const httplib::Request& req, httplib::Response& res, std::strin
 
 const char* status_name(int s) {
   switch (s) {
-    case 400: return "INVALID_ARGUMENT";
     case 401: return "UNAUTHENTICATED";
     case 403: return "PERMISSION_DENIED";
     case 404: return "NOT_FOUND";
     case 405: return "UNIMPLEMENTED";
     case 409: return "ALREADY_EXISTS";
-    case 411: return "INVALID_ARGUMENT";
-    case 413: return "INVALID_ARGUMENT";
-    case 414: return "INVALID_ARGUMENT";
-    case 415: return "INVALID_ARGUMENT";
     case 429: return "RESOURCE_EXHAUSTED";
     case 499: return "CANCELLED";
     case 501: return "UNIMPLEMENTED";

@@ -106,12 +106,16 @@ json Job::to_json_locked() const {
   return j;
 }
 
+std::string Job::event_data_locked(const std::string& type) const {
+  return (type == "progress" ? progress_json_locked() : to_json_locked()).dump(-1, ' ', false,
+                                                                               json::error_handler_t::replace);
+}
+
 void Job::push_event_locked(const std::string& type) {
   JobEvent e;
   e.seq = ++last_seq;
   e.type = type;
-  e.data = (type == "progress" ? progress_json_locked() : to_json_locked()).dump(-1, ' ', false,
-                                                                                 json::error_handler_t::replace);
+  e.data = event_data_locked(type);
   events.push_back(std::move(e));
   while (events.size() > kEventRing) events.pop_front();
   changed.notify_all();

@@ -88,8 +88,9 @@ struct Job {
     std::lock_guard lock(mutex);
     return to_json_locked();
   }
-  // Appends an event with the job's snapshot (state, completed) or the progress (caller holds
-  // `mutex`) and notifies the streams.
+  // An event's data: the progress for "progress", else the job's snapshot (caller holds `mutex`).
+  std::string event_data_locked(const std::string& type) const;
+  // Appends an event with event_data_locked(type) (caller holds `mutex`) and notifies the streams.
   void push_event_locked(const std::string& type);
   // The progress event's data (caller holds `mutex`).
   nlohmann::json progress_json_locked() const;

@@ -49,7 +49,8 @@ std::vector<std::string> JobQueue::restore() {
                                               std::chrono::duration<double>(config_.retention_s));
       job->error = JobError{RpcCode::Cancelled, "Cancelled by the client (the server restarted while it stopped)"};
       persist_locked(*job);
-      if (notifier_ && !job->notify_url.empty()) notifier_->send(job->notify_url, job->id, job->to_json_locked().dump());
+      if (notifier_ && !job->notify_url.empty())
+        notifier_->send(job->notify_url, job->id, job->event_data_locked("completed"));
     }
     metrics_.job_state(job->state, job->state);
     if (!job->request_id.empty()) by_request_[job->request_id] = job->id;

@@ -26,12 +26,12 @@ std::optional<std::string> read_file(const std::string& path) {
 std::string upload_format(const httplib::Request& req, const std::string& filename) {
   if (req.has_param("format")) return req.get_param_value("format");
   static const std::map<std::string, std::string> kTypes = {
-      {"model/obj", "obj"}, {"text/plain", ""}, {"model/stl", "stl"}, {"application/sla", "stl"},
+      {"model/obj", "obj"}, {"model/stl", "stl"}, {"application/sla", "stl"},
       {"model/x-ply", "ply"}, {"application/ply", "ply"}, {"model/ply", "ply"}, {"model/off", "off"},
       {"model/gltf-binary", "glb"}, {"model/gltf+json", "gltf"}};
   std::string type = req.get_header_value("Content-Type");
   type = type.substr(0, type.find(';'));
-  if (auto it = kTypes.find(type); it != kTypes.end() && !it->second.empty()) return it->second;
+  if (auto it = kTypes.find(type); it != kTypes.end()) return it->second;
   const std::string ext = std::filesystem::path(filename).extension().string();
   std::string lower;
   for (char c : ext.empty() ? ext : ext.substr(1)) lower += char(std::tolower(static_cast<unsigned char>(c)));
@@ -53,10 +53,10 @@ void Service::install_file_routes() {
         return reply_error(res, {400, "JOB_NOT_SUCCEEDED", concat("Job '", j->id, "' is ", state_name(j->state),
                                                                   "; results exist once it has SUCCEEDED")});
     }
-    const std::optional<std::string> bytes = read_file(store_.result_path(j->id, file));
+    std::optional<std::string> bytes = read_file(store_.result_path(j->id, file));
     if (!bytes) return reply_error(res, {404, "RESULT_NOT_FOUND", "The job has no " + file});
     if (!download_name.empty()) res.set_header("Content-Disposition", "attachment; filename=\"" + download_name + "\"");
-    reply_bytes(req, res, *bytes, type, "private, max-age=3600");
+    reply_bytes(req, res, std::move(*bytes), type, "private, max-age=3600");
   };
   http_.Get(job + R"(/samples/(\d{1,4}(?:_phase[01])?)\.(json|glb))",
             handle("/v1/jobs/{id}/samples/{k}", [serve_result](const httplib::Request& req, httplib::Response& res) {

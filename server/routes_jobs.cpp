@@ -214,11 +214,8 @@ void Service::install_job_routes() {
   }));
 
   http_.Delete(std::string("/v1/jobs/") + kJobId, handle("/v1/jobs/{id}", [this](const httplib::Request& req, httplib::Response& res) {
-    const std::string id = req.matches[1];
-    std::shared_ptr<Job> job = valid_id(id) ? queue_.find(id) : nullptr;
-    if (!job) return reply_error(res, {404, "JOB_NOT_FOUND", "No job '" + id + "'"});
-    QueueRefusal refusal;
-    if (!queue_.remove(id, refusal)) return reply_error(res, refusal_reply(refusal));
+    QueueRefusal refusal;  // JOB_NOT_FOUND, JOB_NOT_TERMINAL
+    if (!queue_.remove(req.matches[1], refusal)) return reply_error(res, refusal_reply(refusal));
     reply_json(res, 200, json::object());
   }));
 

@@ -69,8 +69,9 @@ void Service::install_stream_routes() {
               if (replay) {
                 cursor->sent = last;
               } else {  // a fresh snapshot under the newest id
-                JobEvent snapshot{job->last_seq, "state", job->to_json_locked().dump(-1, ' ', false, json::error_handler_t::replace)};
-                if (terminal(job->state)) snapshot.type = "completed", cursor->finished = true;
+                const std::string type = terminal(job->state) ? "completed" : "state";
+                const JobEvent snapshot{job->last_seq, type, job->event_data_locked(type)};
+                cursor->finished = terminal(job->state);
                 out += sse(snapshot);
                 cursor->sent = job->last_seq;
               }

@@ -44,14 +44,8 @@ struct SamplePlan {
 // How deep the object posed at frame f is under the table's top plane (0 when above it).
 double sunk(const geometry::Mesh& m, const SamplePlan& p, int64_t f, const geometry::Table& table) {
   double deepest = 0;
-  const float* r = p.rot + 9 * f;
-  const float* t = p.trans + 3 * f;
-  for (int64_t v = 0; v < m.num_vertices(); ++v) {
-    const float* x = m.vertex(v);
-    geometry::Vec3d w;
-    for (int k = 0; k < 3; ++k) w[k] = double(r[3 * k]) * x[0] + double(r[3 * k + 1]) * x[1] + double(r[3 * k + 2]) * x[2] + t[k];
-    deepest = std::max(deepest, -table.signed_height(w));
-  }
+  for (int64_t v = 0; v < m.num_vertices(); ++v)
+    deepest = std::max(deepest, -table.signed_height(geometry::posed_point(p.rot + 9 * f, p.trans + 3 * f, m.vertex(v))));
   return deepest;
 }
 
