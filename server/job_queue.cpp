@@ -236,10 +236,14 @@ std::shared_ptr<Job> JobQueue::cancel(const std::string& id, QueueRefusal& refus
     return nullptr;
   }
   std::shared_ptr<Job> job = it->second;
+  const auto queued = std::find(queue_.begin(), queue_.end(), job);
+  if (queued != queue_.end()) {  // out of the queue first: the jobs behind it move up
+    queue_.erase(queued);
+    update_positions_locked();
+  }
   std::lock_guard job_lock(job->mutex);
   switch (job->state) {
     case JobState::Queued:
-      queue_.erase(std::remove(queue_.begin(), queue_.end(), job), queue_.end());
       job->error = JobError{RpcCode::Cancelled, "Cancelled by the client"};
       transition_locked(*job, JobState::Cancelled);
       metrics_.job_finished(JobState::Cancelled, -1);

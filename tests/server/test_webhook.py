@@ -143,3 +143,16 @@ def test_a_data_folder_in_use_is_refused(server):
                        text=True, timeout=30)
     assert p.returncode == 1 and "another hoidini-server uses this data folder" in p.stderr, (p.returncode, p.stderr)
     assert s.get("/healthz").status_code == 200
+
+
+def test_cancelling_a_queued_job_moves_the_next_one_up(server):
+    """Two jobs queued behind a busy one: cancelling the first gives the second queuePosition 0."""
+    s = server()
+    busy = s.create(helpers.busy_job())
+    s.wait_state(busy["id"], ["RUNNING"])
+    first, second = s.create(quick_job(seed="11")), s.create(quick_job(seed="12"))
+    assert (first["queuePosition"], second["queuePosition"]) == (0, 1)
+    s.cancel(first["id"])
+    assert s.job(second["id"])["queuePosition"] == 0
+    s.cancel(second["id"])
+    s.cancel(busy["id"])
