@@ -67,7 +67,8 @@ set(HOIDINI_DATA
   models/embedded.safetensors models/embedded.safetensors
   assets/body/builtin_body.safetensors body/builtin_body.safetensors
   assets/objects objects
-  scripts/plot_training.py scripts/plot_training.py)
+  scripts/plot_training.py scripts/plot_training.py
+  client/web web)
 set(HOIDINI_SHARE ${CMAKE_INSTALL_DATADIR}/hoidini)
 file(RELATIVE_PATH HOIDINI_DATA_FROM_BIN /${CMAKE_INSTALL_BINDIR} /${HOIDINI_SHARE})
 get_filename_component(HOIDINI_BUILD_DATA ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/${HOIDINI_DATA_FROM_BIN} ABSOLUTE)
@@ -79,7 +80,8 @@ while(HOIDINI_DATA)
   file(MAKE_DIRECTORY ${dir})
   file(CREATE_LINK ${PROJECT_SOURCE_DIR}/${source} ${HOIDINI_BUILD_DATA}/${place} SYMBOLIC)
   get_filename_component(dest ${HOIDINI_SHARE}/${place} DIRECTORY)
-  if(IS_DIRECTORY ${PROJECT_SOURCE_DIR}/${source})
+  if(place STREQUAL "web")  # installed below: its own files and the npm files it names
+  elseif(IS_DIRECTORY ${PROJECT_SOURCE_DIR}/${source})
     install(DIRECTORY ${PROJECT_SOURCE_DIR}/${source}/ DESTINATION ${HOIDINI_SHARE}/${place})
   elseif(source MATCHES "\\.py$")
     install(PROGRAMS ${PROJECT_SOURCE_DIR}/${source} DESTINATION ${dest})
@@ -87,6 +89,23 @@ while(HOIDINI_DATA)
     install(FILES ${PROJECT_SOURCE_DIR}/${source} DESTINATION ${dest})
   endif()
 endwhile()
+
+# The web page (server/web_files.h): client/web but its npm set-up, and the pinned three.js files
+# vendor.txt names from client/web/node_modules (scripts/install-deps runs npm ci there).
+set(web ${PROJECT_SOURCE_DIR}/client/web)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${web}/vendor.txt)
+install(DIRECTORY ${web}/ DESTINATION ${HOIDINI_SHARE}/web
+        PATTERN node_modules EXCLUDE PATTERN package.json EXCLUDE PATTERN package-lock.json EXCLUDE)
+if(EXISTS ${web}/vendor.txt)
+  file(STRINGS ${web}/vendor.txt web_vendor REGEX "^[^#]")
+  foreach(f IN LISTS web_vendor)
+    if(NOT EXISTS ${web}/node_modules/${f})
+      message(FATAL_ERROR "client/web/node_modules/${f} is missing (client/web/vendor.txt names it): run scripts/install-deps")
+    endif()
+    get_filename_component(d ${f} DIRECTORY)
+    install(FILES ${web}/node_modules/${f} DESTINATION ${HOIDINI_SHARE}/web/node_modules/${d})
+  endforeach()
+endif()
 
 if(HOIDINI_BUILD_TESTS)
   enable_testing()

@@ -53,6 +53,8 @@ void Animation::validate() const {
     HOI_CHECK(static_cast<int64_t>(contact.size()) == frames * body::kAnchors, "animation: contact has ",
               contact.size(), " values, expected ", frames * body::kAnchors);
     check_size(contact_points, frames * body::kAnchors * 3, "contact_points");
+    HOI_CHECK(anchor_vertices.empty() || anchor_vertices.size() == size_t(body::kAnchors), "animation: anchor_vertices has ",
+              anchor_vertices.size(), " values, expected ", body::kAnchors);
   }
 }
 

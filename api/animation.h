@@ -28,6 +28,9 @@ struct Animation {
   // in the object's frame. Empty when unknown.
   std::vector<uint8_t> contact;       // [F, 60]
   std::vector<float> contact_points;  // [F, 60, 3]
+  // The body model's vertex of each anchor ([60]; the GLB's body mesh keeps the body's vertex order),
+  // so a viewer can show the anchors; empty when not known.
+  std::vector<int32_t> anchor_vertices;
 
   bool has_object() const { return !object_translation.empty(); }
   bool has_contacts() const { return !contact.empty(); }

@@ -94,6 +94,7 @@ json animation_to_json(const Animation& anim, const std::string& body_model, con
         {"anchors", body::kAnchors},
         {"on", on},
         {"object_points", rows(anim.contact_points.data(), F * body::kAnchors, 3, body::kAnchors)}};
+    if (!anim.anchor_vertices.empty()) j["contacts"]["anchor_vertices"] = anim.anchor_vertices;
   } else {
     j["contacts"] = nullptr;
   }

@@ -42,6 +42,7 @@ DataPaths resolve_data_paths(const DataOverrides& o) {
   p.body = first({o.body, env("HOIDINI_BUILTIN_BODY"), (d / "body" / "builtin_body.safetensors").string()});
   p.objects = first({o.objects, env("HOIDINI_OBJECTS"), (d / "objects").string()});
   p.scripts = (d / "scripts").string();
+  p.web = first({o.web, env("HOIDINI_WEB"), (d / "web").string()});
   return p;
 }
 

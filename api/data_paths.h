@@ -5,9 +5,10 @@
 //   <prefix>/share/hoidini/body/builtin_body.safetensors   the built-in body
 //   <prefix>/share/hoidini/objects/index.json + meshes      the object library
 //   <prefix>/share/hoidini/scripts/                         helper scripts (plot_training.py)
+//   <prefix>/share/hoidini/web/                             the web page hoidini-server serves (client/web)
 // The build tree has the same shape (build/bin, build/share/hoidini, linked to the sources by CMake).
 // Each item, first found wins: the caller's explicit value (a flag); its environment variable
-// ($HOIDINI_MODEL, $HOIDINI_BUILTIN_BODY, $HOIDINI_OBJECTS); <data dir>/<item>, the data dir being
+// ($HOIDINI_MODEL, $HOIDINI_BUILTIN_BODY, $HOIDINI_OBJECTS, $HOIDINI_WEB); <data dir>/<item>, the data dir being
 // the caller's, else $HOIDINI_DATA_DIR, else <directory of the running executable>/../share/hoidini
 // (the install's bin and data dirs decide the relative path; CMakeLists.txt).
 // Nothing is checked here: a missing file is reported by whoever opens it, naming the path.
@@ -18,12 +19,12 @@
 namespace hoidini::api {
 
 struct DataOverrides {
-  std::string data_dir{}, model{}, body{}, objects{};  // empty: not given
+  std::string data_dir{}, model{}, body{}, objects{}, web{};  // empty: not given
 };
 
 struct DataPaths {
   std::string data_dir;  // the folder the items not overridden come from
-  std::string model, body, objects, scripts;
+  std::string model, body, objects, scripts, web;
 };
 
 DataPaths resolve_data_paths(const DataOverrides& overrides = {});

@@ -71,6 +71,7 @@ Animation demo_to_animation(const body::BodyModel& body, const data::DemoMotion&
   a.object_name = object_name;
   a.contact = motion.contact;
   a.contact_points = motion.contact_points;
+  a.anchor_vertices.assign(body.anchors.begin(), body.anchors.end());
   return a;
 }
 

@@ -67,6 +67,7 @@ Animation decode_sample(const ExportContext& c, const float* features, int64_t F
   a.object_translation = std::move(w.object_trans);
   a.object_rotation = std::move(w.object_rot);
   a.contact_points = std::move(w.local_points);
+  a.anchor_vertices.assign(c.body->anchors.begin(), c.body->anchors.end());
   a.contact.resize(w.contacts.size());
   for (size_t i = 0; i < w.contacts.size(); ++i) a.contact[i] = w.contacts[i] > kContactOn;
   a.validate();

@@ -36,8 +36,30 @@ tags:
     description: the files of a SUCCEEDED job
   - name: meshes
     description: 'uploaded object meshes, referenced by jobs as {"object": {"meshId": ID}}'
+  - name: web
+    description: the web page (docs/web-client.md)
 
 paths:
+  /:
+    get:
+      tags: [web]
+      operationId: getWebPage
+      summary: The web page
+      description: |
+        The page of client/web (docs/web-client.md). Its other files are served at their paths under
+        `/` and the pinned three.js modules under `/vendor/`, each with an ETag and `Cache-Control:
+        no-cache`; a path with no file answers 404 NOT_FOUND. No authentication (the page asks for a key
+        when the API needs one). 404 when the server has no web root.
+      security: []
+      responses:
+        "200":
+          description: index.html
+          headers:
+            ETag: {schema: {type: string}}
+          content:
+            text/html: {schema: {type: string}}
+        "304": {description: Not modified (If-None-Match)}
+        4XX: {$ref: "#/components/responses/HttpRefused"}
   /healthz:
     get:
       tags: [system]

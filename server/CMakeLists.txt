@@ -20,7 +20,9 @@ add_library(hoidini_server STATIC
   routes_system.cpp
   routes_jobs.cpp
   routes_stream.cpp
-  routes_files.cpp)
+  routes_files.cpp
+  web_files.cpp
+  routes_web.cpp)
 target_include_directories(hoidini_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(hoidini_server PUBLIC hoidini_api hoidini_core PkgConfig::HTTPLIB prometheus-cpp::core
                       OpenSSL::Crypto PRIVATE hoidini_options)

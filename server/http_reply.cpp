@@ -14,10 +14,8 @@ void reply_json(httplib::Response& res, int status, const json& body) {
 }
 
 void reply_bytes(const httplib::Request& req, httplib::Response& res, std::string bytes, const std::string& type,
-                 const std::string& cache_control) {
-  std::string etag = "\"";
-  etag += api::hex64(api::fnv1a64(bytes));
-  etag += '"';
+                 const std::string& cache_control, std::string etag) {
+  if (etag.empty()) etag = "\"" + api::hex64(api::fnv1a64(bytes)) + "\"";
   res.set_header("ETag", etag);
   res.set_header("Cache-Control", cache_control);
   if (req.get_header_value("If-None-Match") == etag) {

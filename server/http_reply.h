@@ -33,10 +33,11 @@ struct ErrorReply {
 };
 void reply_error(httplib::Response& res, const ErrorReply& e);
 
-// Serves `bytes` as `type` with a strong ETag of their content and `cache_control`; answers 304 when
-// the request's If-None-Match has that ETag, 206 with the part asked for to a Range request.
+// Serves `bytes` as `type` with a strong ETag of their content (`etag` when the caller has it, else
+// computed) and `cache_control`; answers 304 when the request's If-None-Match has that ETag, 206 with
+// the part asked for to a Range request.
 void reply_bytes(const httplib::Request& req, httplib::Response& res, std::string bytes, const std::string& type,
-                 const std::string& cache_control);
+                 const std::string& cache_control, std::string etag = {});
 
 // The google.rpc code name of an HTTP status ("INVALID_ARGUMENT" for 400, ...).
 const char* status_name(int http_status);

@@ -58,6 +58,7 @@ cli::Args declare(Flags& f) {
       .option("--data-dir", c.data_dir, "DIR", "jobs, results and uploaded meshes (default ./hoidini-data)")
       .option("--assets-dir", c.assets.data_dir, "DIR", "the model, body and object library (default: the installed share/hoidini)")
       .option("--model", c.assets.model, "FILE", "the model file (default: the embedded model)")
+      .option("--web-root", c.assets.web, "DIR", "the web page served at / (default: the installed share/hoidini/web)")
       .option("--workers", q.workers, "N", "jobs run at once (default 1)")
       .option("--threads-per-job", f.threads, "T", "OpenMP threads of each job (default: the cores over the workers)")
       .option("--queue-capacity", q.capacity, "Q", "queued jobs before submissions get 429 (default 16)")

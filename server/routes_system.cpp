@@ -50,8 +50,15 @@ void Service::install_system_routes() {
     reply_json(res, 503, {{"status", "NOT_SERVING"}, {"reason", draining_ ? "DRAINING" : "STARTING"}});
   }, true));
   http_.Get("/metrics", handle("/metrics", [this](const httplib::Request&, httplib::Response& res) {
+    // Sent as it is: through set_content httplib gzips any text/* body the client accepts gzip for
+    // (Prometheus and hey do), at level 6, which took half of this answer's time (decisions.md
+    // "Metrics uncompressed"); a sized content provider is never compressed.
+    auto text = std::make_shared<const std::string>(metrics_.serialize());
     res.status = 200;
-    res.set_content(metrics_.serialize(), "text/plain; version=0.0.4; charset=utf-8");
+    res.set_content_provider(text->size(), "text/plain; version=0.0.4; charset=utf-8",
+                             [text](size_t offset, size_t length, httplib::DataSink& sink) {
+                               return sink.write(text->data() + offset, length);
+                             });
   }, config_.metrics_public));
   http_.Get("/v1/info", handle("/v1/info", [this](const httplib::Request&, httplib::Response& res) {
     reply_json(res, 200, info());

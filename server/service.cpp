@@ -57,6 +57,7 @@ bool keys_equal(const std::string& a, const std::string& b) {
 Service::Service(ServerConfig config)
     : config_(std::move(config)),
       metrics_(HOIDINI_VERSION),
+      web_(api::resolve_data_paths(config_.assets).web),
       store_(config_.data_dir),
       meshes_(store_.meshes_dir(), geometry::MeshLimits{}),
       notifier_(config_.webhooks),
@@ -82,6 +83,7 @@ Service::Service(ServerConfig config)
   install_job_routes();
   install_stream_routes();
   install_file_routes();
+  install_web_routes();
   metrics_.ready(false);
 }
 
@@ -213,6 +215,10 @@ void Service::install_middleware() {
   });
   // httplib's own errors (no route, 413, a bad request line) get the envelope; ours keep their body.
   http_.set_error_handler([this](const httplib::Request& req, httplib::Response& res) {
+    // 0.11.4 calls this for every answer >= 400, ours too, and then applies the request's Range to it
+    // (a 404 cut to 2 bytes with a Content-Range). The request is httplib's own non-const object,
+    // handed over as const: clearing its ranges here keeps every error answer whole (decisions.md).
+    const_cast<httplib::Request&>(req).ranges.clear();
     if (!res.body.empty()) return;
     if (!res.has_header("X-Request-Id")) res.set_header("X-Request-Id", request_id_of(req));
     const int s = res.status;

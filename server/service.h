@@ -21,6 +21,7 @@
 #include "job_store.h"
 #include "mesh_store.h"
 #include "metrics.h"
+#include "web_files.h"
 
 namespace hoidini::server {
 
@@ -76,6 +77,7 @@ class Service {
   void wait_job(const httplib::Request& req, httplib::Response& res);
   void install_stream_routes();   // routes_stream.cpp: streamEvents
   void install_file_routes();     // routes_files.cpp: samples, losses, meshes
+  void install_web_routes();      // routes_web.cpp: the web page (last: it takes the paths left)
   // The job of the path's first match, or an error reply (404 JOB_NOT_FOUND / JOB_EXPIRED).
   std::shared_ptr<Job> job_or_404(const std::string& id, httplib::Response& res);
   nlohmann::json info() const;
@@ -83,6 +85,7 @@ class Service {
   ServerConfig config_;
   httplib::Server http_;
   Metrics metrics_;
+  WebFiles web_;
   JobStore store_;
   MeshStore meshes_;
   Notifier notifier_;  // before queue_: the queue sends through it until it stops

@@ -1,6 +1,7 @@
 // The worker's side of the queue (job_queue.h): running one job through api::Generator::run, its
 // progress into the job's events, its result into the store, and retention.
 #include <algorithm>
+#include <filesystem>
 #include <numeric>
 
 #include "job_queue.h"
@@ -40,6 +41,20 @@ json result_summary(const std::string& id, const api::GenerationResult& result, 
           {"seed", result.provenance.contains("seed") ? json(result.provenance["seed"].dump()) : json(nullptr)},  // proto3: a string
           {"timings", result.timings},
           {"sizeBytes", std::to_string(bytes)}};
+}
+
+// A result that could not be written (write_output_folder removed what it had written; the log has
+// why): RESOURCE_EXHAUSTED when the data folder's disk has less room than the result needs.
+JobError store_failure(const std::string& dir, const api::GenerationResult& result) {
+  int64_t need = 0;
+  for (const api::SampleOutput& o : result.outputs) need += int64_t(o.glb.size() + o.json.dump().size());
+  std::error_code ec;
+  const std::filesystem::space_info disk = std::filesystem::space(dir, ec);
+  if (!ec && int64_t(disk.available) < need)
+    return {RpcCode::ResourceExhausted,
+            concat("The server's disk is full: the result needs about ", need >> 10, " KiB and ", disk.available >> 10,
+                   " KiB are free. Finished jobs are kept; submit again once there is room")};
+  return {RpcCode::Internal, "The result could not be stored; the server's log says why"};
 }
 
 }  // namespace
@@ -102,7 +117,8 @@ std::optional<JobError> JobQueue::execute(Job& j, json& summary, bool& timed_out
     try {
       bytes = store_.write_result(j.id, result);
     } catch (const std::exception& e) {
-      throw api::JobError(api::ErrorKind::Internal, std::string("cannot store the result: ") + e.what());
+      log_event("error", {{"event", "result_write_failed"}, {"job", j.id}, {"error", e.what()}});
+      return store_failure(store_.dir(), result);
     }
     summary = result_summary(j.id, result, bytes);
     if (result.timings.contains("phases"))

@@ -3,6 +3,8 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
@@ -26,9 +28,10 @@ bool sync_path(const std::string& path) {
 void write_file_atomically(const std::string& path, const std::function<void(std::ostream&)>& write) {
   const std::string tmp = path + ".partial";
   bool ok;
+  std::string why;
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    HOI_CHECK(out, path, ": cannot open for writing");
+    HOI_CHECK(out, path, ": cannot open for writing (", std::strerror(errno), ")");
     try {
       write(out);
     } catch (...) {
@@ -38,8 +41,9 @@ void write_file_atomically(const std::string& path, const std::function<void(std
     }
     out.flush();
     ok = static_cast<bool>(out);
+    if (!ok) why = std::strerror(errno);  // the failed write(2)'s: "No space left on device", ...
   }
-  ok = ok && sync_path(tmp);  // the content on disk before the name points at it
+  if (ok && !sync_path(tmp)) ok = false, why = std::strerror(errno);  // the content on disk before the name points at it
   std::error_code ec;
   if (ok) std::filesystem::rename(tmp, path, ec);
   if (ok && !ec) {  // and the new name itself
@@ -47,7 +51,7 @@ void write_file_atomically(const std::string& path, const std::function<void(std
     sync_path(parent.empty() ? std::string(".") : parent.string());
   }
   if (!ok || ec) std::filesystem::remove(tmp);
-  HOI_CHECK(ok, path, ": write failed");
+  HOI_CHECK(ok, path, ": write failed (", why, ")");
   HOI_CHECK(!ec, path, ": cannot move the written file into place (", ec.message(), ")");
 }
 

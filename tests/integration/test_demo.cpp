@@ -146,7 +146,9 @@ void check_demo(const std::string& object, const std::string& hand) {
   const body::BodyModel& m = builtin();
   const bool right = hand == "right";
   const std::vector<int32_t>& hand_ids = m.parts.at(right ? body::Part::RightHand : body::Part::LeftHand);
-  std::vector<int32_t> ids(m.anchors.begin(), m.anchors.end());
+  // The anchors as a viewer finds them: the JSON's vertex ids, posed by skinning.
+  std::vector<int32_t> ids = j["contacts"]["anchor_vertices"].get<std::vector<int32_t>>();
+  EXPECT_EQ(ids, std::vector<int32_t>(m.anchors.begin(), m.anchors.end())) << "contacts.anchor_vertices";
   ids.insert(ids.end(), hand_ids.begin(), hand_ids.end());
   const body::SkinSet set(m, ids);
   const geometry::Scene scene(

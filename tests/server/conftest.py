@@ -26,12 +26,12 @@ def _stop_servers():
 
 @pytest.fixture
 def server(tmp_path):
-    """A function that starts a ready hoidini-server: server(*flags, data_dir=None, env=None)."""
+    """A function that starts a ready hoidini-server: server(*flags, data_dir=None, env=None, prefix=())."""
     counter = iter(range(1000))
 
-    def start(*flags, data_dir=None, env=None, wait_ready=True):
+    def start(*flags, data_dir=None, env=None, wait_ready=True, prefix=()):
         data = pathlib.Path(data_dir) if data_dir else tmp_path / f"data{next(counter)}"
-        proc = helpers.ServerProcess(data, flags, env=env, log_dir=tmp_path)
+        proc = helpers.ServerProcess(data, flags, env=env, log_dir=tmp_path, prefix=prefix)
         proc.start(wait_ready=wait_ready)
         return proc
 

@@ -94,10 +94,11 @@ class ServerProcess:
 
     _count = 0
 
-    def __init__(self, data_dir, flags=(), env=None, log_dir=None):
+    def __init__(self, data_dir, flags=(), env=None, log_dir=None, prefix=()):
         ServerProcess._count += 1
         self.data_dir = pathlib.Path(data_dir)
         self.flags = [str(f) for f in flags]
+        self.prefix = [str(p) for p in prefix]  # a command that execs the server (test_full_disk.py)
         if env is None:  # the caller's environment, less a key that would turn authentication on
             env = {k: v for k, v in os.environ.items() if k != "HOIDINI_API_KEY"}
         self.env = dict(env)
@@ -108,7 +109,8 @@ class ServerProcess:
 
     @property
     def argv(self):
-        return [SERVER, "--port", "0", "--data-dir", str(self.data_dir), "--threads-per-job", "1", *self.flags]
+        return [*self.prefix, SERVER, "--port", "0", "--data-dir", str(self.data_dir), "--threads-per-job", "1",
+                *self.flags]
 
     @property
     def base(self):

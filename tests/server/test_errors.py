@@ -264,14 +264,19 @@ def test_large_form_typed_body_says_what_to_send(server):
     assert r.status_code == 200, (r.status_code, r.text[:300])
 
 
-@pytest.mark.xfail(strict=True, reason="server bug: a Range header cuts error answers too (404 with Content-Range "
-                                       "and a 2-byte body '{\"'): Range must only apply to 200 answers")
 def test_range_header_leaves_errors_whole(server):
-    """GET of an unknown job with Range: bytes=0-1 -> the whole 404 envelope, no Content-Range."""
+    """A Range header on requests that fail -> the whole error envelope, no Content-Range (httplib
+    0.11.4 cut them: a 404 of 2 bytes)."""
     s = server()
-    r = s.get("/v1/jobs/" + "a" * 26, headers={"Range": "bytes=0-1"})
-    assert r.status_code == 404 and "Content-Range" not in r.headers
-    assert_error(r, 404, "JOB_NOT_FOUND")
+    job = s.create(quick_job())["id"]
+    for r, status, reason in [(s.get("/v1/jobs/" + "a" * 26, headers={"Range": "bytes=0-1"}), 404, "JOB_NOT_FOUND"),
+                              (s.get("/nope", headers={"Range": "bytes=0-1"}), 404, "NOT_FOUND"),
+                              (s.get(f"/v1/jobs/{job}/samples/9.glb", headers={"Range": "bytes=0-1"}), None, None)]:
+        assert "Content-Range" not in r.headers and r.status_code >= 400, (r.status_code, r.headers)
+        if status:
+            assert_error(r, status, reason)
+        else:
+            helpers.check_envelope(r.status_code, r.headers["Content-Type"], r.json())
 
 
 def test_range_of_a_result(server):
