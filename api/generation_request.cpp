@@ -203,11 +203,14 @@ std::shared_ptr<const MeshObject> load_mesh_object(const std::string& path, cons
 
 std::shared_ptr<const MeshObject> mesh_object_from_memory(const std::string& bytes, const std::string& format,
                                                           const std::string& name,
-                                                          const geometry::MeshLoadOptions& options) {
+                                                          const geometry::MeshLoadOptions& options,
+                                                          const std::map<std::string, std::string>& companions) {
   auto m = std::make_shared<MeshObject>();
   m->name = utf8_or_replaced(name);
-  m->loaded = geometry::load_mesh_from_memory(bytes.data(), bytes.size(), format, options);
-  m->fnv1a64 = hex64(fnv1a64(bytes));
+  m->loaded = geometry::load_mesh_from_memory(bytes.data(), bytes.size(), format, options, companions);
+  uint64_t h = fnv1a64(bytes);
+  for (const auto& [file, content] : companions) h = fnv1a64(content, fnv1a64(file, h));
+  m->fnv1a64 = hex64(h);
   return m;
 }
 

@@ -8,6 +8,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -33,10 +34,13 @@ struct MeshObject {
 // naming the file.
 std::shared_ptr<const MeshObject> load_mesh_object(const std::string& path,
                                                    const geometry::MeshLoadOptions& options = {});
-// The same from bytes in memory (an upload), `format` a mesh_formats() extension.
+// The same from bytes in memory (an upload), `format` a mesh_formats() extension, with the files it
+// refers to (`companions`: an OBJ's MTL and images; geometry::load_mesh_from_memory). The hash
+// covers the companions too.
 std::shared_ptr<const MeshObject> mesh_object_from_memory(const std::string& bytes, const std::string& format,
                                                           const std::string& name,
-                                                          const geometry::MeshLoadOptions& options = {});
+                                                          const geometry::MeshLoadOptions& options = {},
+                                                          const std::map<std::string, std::string>& companions = {});
 
 // Exactly one of: a library object's name (object_library.h), or a loaded mesh.
 struct ObjectRequest {

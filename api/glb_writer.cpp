@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <numeric>
 #include <sstream>
 
@@ -80,6 +81,61 @@ class GlbBuilder {
 
   int mesh(const char* name, const std::vector<float>& positions, const std::vector<int32_t>& faces,
            int material, const SkinAttributes* skin) {
+    tinygltf::Mesh mesh;
+    mesh.name = name;
+    mesh.primitives.push_back(primitive(positions, faces, material, skin, nullptr));
+    model.meshes.push_back(mesh);
+    return static_cast<int>(model.meshes.size()) - 1;
+  }
+
+  // A mesh of the appearance's parts, textured ones with their image's material, plain ones with
+  // the material `plain_material()` makes (called once, if there is a plain part).
+  int mesh(const char* name, const geometry::Appearance& look, const std::function<int()>& plain_material) {
+    std::vector<int> textured;
+    for (const geometry::TextureImage& im : look.images) textured.push_back(texture_material(im));
+    int plain = -1;
+    tinygltf::Mesh mesh;
+    mesh.name = name;
+    for (const geometry::TexturedPart& p : look.parts) {
+      if (p.image < 0 && plain < 0) plain = plain_material();
+      mesh.primitives.push_back(primitive(p.positions, p.faces, p.image >= 0 ? textured[p.image] : plain, nullptr,
+                                          p.image >= 0 ? &p.uv : nullptr));
+    }
+    model.meshes.push_back(mesh);
+    return static_cast<int>(model.meshes.size()) - 1;
+  }
+
+  // A white, rough material whose base colour is `im`, embedded in the buffer as it is.
+  int texture_material(const geometry::TextureImage& im) {
+    auto& data = model.buffers[0].data;
+    data.resize((data.size() + 3) / 4 * 4, 0);
+    tinygltf::BufferView view;
+    view.buffer = 0;
+    view.byteOffset = data.size();
+    view.byteLength = im.bytes.size();
+    data.insert(data.end(), im.bytes.begin(), im.bytes.end());
+    model.bufferViews.push_back(view);
+    tinygltf::Image image;
+    image.bufferView = static_cast<int>(model.bufferViews.size()) - 1;
+    image.mimeType = im.mime;
+    model.images.push_back(image);
+    if (model.samplers.empty()) {  // one sampler for every texture: linear, mipmapped, repeating
+      tinygltf::Sampler s;
+      s.magFilter = TINYGLTF_TEXTURE_FILTER_LINEAR;
+      s.minFilter = TINYGLTF_TEXTURE_FILTER_LINEAR_MIPMAP_LINEAR;
+      model.samplers.push_back(s);
+    }
+    tinygltf::Texture t;
+    t.sampler = 0;
+    t.source = static_cast<int>(model.images.size()) - 1;
+    model.textures.push_back(t);
+    const int m = material("object_texture", {1.0, 1.0, 1.0, 1.0}, 0.6);
+    model.materials[m].pbrMetallicRoughness.baseColorTexture.index = static_cast<int>(model.textures.size()) - 1;
+    return m;
+  }
+
+  tinygltf::Primitive primitive(const std::vector<float>& positions, const std::vector<int32_t>& faces, int material,
+                                const SkinAttributes* skin, const std::vector<float>* uv) {
     geometry::Mesh m{positions, faces};
     tinygltf::Primitive prim;
     prim.mode = TINYGLTF_MODE_TRIANGLES;  // tinygltf's default (-1) is invalid glTF
@@ -95,6 +151,7 @@ class GlbBuilder {
       prim.attributes["WEIGHTS_0"] =
           floats(skin->weights, 4, TINYGLTF_TYPE_VEC4, TINYGLTF_TARGET_ARRAY_BUFFER, false);
     }
+    if (uv) prim.attributes["TEXCOORD_0"] = floats(*uv, 2, TINYGLTF_TYPE_VEC2, TINYGLTF_TARGET_ARRAY_BUFFER, false);
     if (m.num_vertices() < 65536) {
       const std::vector<uint16_t> idx(faces.begin(), faces.end());
       prim.indices = accessor(idx.data(), idx.size() * 2, TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT,
@@ -104,11 +161,7 @@ class GlbBuilder {
       prim.indices = accessor(idx.data(), idx.size() * 4, TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT,
                               TINYGLTF_TYPE_SCALAR, idx.size(), TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
     }
-    tinygltf::Mesh mesh;
-    mesh.name = name;
-    mesh.primitives.push_back(prim);
-    model.meshes.push_back(mesh);
-    return static_cast<int>(model.meshes.size()) - 1;
+    return prim;
   }
 
   void channel(tinygltf::Animation& a, int input, int output, int node, const char* path) {
@@ -231,7 +284,8 @@ SkinAttributes top4_skin(const body::BodyModel& body) {
 }
 
 std::vector<uint8_t> encode_glb(const body::BodyModel& body, const Animation& anim,
-                                const geometry::Mesh* object_mesh, const std::vector<StaticMesh>& statics) {
+                                const geometry::Mesh* object_mesh, const std::vector<StaticMesh>& statics,
+                                const geometry::Appearance* object_look) {
   body.validate();
   anim.validate();
   HOI_CHECK(!anim.has_object() || object_mesh,
@@ -299,10 +353,12 @@ std::vector<uint8_t> encode_glb(const body::BodyModel& body, const Animation& an
   std::vector<int> roots = {0, 1};
   if (object_mesh) {
     object_mesh->validate();
-    const int obj_material = g.material("object", {0.35, 0.55, 0.85, 1.0}, 0.5);
+    const auto plain = [&g] { return g.material("object", {0.35, 0.55, 0.85, 1.0}, 0.5); };
     tinygltf::Node n;
     n.name = anim.object_name.empty() ? "object" : anim.object_name;
-    n.mesh = g.mesh("object", object_mesh->vertices, object_mesh->faces, obj_material, nullptr);
+    n.mesh = object_look && !object_look->empty()
+                 ? g.mesh("object", *object_look, plain)
+                 : g.mesh("object", object_mesh->vertices, object_mesh->faces, plain(), nullptr);
     m.nodes.push_back(n);
     const int node = static_cast<int>(m.nodes.size()) - 1;
     roots.push_back(node);

@@ -17,6 +17,7 @@
 
 #include "animation.h"
 #include "body/body_model.h"
+#include "geometry/appearance.h"
 #include "geometry/frames.h"
 #include "geometry/mesh.h"
 
@@ -29,10 +30,13 @@ struct StaticMesh {
   std::array<double, 4> color{0.6, 0.45, 0.3, 1.0};
 };
 
-// The GLB bytes; object_mesh may be null (no object node).
+// The GLB bytes; object_mesh may be null (no object node). With a non-empty `object_look` (in the
+// object mesh's frame), the object node shows that instead: its parts, textured with its images
+// (embedded as they are, PNG or JPEG), the plain part in the object's colour.
 std::vector<uint8_t> encode_glb(const body::BodyModel& body, const Animation& anim,
                                 const geometry::Mesh* object_mesh,
-                                const std::vector<StaticMesh>& statics = {});
+                                const std::vector<StaticMesh>& statics = {},
+                                const geometry::Appearance* object_look = nullptr);
 // A GLB of static meshes alone (a library object for a viewer), in glTF's frame.
 std::vector<uint8_t> encode_static_glb(const std::vector<StaticMesh>& statics);
 // Writes encode_glb atomically (a temporary file renamed into place).

@@ -55,6 +55,8 @@ void resolve_object(const GenerationRequest& r, const ObjectLibrary& objects, Pr
   if (r.object.mesh) {
     const MeshObject& m = *r.object.mesh;
     job.mesh = &m.loaded.mesh;
+    if (!m.loaded.appearance.empty()) job.look = &m.loaded.appearance;
+    for (const std::string& note : m.loaded.appearance_notes) job.warnings.push_back(concat("object ", m.name, ": ", note));
     job.object_name = m.name;
     job.object_units = geometry::units_name(m.loaded.units);
     job.object_scale = m.loaded.scale;

@@ -11,6 +11,7 @@
 #include "dno/pipeline.h"
 #include "generation.h"
 #include "generation_request.h"
+#include "geometry/appearance.h"
 #include "geometry/mesh.h"
 #include "nn/prompt_reading.h"
 #include "object_library.h"
@@ -22,6 +23,7 @@ struct PreparedJob {
   uint64_t seed = 0;  // the request's, or drawn
   int threads = 1;    // resolved: the request's, or the calling thread's OpenMP default
   const geometry::Mesh* mesh = nullptr;  // the library's or the request's (outlives the job)
+  const geometry::Appearance* look = nullptr;  // the request's textured surfaces, for the GLB; null: plain
   std::string object_name;               // what the outputs call the object
   std::string object_units = "metres";
   double object_scale = 1.0;

@@ -133,7 +133,7 @@ SampleOutput export_output(const ExportContext& c, const diffusion::Rollout<floa
   if (c.noise_seeds) prov["noise"] = {{"seed", (*c.noise_seeds)[k]}, {"candidates_tried", (*c.candidates_tried)[k]}};
   out.json = animation_to_json(out.animation, "builtin", evaluation_json(out.quality), prov);
   const std::vector<uint8_t> glb =
-      encode_glb(*c.body, out.animation, job.mesh, {StaticMesh{"table", job.scene.table.mesh()}});
+      encode_glb(*c.body, out.animation, job.mesh, {StaticMesh{"table", job.scene.table.mesh()}}, job.look);
   out.glb.assign(glb.begin(), glb.end());
   return out;
 }

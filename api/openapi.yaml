@@ -1465,6 +1465,14 @@ components:
         scale: {type: number, exclusiveMinimum: 0, description: "File coordinates x scale = metres."}
         unitsNote: {type: [string, "null"], description: "Why auto chose other units than metres."}
         yUpConverted: {type: boolean, description: "A glTF's Y-up coordinates were turned to Z up."}
+        textures:
+          type: integer
+          minimum: 0
+          description: Base-colour images the result's GLB will carry (a textured glTF/GLB; an upload has no separate files).
+        textureNotes:
+          type: array
+          items: {type: string}
+          description: Textures that could not be used and why (the object is then shown plain).
     Info:
       type: object
       additionalProperties: false

@@ -1,5 +1,6 @@
 #include "mesh_store.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -16,8 +17,13 @@ using nlohmann::json;
 
 namespace {
 
-std::string mesh_id(const std::string& bytes, const std::string& format, geometry::Units units) {
-  std::string id = api::hex64(api::fnv1a64(bytes)) + "-" + format;
+using Companions = std::map<std::string, std::string>;
+
+std::string mesh_id(const std::string& bytes, const Companions& companions, const std::string& format,
+                    geometry::Units units) {
+  uint64_t h = api::fnv1a64(bytes);
+  for (const auto& [name, content] : companions) h = api::fnv1a64(content, api::fnv1a64(name, h));
+  std::string id = api::hex64(h) + "-" + format;
   if (units != geometry::Units::Auto) id += std::string("-") + geometry::units_name(units);
   return id;
 }
@@ -44,22 +50,36 @@ json mesh_description(const std::string& id, const api::MeshObject& m, int64_t s
           {"units", geometry::units_name(m.loaded.units)},
           {"scale", m.loaded.scale},
           {"unitsNote", m.loaded.units_note.empty() ? json(nullptr) : json(m.loaded.units_note)},
-          {"yUpConverted", m.loaded.converted_y_up}};
+          {"yUpConverted", m.loaded.converted_y_up},
+          {"textures", m.loaded.appearance.images.size()},
+          {"textureNotes", m.loaded.appearance_notes}};
 }
 
 MeshStore::MeshStore(std::string dir, geometry::MeshLimits limits) : dir_(std::move(dir)), limits_(limits) {}
 
-json MeshStore::put(const std::string& bytes, const std::string& format, geometry::Units units) {
-  const std::string id = mesh_id(bytes, format, units);
+bool valid_companion_name(const std::string& name) {
+  return !name.empty() && name.size() <= 128 && name[0] != '.' &&
+         std::all_of(name.begin(), name.end(), [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-' || c == ' '; });
+}
+
+json MeshStore::put(const std::string& bytes, const std::string& format, geometry::Units units,
+                    const Companions& companions) {
+  for (const auto& [name, content] : companions) HOI_CHECK(valid_companion_name(name), "mesh store: bad file name '", name, "'");
+  const std::string id = mesh_id(bytes, companions, format, units);
   if (auto d = describe(id)) return *d;
   geometry::MeshLoadOptions options;
   options.limits = limits_;
   options.units = units;
-  std::shared_ptr<const api::MeshObject> m = api::mesh_object_from_memory(bytes, format, id, options);
-  const json d = mesh_description(id, *m, static_cast<int64_t>(bytes.size()));
+  std::shared_ptr<const api::MeshObject> m = api::mesh_object_from_memory(bytes, format, id, options, companions);
+  int64_t size = static_cast<int64_t>(bytes.size());
+  for (const auto& [name, content] : companions) size += static_cast<int64_t>(content.size());
+  const json d = mesh_description(id, *m, size);
   json meta = d;
   meta["requestedUnits"] = geometry::units_name(units);
-  write_bytes(dir_ + "/" + id + ".bin", bytes);  // the bytes first: a description always has its mesh
+  // The files first, the description last: a description always has its mesh.
+  if (!companions.empty()) fs::create_directories(dir_ + "/" + id + ".files");
+  for (const auto& [name, content] : companions) write_bytes(dir_ + "/" + id + ".files/" + name, content);
+  write_bytes(dir_ + "/" + id + ".bin", bytes);
   write_bytes(dir_ + "/" + id + ".json", meta.dump(1) + "\n");
   std::lock_guard lock(mutex_);
   loaded_[id] = std::move(m);
@@ -95,7 +115,15 @@ std::shared_ptr<const api::MeshObject> MeshStore::get(const std::string& id) con
   options.limits = limits_;
   options.units = api::parse_units(meta.value("requestedUnits", "auto")).value_or(geometry::Units::Auto);
   try {
-    auto m = api::mesh_object_from_memory(bs.str(), meta["format"].get<std::string>(), id, options);
+    Companions companions;
+    std::error_code ec;
+    for (const auto& f : fs::directory_iterator(dir_ + "/" + id + ".files", ec)) {
+      std::ifstream c(f.path(), std::ios::binary);
+      std::ostringstream cs;
+      cs << c.rdbuf();
+      companions[f.path().filename().string()] = cs.str();
+    }
+    auto m = api::mesh_object_from_memory(bs.str(), meta["format"].get<std::string>(), id, options, companions);
     std::lock_guard lock(mutex_);
     return loaded_[id] = std::move(m);
   } catch (const std::exception&) {

@@ -20,10 +20,13 @@ class MeshStore {
  public:
   MeshStore(std::string dir, geometry::MeshLimits limits);
 
-  // Validates and stores the mesh; returns its description (id, format, sizeBytes, vertices, faces,
-  // bounds in metres, units, scale, unitsNote). Throws hoidini::Error with the loader's message when
-  // the mesh is refused (the caller answers 400 naming the body).
-  nlohmann::json put(const std::string& bytes, const std::string& format, geometry::Units units);
+  // Validates and stores the mesh with the files it refers to (`companions`, name -> bytes: an OBJ's
+  // MTL and images, stored in <id>.files/; names checked by valid_companion_name); returns its
+  // description (id, format, sizeBytes of all the files, vertices, faces, bounds in metres, units,
+  // scale, unitsNote, textures). Throws hoidini::Error with the loader's message when the mesh is
+  // refused (the caller answers 400 naming the field).
+  nlohmann::json put(const std::string& bytes, const std::string& format, geometry::Units units,
+                     const std::map<std::string, std::string>& companions = {});
   // The stored mesh as a request object, or null when no such id (or a malformed one).
   std::shared_ptr<const api::MeshObject> get(const std::string& id) const;
   std::optional<nlohmann::json> describe(const std::string& id) const;
@@ -34,6 +37,9 @@ class MeshStore {
   mutable std::mutex mutex_;
   mutable std::map<std::string, std::shared_ptr<const api::MeshObject>> loaded_;
 };
+
+// A file name a mesh's companion may have: 1..128 of [A-Za-z0-9._ -], not starting with a dot.
+bool valid_companion_name(const std::string& name);
 
 // A mesh's description for the API (object sizes, the unit decision).
 nlohmann::json mesh_description(const std::string& id, const api::MeshObject& m, int64_t size_bytes);

@@ -1,10 +1,12 @@
 // Files (docs/http-api.md#results, #meshes): GET /v1/jobs/{id}/samples/{k}.json|.glb (k = 0, 1, ...,
 // or 0_phase0 / 0_phase1 with keepPhases), GET /v1/jobs/{id}/losses.csv, GET /v1/jobs/{id}/run.json,
-// POST /v1/meshes, GET /v1/meshes/{id}.
+// POST /v1/meshes (a raw body, or a form with the `mesh` and the `files` it refers to), GET
+// /v1/meshes/{id}.
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
+#include "geometry/sealed_files.h"
 #include "service.h"
 
 namespace hoidini::server {
@@ -13,6 +15,8 @@ using nlohmann::json;
 using detail::concat;
 
 namespace {
+
+constexpr size_t kMaxCompanions = 16;  // files sent with a mesh (an MTL and its images)
 
 std::optional<std::string> read_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -75,11 +79,22 @@ void Service::install_file_routes() {
 
   http_.Post("/v1/meshes", handle("/v1/meshes", [this](const httplib::Request& req, httplib::Response& res) {
     std::string bytes = req.body, filename, field = "body";
+    std::map<std::string, std::string> companions;  // a form's `files`: an OBJ's MTL and images
     if (req.is_multipart_form_data()) {
       if (!req.has_file("mesh"))
         return reply_error(res, {400, "INVALID_MESH", "The form has no 'mesh' file", {{"mesh", "is required"}}});
       const httplib::MultipartFormData f = req.get_file_value("mesh");
       bytes = f.content, filename = f.filename, field = "mesh";
+      const auto [first, last] = req.files.equal_range("files");
+      for (auto it = first; it != last; ++it) {
+        const std::string name = geometry::SealedFiles::base_name(it->second.filename);
+        if (!valid_companion_name(name))
+          return reply_error(res, {400, "INVALID_MESH", "A file of the form has a name that cannot be used",
+                                   {{"files", "names must be 1-128 of A-Z a-z 0-9 . _ - and space, not starting with a dot"}}});
+        if (companions.size() >= kMaxCompanions)
+          return reply_error(res, {400, "INVALID_MESH", "Too many files", {{"files", concat("at most ", kMaxCompanions, " files")}}});
+        companions[name] = it->second.content;
+      }
     }
     const std::string format = upload_format(req, filename);
     const std::vector<std::string>& formats = geometry::mesh_formats();
@@ -97,11 +112,13 @@ void Service::install_file_routes() {
       units = *u;
     }
     if (bytes.empty()) return reply_error(res, {400, "INVALID_MESH", "The mesh is empty", {{field, "is empty"}}});
-    if (static_cast<int64_t>(bytes.size()) > config_.queue.request_limits.max_mesh_bytes)
+    int64_t total = static_cast<int64_t>(bytes.size());
+    for (const auto& [name, content] : companions) total += static_cast<int64_t>(content.size());
+    if (total > config_.queue.request_limits.max_mesh_bytes)
       return reply_error(res, {413, "MESH_TOO_LARGE", concat("The mesh is larger than the limit of ",
                                                              config_.queue.request_limits.max_mesh_bytes, " bytes")});
     try {
-      reply_json(res, 200, meshes_.put(bytes, format, units));
+      reply_json(res, 200, meshes_.put(bytes, format, units, companions));
     } catch (const std::exception& e) {  // the loader's one-line reason (unreadable, empty, not finite, size)
       reply_error(res, {400, "INVALID_MESH", std::string("The mesh cannot be used: ") + e.what(), {{field, e.what()}}});
     }

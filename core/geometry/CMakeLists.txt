@@ -3,6 +3,8 @@ target_sources(hoidini_core PRIVATE
   mesh.cpp
   clean.cpp
   mesh_io.cpp
+  appearance.cpp
+  sealed_files.cpp
   simplify.cpp
   decimate.cpp
   sampling.cpp

@@ -1,6 +1,8 @@
 #include "geometry/mesh_io.h"
 
+#include "geometry/appearance_reader.h"
 #include "geometry/frames.h"
+#include "geometry/sealed_files.h"
 
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
@@ -14,6 +16,8 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <memory>
 #include <utility>
 
@@ -49,24 +53,8 @@ std::string one_line(std::string s) {
 constexpr unsigned kImportFlags =
     aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_ValidateDataStructure;
 
-// Every (mesh, world transform) pair of the node tree.
-std::vector<std::pair<const aiMesh*, aiMatrix4x4>> instances(const aiScene& s) {
-  std::vector<std::pair<const aiMesh*, aiMatrix4x4>> out;
-  std::vector<std::pair<const aiNode*, aiMatrix4x4>> stack;
-  if (s.mRootNode) stack.emplace_back(s.mRootNode, s.mRootNode->mTransformation);
-  while (!stack.empty()) {
-    const auto [node, world] = stack.back();
-    stack.pop_back();
-    for (unsigned i = 0; i < node->mNumMeshes; ++i)
-      if (node->mMeshes[i] < s.mNumMeshes) out.emplace_back(s.mMeshes[node->mMeshes[i]], world);
-    for (unsigned c = node->mNumChildren; c-- > 0;)
-      stack.emplace_back(node->mChildren[c], world * node->mChildren[c]->mTransformation);
-  }
-  return out;
-}
-
 Mesh merge(const aiScene& s, const std::string& what, const MeshLimits& limits, int64_t* count) {
-  const auto inst = instances(s);
+  const auto inst = scene_instances(s);
   int64_t nv = 0, nf = 0;
   for (const auto& [m, t] : inst) {
     nv += m->mNumVertices;
@@ -132,12 +120,14 @@ void apply_units(LoadedMesh& r, Units units, const std::string& what) {
             ") is implausible for a hand-held object (outside 1 cm .. 3 m)");
 }
 
+// `textures`: where the file's texture files are.
 LoadedMesh finish(const aiScene* s, const Assimp::Importer& imp, const std::string& format,
-                  const std::string& what, const MeshLoadOptions& o) {
+                  const std::string& what, const MeshLoadOptions& o, const TextureFiles& textures) {
   HOI_CHECK(s != nullptr, what, ": cannot read (", one_line(imp.GetErrorString()), ")");
   LoadedMesh r;
   r.format = format;
   r.mesh = merge(*s, what, o.limits, &r.source_meshes);
+  r.appearance = read_appearance(*s, textures, {}, r.appearance_notes);
   r.clean = clean(r.mesh);
   HOI_CHECK(r.mesh.num_faces() > 0, what, ": no triangles (", r.source_meshes, " meshes, ",
             r.clean.dropped_faces, " degenerate faces)");
@@ -153,6 +143,8 @@ LoadedMesh finish(const aiScene* s, const Assimp::Importer& imp, const std::stri
     r.converted_y_up = true;
   }
   apply_units(r, o.units, what);
+  static const float kIdentity[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  r.appearance.transform(r.converted_y_up ? kGltfFrame : kIdentity, r.scale);
   return r;
 }
 
@@ -187,19 +179,51 @@ LoadedMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
   HOI_CHECK(static_cast<int64_t>(bytes) <= options.limits.max_file_bytes, what, ": ", bytes,
             " bytes, over the limit of ", options.limits.max_file_bytes);
   Assimp::Importer imp;
-  return finish(imp.ReadFile(path, kImportFlags), imp, format, what, options);
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  const TextureFiles beside = [dir](const std::string& name, int64_t max_bytes, std::string& why) -> std::optional<std::string> {
+    std::string relative = name;
+    std::replace(relative.begin(), relative.end(), '\\', '/');  // MTL files written on Windows
+    const std::filesystem::path file = dir / relative;
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(file, ec);
+    if (ec) return std::nullopt;
+    if (static_cast<int64_t>(size) > max_bytes) return why = "is over the size limit", std::nullopt;
+    std::ifstream in(file, std::ios::binary);
+    std::ostringstream out;
+    out << in.rdbuf();
+    return out.str();
+  };
+  return finish(imp.ReadFile(path, kImportFlags), imp, format, what, options, beside);
 }
 
 LoadedMesh load_mesh_from_memory(const void* data, size_t bytes, const std::string& format,
-                                 const MeshLoadOptions& options) {
+                                 const MeshLoadOptions& options, const std::map<std::string, std::string>& companions) {
   const std::string what = "mesh data (" + format + ", " + std::to_string(bytes) + " bytes)";
   check_format(format, what);
   HOI_CHECK(bytes > 0, what, ": empty");
   HOI_CHECK(static_cast<int64_t>(bytes) <= options.limits.max_file_bytes, what, ": over the limit of ",
             options.limits.max_file_bytes, " bytes");
+  // Read through a sealed set: the mesh and the files given with it are the only files there are.
+  SealedFiles files;
+  const std::string main = "upload." + format;
+  files.add(main, std::string_view(static_cast<const char*>(data), bytes));
+  int64_t total = static_cast<int64_t>(bytes);
+  for (const auto& [name, content] : companions) {
+    HOI_CHECK(SealedFiles::base_name(name) != main, what, ": a companion file may not be called '", main, "'");
+    files.add(name, content);
+    total += static_cast<int64_t>(content.size());
+  }
+  HOI_CHECK(total <= options.limits.max_file_bytes, what, ": with its files over the limit of ",
+            options.limits.max_file_bytes, " bytes");
+  const TextureFiles given = [&files](const std::string& name, int64_t max_bytes, std::string& why) -> std::optional<std::string> {
+    const auto b = files.find(name);
+    if (!b) return why = "is not among the files sent with the mesh", std::nullopt;
+    if (static_cast<int64_t>(b->size()) > max_bytes) return why = "is over the size limit", std::nullopt;
+    return std::string(*b);
+  };
   Assimp::Importer imp;
-  return finish(imp.ReadFileFromMemory(data, bytes, kImportFlags, format.c_str()), imp, format, what,
-                options);
+  imp.SetIOHandler(files.io());
+  return finish(imp.ReadFile(main, kImportFlags), imp, format, what, options, given);
 }
 
 namespace {

@@ -1,14 +1,18 @@
 // Object meshes in and out. Reading goes through assimp and always ends in ONE welded triangle
 // mesh in metres, Z up: every mesh of the scene under its node transforms, triangulated, identical
-// positions merged, faces with a repeated vertex dropped (clean.h). Materials and textures are ignored, so a
-// missing one is not an error. Every failure is a one-line hoidini::Error naming the file.
+// positions merged, faces with a repeated vertex dropped (clean.h). Beside it, how the file looks
+// (appearance.h: its surfaces with their texture coordinates and base-colour images, for the result's
+// GLB); a missing or unusable texture is a note, not an error. Every failure is a one-line
+// hoidini::Error naming the file.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
+#include "geometry/appearance.h"
 #include "geometry/clean.h"
 #include "geometry/mesh.h"
 
@@ -44,15 +48,21 @@ struct LoadedMesh {
   bool converted_y_up = false;
   int64_t source_meshes = 0;  // mesh instances merged
   CleanReport clean;
+  Appearance appearance;                  // in the same frame as `mesh`; empty when not textured
+  std::vector<std::string> appearance_notes;  // textures that could not be used, and why
 };
 
 // The formats accepted, by lower-case extension.
 const std::vector<std::string>& mesh_formats();
 
 LoadedMesh load_mesh(const std::string& path, const MeshLoadOptions& options = {});
-// `format` is an extension from mesh_formats(); a glTF with external buffers cannot load this way.
+// `format` is an extension from mesh_formats(). The files the mesh refers to (an OBJ's MTL and its
+// texture images, a glTF's buffers) come only from `companions` (name -> bytes, matched by base
+// name; sealed_files.h): nothing the data says is read from the filesystem. The limit on file bytes
+// applies to the mesh and its companions together.
 LoadedMesh load_mesh_from_memory(const void* data, size_t bytes, const std::string& format,
-                                 const MeshLoadOptions& options = {});
+                                 const MeshLoadOptions& options = {},
+                                 const std::map<std::string, std::string>& companions = {});
 
 // Writes .ply (binary little-endian, float32 x y z, int32 vertex_indices) or .obj (text, shortest
 // round-trip decimals); the same mesh always gives the same bytes. Throws Error on other extensions

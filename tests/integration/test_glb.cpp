@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
+#include <set>
 #include <nlohmann/json.hpp>
 
 #include "animation_json.h"
@@ -17,6 +19,7 @@
 #include "support/errors.h"
 #include "support/twin.h"
 #include "support/assets.h"
+#include "support/textured_box.h"
 
 namespace hoidini::test {
 namespace {
@@ -100,6 +103,41 @@ TEST(Glb, ValidatesAndThreeJsSkinsLikeOurLbs) {
                 geometry::kGltfFrame[3 * c] * o[0] + geometry::kGltfFrame[3 * c + 1] * o[1] +
                     geometry::kGltfFrame[3 * c + 2] * o[2],
                 1e-5);
+}
+
+// A textured object keeps its look: the GLB embeds the file's PNG as it is and maps it with the
+// file's texture coordinates (validated), and reading that GLB back gives the same image and the same
+// texture coordinates on the object's part.
+TEST(Glb, ATexturedObjectKeepsItsTexture) {
+  const body::BodyModel& body = builtin_body();
+  api::Animation anim = make_animation();
+  anim.joint_positions.assign(anim.frames * body::kJoints * 3, 0.f);
+  const geometry::LoadedMesh box = geometry::load_mesh(write_textured_box(work_dir("glb_textured")));
+  ASSERT_FALSE(box.appearance.empty());
+  const std::vector<uint8_t> bytes = api::encode_glb(body, anim, &box.mesh, {}, &box.appearance);
+  const std::string path = work_dir("glb_textured") + "/anim.glb";
+  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(bytes.data()), std::streamsize(bytes.size()));
+  const CommandResult v = run_node("validate_glb.mjs", path);
+  ASSERT_EQ(v.code, 0) << v.out;
+  const auto r = nlohmann::json::parse(v.out);
+  EXPECT_EQ(r["errors"], 0) << v.out;
+  EXPECT_EQ(r["warnings"], 0) << v.out;
+  EXPECT_EQ(r["infos"], 0) << v.out;  // no unused material
+  EXPECT_TRUE(r["info"]["hasTextures"].get<bool>());
+
+  const geometry::LoadedMesh back = geometry::load_mesh_from_memory(bytes.data(), bytes.size(), "glb");
+  ASSERT_EQ(back.appearance.images.size(), 1u);
+  EXPECT_EQ(back.appearance.images[0].bytes, checker_png());
+  std::multiset<std::pair<float, float>> written, read;
+  const geometry::TexturedPart& w = box.appearance.parts.at(0);
+  for (size_t k = 0; k < w.uv.size(); k += 2) written.insert({w.uv[k], w.uv[k + 1]});
+  for (const geometry::TexturedPart& p : back.appearance.parts)
+    if (p.image == 0)
+      for (size_t k = 0; k < p.uv.size(); k += 2) read.insert({p.uv[k], p.uv[k + 1]});
+  EXPECT_EQ(read, written);
+  // Without the look, the same object is the plain mesh of before: no texture at all.
+  const std::vector<uint8_t> plain = api::encode_glb(body, anim, &box.mesh);
+  EXPECT_TRUE(geometry::load_mesh_from_memory(plain.data(), plain.size(), "glb").appearance.empty());
 }
 
 TEST(Glb, ErrorsInsteadOfInvalidFiles) {

@@ -491,5 +491,79 @@ def stl_bytes(size=0.06):
     return out
 
 
+def png_bytes(width=4, height=4):
+    """A red and blue checker as an RGB PNG."""
+    rows = b"".join(b"\0" + b"".join(b"\xff\0\0" if (x + y) % 2 else b"\0\0\xff" for x in range(width))
+                    for y in range(height))
+    chunk = lambda kind, data: (struct.pack(">I", len(data)) + kind + data
+                                + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF))
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0))
+            + chunk(b"IDAT", zlib.compress(rows)) + chunk(b"IEND", b""))
+
+
+def glb_bytes(gltf, binary):
+    """A GLB of a glTF JSON object and its binary chunk."""
+    text = json.dumps(gltf).encode()
+    text += b" " * (-len(text) % 4)
+    binary += b"\0" * (-len(binary) % 4)
+    body = struct.pack("<I4s", len(text), b"JSON") + text + struct.pack("<I4s", len(binary), b"BIN\0") + binary
+    return struct.pack("<4sII", b"glTF", 2, 12 + len(body)) + body
+
+
+def glb_json(glb):
+    """The JSON chunk of a GLB."""
+    n = struct.unpack("<I", glb[12:16])[0]
+    return json.loads(glb[20:20 + n])
+
+
+def textured_box_glb(size=0.06, png=None):
+    """A textured box as a glTF exporter writes one: 24 vertices (4 per face, each face mapping the
+    whole image), positions, TEXCOORD_0, uint16 indices, and the PNG in a bufferView."""
+    png = png or png_bytes()
+    h = size / 2
+    faces = [((0, 0, 1), (1, 0, 0)), ((0, 0, -1), (1, 0, 0)), ((1, 0, 0), (0, 1, 0)), ((-1, 0, 0), (0, 1, 0)),
+             ((0, 1, 0), (0, 0, 1)), ((0, -1, 0), (0, 0, 1))]
+    pos, uv, idx = [], [], []
+    for n, u in faces:
+        v = (n[1] * u[2] - n[2] * u[1], n[2] * u[0] - n[0] * u[2], n[0] * u[1] - n[1] * u[0])
+        base = len(pos)
+        for a, b in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+            pos.append(tuple(h * (n[k] + a * u[k] + b * v[k]) for k in range(3)))
+            uv.append(((a + 1) / 2, (1 - b) / 2))
+        idx += [base, base + 1, base + 2, base, base + 2, base + 3]
+    blob = b"".join(struct.pack("<3f", *p) for p in pos)
+    uv_at = len(blob)
+    blob += b"".join(struct.pack("<2f", *t) for t in uv)
+    idx_at = len(blob)
+    blob += struct.pack(f"<{len(idx)}H", *idx)
+    blob += b"\0" * (-len(blob) % 4)
+    png_at = len(blob)
+    blob += png
+    gltf = {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+            "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "indices": 2, "material": 0}]}],
+            "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}],
+            "textures": [{"source": 0}], "images": [{"bufferView": 3, "mimeType": "image/png"}],
+            "buffers": [{"byteLength": len(blob) + (-len(blob) % 4)}],
+            "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": uv_at},
+                            {"buffer": 0, "byteOffset": uv_at, "byteLength": idx_at - uv_at},
+                            {"buffer": 0, "byteOffset": idx_at, "byteLength": 2 * len(idx)},
+                            {"buffer": 0, "byteOffset": png_at, "byteLength": len(png)}],
+            "accessors": [{"bufferView": 0, "componentType": 5126, "count": len(pos), "type": "VEC3",
+                           "min": [-h] * 3, "max": [h] * 3},
+                          {"bufferView": 1, "componentType": 5126, "count": len(uv), "type": "VEC2"},
+                          {"bufferView": 2, "componentType": 5123, "count": len(idx), "type": "SCALAR"}]}
+    return glb_bytes(gltf, blob)
+
+
+def textured_obj(size=0.06, mtl="box.mtl", texture="checker.png"):
+    """A box OBJ whose faces each map a whole image, and the MTL that names `texture`."""
+    v, f = box(size)
+    lines = [f"mtllib {mtl}", "usemtl checker"] + [f"v {x!r} {y!r} {z!r}" for x, y, z in v]
+    lines += ["vt 0 0", "vt 1 0", "vt 1 1", "vt 0 1"]
+    lines += [f"f {a + 1}/{1 + k % 2} {b + 1}/{2 + k % 2} {c + 1}/{3 + k % 2 if k % 2 == 0 else 4}"
+              for k, (a, b, c) in enumerate(f)]
+    return ("\n".join(lines) + "\n").encode(), f"newmtl checker\nKd 1 1 1\nmap_Kd {texture}\n".encode()
+
+
 def deep(body):
     return copy.deepcopy(body)

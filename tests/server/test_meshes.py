@@ -1,5 +1,7 @@
-"""POST /v1/meshes: raw bodies and forms in OBJ, PLY and STL; content ids; refusals; jobs on a mesh."""
+"""POST /v1/meshes: raw bodies and forms in OBJ, PLY, STL and GLB; content ids; refusals; jobs on a
+mesh; a textured GLB's texture kept in the result."""
 import base64
+import struct
 
 import helpers
 from helpers import assert_error, quick_job
@@ -126,3 +128,59 @@ def test_job_on_an_inline_mesh(server):
     assert job["state"] == "SUCCEEDED", job
     assert job["request"]["object"]["mesh"]["format"] == "stl"
     assert s.download(job["result"]["samples"][0]["glbUri"])[:4] == b"glTF"
+
+
+def test_a_textured_glb_keeps_its_texture_in_the_result(server, tmp_path):
+    """A GLB with an embedded PNG: the upload counts its texture, and the job's GLB carries the same PNG
+    bytes on a textured object (TEXCOORD_0), valid for the glTF-Validator; a plain mesh has none."""
+    s = server()
+    png = helpers.png_bytes()
+    mesh = upload(s, helpers.textured_box_glb(png=png), headers={"Content-Type": "model/gltf-binary"})
+    assert mesh["format"] == "glb" and mesh["textures"] == 1 and mesh["textureNotes"] == [], mesh
+    job = s.wait(s.create(quick_job(prompt="pick up the box", object={"meshId": mesh["id"]}))["id"])
+    assert job["state"] == "SUCCEEDED", job
+    glb = s.download(job["result"]["samples"][0]["glbUri"])
+    gltf = helpers.glb_json(glb)
+    assert len(gltf["images"]) == 1, gltf.get("images")
+    view = gltf["bufferViews"][gltf["images"][0]["bufferView"]]
+    start = 20 + struct.unpack("<I", glb[12:16])[0] + 8 + view.get("byteOffset", 0)
+    assert glb[start:start + view["byteLength"]] == png
+    obj = next(m for m in gltf["meshes"] if m["name"] == "object")
+    assert all("TEXCOORD_0" in p["attributes"] for p in obj["primitives"])
+    path = tmp_path / "textured.glb"
+    path.write_bytes(glb)
+    report = helpers.validate_glb(path)
+    assert report["errors"] == 0 and report["warnings"] == 0, report
+    plain = upload(s, helpers.obj_bytes(), params={"format": "obj"})
+    assert plain["textures"] == 0
+
+
+def test_an_obj_with_its_mtl_and_image_keeps_its_texture(server):
+    """A form with the OBJ as `mesh` and its MTL and PNG as `files`: the upload counts the texture and
+    the job's GLB carries that PNG; without the PNG the mesh is plain with a note; a file name that
+    is not a plain name is refused naming `files`; the same files give the same id."""
+    s = server()
+    obj, mtl = helpers.textured_obj()
+    png = helpers.png_bytes()
+    files = [("mesh", ("box.obj", obj)), ("files", ("box.mtl", mtl)), ("files", ("checker.png", png))]
+    mesh = upload(s, None, files=files)
+    assert mesh["format"] == "obj" and mesh["textures"] == 1 and mesh["textureNotes"] == [], mesh
+    assert upload(s, None, files=files)["id"] == mesh["id"]
+    job = s.wait(s.create(quick_job(prompt="pick up the box", object={"meshId": mesh["id"]}))["id"])
+    assert job["state"] == "SUCCEEDED", job
+    glb = s.download(job["result"]["samples"][0]["glbUri"])
+    gltf = helpers.glb_json(glb)
+    view = gltf["bufferViews"][gltf["images"][0]["bufferView"]]
+    start = 20 + struct.unpack("<I", glb[12:16])[0] + 8 + view.get("byteOffset", 0)
+    assert glb[start:start + view["byteLength"]] == png
+    # Without the image: plain, and the description says why.
+    plain = upload(s, None, files=files[:2])
+    assert plain["textures"] == 0 and plain["id"] != mesh["id"]
+    assert "checker.png" in plain["textureNotes"][0] and "not among the files" in plain["textureNotes"][0], plain
+    # After a restart the stored files still give the texture.
+    s.stop()
+    again = server(data_dir=s.data_dir)
+    job = again.wait(again.create(quick_job(seed="9", object={"meshId": mesh["id"]}))["id"])
+    assert job["state"] == "SUCCEEDED" and len(helpers.glb_json(again.download(job["result"]["samples"][0]["glbUri"]))["images"]) == 1
+    r = again.post("/v1/meshes", files=[("mesh", ("box.obj", obj)), ("files", (".hidden", mtl))])
+    assert_error(r, 400, "INVALID_MESH", "files")

@@ -1,6 +1,6 @@
 // Mesh loading through assimp (every supported format, written here as small files), the errors
 // (unknown format, unreadable, empty, non-finite, over the limits, implausible sizes), the unit
-// detection, and the writer's round trip.
+// detection, a textured OBJ's appearance, and the writer's round trip.
 #include <gtest/gtest.h>
 
 #include "support/errors.h"
@@ -8,12 +8,14 @@
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <set>
 #include <string>
 #include <vector>
 
 #include "geometry/mesh_io.h"
 #include "geometry/topology.h"
 #include "support/meshes.h"
+#include "support/textured_box.h"
 #include "support/twin.h"
 
 namespace hoidini::test {
@@ -336,6 +338,106 @@ TEST(GeometryIo, WriteRoundTrips) {
   EXPECT_TRUE(contains(error_of([&] { geometry::write_mesh(m, work_dir("geometry_io") + "/x.stl"); }),
                        "can write .ply or .obj"));
   EXPECT_TRUE(contains(error_of([&] { geometry::write_mesh(m, "/nonexistent-dir/x.ply"); }), "cannot open"));
+}
+
+// A textured OBJ + MTL + PNG: the welded mesh as without the texture, and beside it the file's 24
+// vertices with their texture coordinates (v flipped to glTF's convention) and the PNG's own bytes.
+TEST(GeometryIo, KeepsATexturedObjsLook) {
+  const std::string dir = work_dir("geometry_io_textured");
+  const LoadedMesh r = geometry::load_mesh(write_textured_box(dir));
+  EXPECT_EQ(r.mesh.num_vertices(), 8);
+  EXPECT_EQ(r.mesh.num_faces(), 12);
+  ASSERT_EQ(r.appearance.images.size(), 1u);
+  EXPECT_EQ(r.appearance.images[0].bytes, checker_png());
+  EXPECT_EQ(r.appearance.images[0].mime, "image/png");
+  ASSERT_EQ(r.appearance.parts.size(), 1u);
+  const geometry::TexturedPart& p = r.appearance.parts[0];
+  EXPECT_EQ(p.image, 0);
+  // Corners are split where faces meet with other texture coordinates (assimp joins those that
+  // agree in both), so there are more than the welded 8 and at most the file's 24.
+  const size_t V = p.positions.size() / 3;
+  EXPECT_GT(V, 8u);
+  EXPECT_LE(V, 24u);
+  ASSERT_EQ(p.uv.size(), V * 2);
+  EXPECT_EQ(p.faces.size(), 12u * 3);
+  EXPECT_TRUE(r.appearance_notes.empty());
+  // Each face maps the whole image: its two triangles together touch the four corners of the UV
+  // square, with the OBJ's (u, v) as (u, 1 - v): (0, 0) of the file is (0, 1) here.
+  for (size_t t = 0; t < 12; t += 2) {
+    std::set<std::pair<float, float>> corners;
+    for (size_t k = 0; k < 6; ++k) {
+      const int32_t v = p.faces[3 * t + k];
+      corners.insert({p.uv[2 * v], p.uv[2 * v + 1]});
+    }
+    EXPECT_EQ(corners, (std::set<std::pair<float, float>>{{0.f, 0.f}, {0.f, 1.f}, {1.f, 0.f}, {1.f, 1.f}})) << "face " << t / 2;
+  }
+  const int32_t first = p.faces[0];  // the OBJ's first corner, vt (0, 0)
+  EXPECT_EQ(p.uv[2 * first], 0.f);
+  EXPECT_EQ(p.uv[2 * first + 1], 1.f);
+  // The look's positions are the mesh's points.
+  for (size_t v = 0; v < V; ++v) {
+    double best = 1e9;
+    for (int64_t k = 0; k < r.mesh.num_vertices(); ++k) {
+      double d = 0;
+      for (int c = 0; c < 3; ++c) d += std::pow(p.positions[3 * v + c] - r.mesh.vertex(k)[c], 2);
+      best = std::min(best, d);
+    }
+    EXPECT_LT(best, 1e-12) << "vertex " << v;
+  }
+  // A millimetre file's look is scaled with its mesh.
+  const std::string mm_dir = work_dir("geometry_io_textured_mm");
+  const LoadedMesh mm = geometry::load_mesh(write_textured_box(mm_dir, 1000.0));
+  ASSERT_EQ(mm.units, Units::Millimetres);
+  ASSERT_EQ(mm.appearance.parts.size(), 1u);
+  for (size_t i = 0; i < p.positions.size(); ++i) EXPECT_NEAR(mm.appearance.parts[0].positions[i], p.positions[i], 1e-7);
+}
+
+// A texture that is missing or not an image leaves the object plain, with a note that says why.
+TEST(GeometryIo, AnUnusableTextureIsANoteNotAnError) {
+  const LoadedMesh missing =
+      geometry::load_mesh(write_textured_box(work_dir("geometry_io_no_texture"), 1.0, "absent.png", ""));
+  EXPECT_TRUE(missing.appearance.empty());
+  EXPECT_TRUE(missing.appearance.parts.empty());
+  ASSERT_EQ(missing.appearance_notes.size(), 1u);
+  EXPECT_TRUE(contains(missing.appearance_notes[0], "'absent.png' not found")) << missing.appearance_notes[0];
+  EXPECT_EQ(missing.mesh.num_vertices(), 8);
+  const LoadedMesh text =
+      geometry::load_mesh(write_textured_box(work_dir("geometry_io_bad_texture"), 1.0, "notes.png", "not an image"));
+  EXPECT_TRUE(text.appearance.empty());
+  ASSERT_EQ(text.appearance_notes.size(), 1u);
+  EXPECT_TRUE(contains(text.appearance_notes[0], "neither PNG nor JPEG")) << text.appearance_notes[0];
+  // From memory without its files the OBJ loads plain (its MTL is not there to name a texture).
+  const std::string obj = textured_box_obj();
+  EXPECT_TRUE(geometry::load_mesh_from_memory(obj.data(), obj.size(), "obj").appearance.empty());
+}
+
+// An upload: the OBJ with its MTL and PNG as named bytes. It gets its texture; what the files name
+// is found by base name among them and nowhere else (not beside the process, not on the disk).
+TEST(GeometryIo, ATexturedObjFromMemoryUsesOnlyTheFilesSentWithIt) {
+  const std::string obj = textured_box_obj();
+  const std::map<std::string, std::string> files = {
+      {"box.mtl", "newmtl checker\nKd 1 1 1\nmap_Kd textures\\checker.png\n"}, {"checker.png", checker_png()}};
+  const LoadedMesh r = geometry::load_mesh_from_memory(obj.data(), obj.size(), "obj", {}, files);
+  ASSERT_EQ(r.appearance.images.size(), 1u);
+  EXPECT_EQ(r.appearance.images[0].bytes, checker_png());
+  EXPECT_EQ(r.mesh.num_vertices(), 8);
+  // The references of a hostile file: an MTL and a texture outside the set are not read.
+  const std::string dir = work_dir("geometry_io_sealed");
+  write_textured_box(dir);  // a real box.mtl and checker.png on disk, which must stay unseen
+  const std::string outside = textured_box_obj(1.0, dir + "/box.mtl");
+  const LoadedMesh sealed = geometry::load_mesh_from_memory(outside.data(), outside.size(), "obj");
+  EXPECT_TRUE(sealed.appearance.empty());
+  EXPECT_TRUE(sealed.appearance_notes.empty()) << "the MTL on disk was read: " << sealed.appearance_notes[0];
+  const std::map<std::string, std::string> only_mtl = {{"box.mtl", "newmtl checker\nmap_Kd " + dir + "/checker.png\n"}};
+  const LoadedMesh no_png = geometry::load_mesh_from_memory(obj.data(), obj.size(), "obj", {}, only_mtl);
+  EXPECT_TRUE(no_png.appearance.empty());
+  ASSERT_EQ(no_png.appearance_notes.size(), 1u);
+  EXPECT_TRUE(contains(no_png.appearance_notes[0], "not among the files sent with the mesh")) << no_png.appearance_notes[0];
+  // The limit counts the companions too.
+  MeshLoadOptions small;
+  small.limits.max_file_bytes = int64_t(obj.size()) + 10;
+  EXPECT_TRUE(contains(error_of([&] { geometry::load_mesh_from_memory(obj.data(), obj.size(), "obj", small, files); }),
+                       "with its files over the limit"));
 }
 
 }  // namespace
