@@ -158,3 +158,20 @@ set_tests_properties(server_pytest PROPERTIES
 # Building this target builds what the suite runs.
 add_custom_target(server_pytest_binaries ALL)
 add_dependencies(server_pytest_binaries hoidini-server hoidini)
+# The container and its monitoring (tests/docker, docs/deploy.md): the Prometheus config and alert
+# rules (promtool), every query of the Grafana dashboard against a real Prometheus scraping the real
+# server, and the image built from the installed tree and run with podman. Needs prometheus,
+# docker-compose, podman, runc and mmdebstrap (scripts/install-deps).
+add_test(NAME docker_monitoring_files
+         COMMAND ${HOIDINI_PYTHON} -m pytest -q ${CMAKE_CURRENT_SOURCE_DIR}/docker/test_prometheus_files.py)
+set_tests_properties(docker_monitoring_files PROPERTIES LABELS unit TIMEOUT 120)
+add_test(NAME docker_dashboard_queries
+         COMMAND ${HOIDINI_PYTHON} -m pytest -q ${CMAKE_CURRENT_SOURCE_DIR}/docker/test_dashboard_queries.py)
+set_tests_properties(docker_dashboard_queries PROPERTIES
+  ENVIRONMENT "HOIDINI_SERVER=$<TARGET_FILE:hoidini-server>"
+  LABELS integration PROCESSORS 2 RESOURCE_LOCK cores TIMEOUT 300)
+add_test(NAME docker_container
+         COMMAND ${HOIDINI_PYTHON} -m pytest -q ${CMAKE_CURRENT_SOURCE_DIR}/docker/test_container.py)
+set_tests_properties(docker_container PROPERTIES
+  ENVIRONMENT "HOIDINI_BUILD_DIR=${CMAKE_BINARY_DIR}"
+  LABELS integration PROCESSORS 2 RESOURCE_LOCK cores TIMEOUT 900)

@@ -139,7 +139,7 @@ def test_unknown_route_is_404_envelope(one_server):
         err = assert_error(s.request(method, path), 404, "NOT_FOUND")
         assert path in err["message"], err
 
-    routes = [("GET", "/v1/nothing"), ("GET", "/"), ("DELETE", "/v1/info"), ("GET", "/v1/jobs/abc:frobnicate"),
+    routes = [("GET", "/v1/nothing"), ("GET", "/no-such-page.html"), ("DELETE", "/v1/info"), ("GET", "/v1/jobs/abc:frobnicate"),
               ("GET", "/v1/jobs/abc/samples/x.obj"), ("POST", "/v1/nothing"), ("GET", "/v2/jobs")]
     problems = refusal_problems(one_server, routes, expect)
     assert not problems, "\n".join(problems)
