@@ -175,3 +175,14 @@ add_test(NAME docker_container
 set_tests_properties(docker_container PROPERTIES
   ENVIRONMENT "HOIDINI_BUILD_DIR=${CMAKE_BINARY_DIR}"
   LABELS integration PROCESSORS 2 RESOURCE_LOCK cores TIMEOUT 900)
+# The web page (client/web, docs/web-client.md): its API client and the page in Debian's Chromium
+# (playwright-core of tests/js), both against the real server and its embedded model, one job at a
+# time on one thread. Needs chromium and npm ci in tests/js and client/web (scripts/install-deps).
+add_test(NAME web_client COMMAND node --test ${CMAKE_CURRENT_SOURCE_DIR}/web/client.test.mjs)
+set_tests_properties(web_client PROPERTIES
+  ENVIRONMENT "HOIDINI_SERVER=$<TARGET_FILE:hoidini-server>"
+  LABELS integration PROCESSORS 2 RESOURCE_LOCK cores TIMEOUT 300)
+add_test(NAME web_page COMMAND node --test ${CMAKE_CURRENT_SOURCE_DIR}/web/page.test.mjs)
+set_tests_properties(web_page PROPERTIES
+  ENVIRONMENT "HOIDINI_SERVER=$<TARGET_FILE:hoidini-server>"
+  LABELS integration PROCESSORS 2 RESOURCE_LOCK cores TIMEOUT 300)
