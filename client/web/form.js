@@ -31,7 +31,7 @@ export class JobForm {
     this.onSubmitted = onSubmitted;
     this.reportError = reportError;
     this.mesh = null; // the uploaded mesh's description
-    this.meshFile = null; // the file it came from (uploaded again when the units change)
+    this.meshFiles = null; // the files it came from (uploaded again when the units change)
     this.objectGlbs = new Map(); // library name -> Promise<ArrayBuffer>
     this.preview = new ScenePreview(form.querySelector('#preview'), { onPick: (t) => this.#setGoal(t) });
     this.#addErrorSlots();
@@ -44,7 +44,9 @@ export class JobForm {
     const { limits } = info;
     this.fields.samples.max = limits.maxSamples;
     this.fields.steps1.max = this.fields.steps2.max = limits.maxDnoSteps;
-    this.fields.meshFile.accept = limits.meshFormats.map((f) => `.${f}`).join(',');
+    this.meshFormats = limits.meshFormats;
+    // A textured OBJ comes with its MTL and images: the picker takes them together.
+    this.fields.meshFile.accept = [...limits.meshFormats, 'mtl', 'png', 'jpg', 'jpeg'].map((f) => `.${f}`).join(',');
     this.form.querySelector('#mesh-formats').textContent = `(${limits.meshFormats.join(', ')})`;
     const previous = this.fields.library.value;
     this.fields.library.replaceChildren(
@@ -65,8 +67,8 @@ export class JobForm {
     });
     for (const radio of f.objectSource) radio.addEventListener('change', () => this.#showObject());
     f.library.addEventListener('change', () => this.#showObject());
-    f.meshFile.addEventListener('change', () => f.meshFile.files[0] && this.#upload(f.meshFile.files[0]));
-    f.units.addEventListener('change', () => this.meshFile && this.#upload(this.meshFile));
+    f.meshFile.addEventListener('change', () => f.meshFile.files.length && this.#upload([...f.meshFile.files]));
+    f.units.addEventListener('change', () => this.meshFiles && this.#upload(this.meshFiles));
     f.duration.addEventListener('input', () => this.#showDuration());
     f.durationUnit.addEventListener('change', () => this.#switchDurationUnit());
     f.tableHeight.addEventListener('input', () => this.preview.setTableHeight(this.#number('tableHeight')));
@@ -85,8 +87,7 @@ export class JobForm {
     zone.addEventListener('drop', (event) => {
       event.preventDefault();
       zone.classList.remove('dragging');
-      const file = event.dataTransfer.files[0];
-      if (file) this.#upload(file);
+      if (event.dataTransfer.files.length) this.#upload([...event.dataTransfer.files]);
     });
   }
 
@@ -143,21 +144,25 @@ export class JobForm {
     }
   }
 
-  async #upload(file) {
+  // `files`: the mesh and, for a textured OBJ, its MTL and images (sent along as the mesh's files).
+  async #upload(files) {
     const status = this.form.querySelector('#mesh-status');
-    this.meshFile = file;
+    this.meshFiles = files;
     this.mesh = null;
     this.#setFieldError('object.meshId', '');
+    const formats = new Set(this.meshFormats ?? []);
+    const file = files.find((f) => formats.has(extensionOf(f.name))) ?? files[0];
+    const companions = files.filter((f) => f !== file);
     status.textContent = `Uploading ${file.name}…`;
     try {
       const units = this.fields.units.value === 'auto' ? null : this.fields.units.value; // auto: the default
-      const mesh = await this.client.uploadMesh(file, { units });
-      if (this.meshFile !== file) return;
+      const mesh = await this.client.uploadMesh(file, { units, files: companions });
+      if (this.meshFiles !== files) return;
       this.mesh = mesh;
       status.textContent = meshSummary(file.name, mesh);
       this.#showObject();
     } catch (error) {
-      if (this.meshFile !== file) return;
+      if (this.meshFiles !== files) return;
       status.textContent = '';
       this.#setFieldError('object.meshId', describeError(error));
       if (error.httpStatus === 401) this.reportError(error);
@@ -339,5 +344,12 @@ function meshSummary(fileName, mesh) {
   const size = mesh.sizeMetres.map((v) => formatNumber(v)).join(' × ');
   const note = mesh.unitsNote ? ` (${mesh.unitsNote})` : '';
   const counts = `${mesh.vertices} vertices, ${mesh.faces} faces`;
-  return `${fileName}: ${counts}, ${size} m, read in ${mesh.units}${note}`;
+  const textures = mesh.textures ? `, ${mesh.textures} texture${mesh.textures > 1 ? 's' : ''}` : '';
+  const plain = mesh.textureNotes?.length ? ` (${mesh.textureNotes.join('; ')})` : '';
+  return `${fileName}: ${counts}, ${size} m, read in ${mesh.units}${note}${textures}${plain}`;
+}
+
+function extensionOf(name) {
+  const dot = name.lastIndexOf('.');
+  return dot < 0 ? '' : name.slice(dot + 1).toLowerCase();
 }

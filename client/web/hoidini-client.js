@@ -110,14 +110,24 @@ export class HoidiniClient {
   }
 
   /**
-   * POST /v1/meshes with the file itself as the body. The format is `format`, else the file name's
-   * extension; `units` is auto, metres, centimetres or millimetres. Resolves with the mesh's
-   * description, whose `id` a request names as {"object": {"meshId": id}}.
+   * POST /v1/meshes with the file itself as the body, or, when `files` are given (a textured OBJ's
+   * MTL and images), as a multipart form of the mesh and its files. The format is `format`, else the
+   * file name's extension; `units` is auto, metres, centimetres or millimetres. Resolves with the
+   * mesh's description (its `textures` count, `textureNotes`), whose `id` a request names as
+   * {"object": {"meshId": id}}.
    */
-  uploadMesh(file, { format = extensionOf(file.name), units = null } = {}) {
-    const query = units ? `?units=${encodeURIComponent(units)}` : '';
-    const type = MESH_CONTENT_TYPES[format] ?? 'application/octet-stream';
-    return this.#json('POST', `/v1/meshes${query}`, { body: file, headers: { 'Content-Type': type } });
+  uploadMesh(file, { format = extensionOf(file.name), units = null, files = [] } = {}) {
+    const query = new URLSearchParams({ format });
+    if (units) query.set('units', units);
+    const path = `/v1/meshes?${query}`;
+    if (!files.length) {
+      const type = MESH_CONTENT_TYPES[format] ?? 'application/octet-stream';
+      return this.#json('POST', path, { body: file, headers: { 'Content-Type': type } });
+    }
+    const form = new FormData();
+    form.append('mesh', file, file.name);
+    for (const f of files) form.append('files', f, f.name);
+    return this.#json('POST', path, { body: form }); // fetch sets the multipart type and boundary
   }
 
   /** GET /v1/jobs/{id}. */

@@ -1,7 +1,8 @@
 // page.test.mjs: the web page (client/web) in headless Chromium against the real hoidini-server and
 // its embedded model: the page loads with its vendored three.js; a job submitted from the form runs
 // to completion with a moving progress bar; the viewer draws the sample and the timeline scrubs it;
-// a broken mesh shows the server's message at the field; Cancel ends a running job; a reload keeps
+// a broken mesh shows the server's message at the field; a textured OBJ dropped with its MTL and
+// image uploads with its texture; Cancel ends a running job; a reload keeps
 // the job list; every request stays on the server's origin and the console stays clean; with an
 // API key the page asks for it. The cases run in order and share one server and one page; one job
 // runs at a time, on one thread.
@@ -9,7 +10,7 @@
 //   HOIDINI_WEB_SCREENSHOT=docs/web-page.png node --test tests/web/   also saves the page with the
 //                                                                    finished job (1280 x 800)
 import assert from 'node:assert/strict';
-import { statSync } from 'node:fs';
+import { readFileSync, statSync } from 'node:fs';
 import { resolve } from 'node:path';
 import { after, before, test } from 'node:test';
 import {
@@ -205,6 +206,27 @@ test("a broken mesh upload shows the server's message at the field", async () =>
     what: `"${error.message}" at the mesh field`,
   });
   assert.equal(await page.locator('#mesh-file').getAttribute('aria-invalid'), 'true');
+  await page.getByLabel('From the library').check();
+});
+
+test('a textured OBJ dropped with its MTL and image uploads as one mesh with its texture', async () => {
+  // A box whose six faces each map the whole image; the image is any PNG (this repository's own).
+  const png = readFileSync(resolve(import.meta.dirname, '../../docs/web-page.png'));
+  const v = [];
+  for (const z of [0, 0.1]) for (const y of [-0.03, 0.03]) for (const x of [-0.04, 0.04]) v.push(`v ${x} ${y} ${z}`);
+  const quads = [[1, 3, 4, 2], [5, 6, 8, 7], [1, 2, 6, 5], [3, 7, 8, 4], [1, 5, 7, 3], [2, 4, 8, 6]];
+  const faces = quads.map((q) => `f ${q.map((i, k) => `${i}/${k + 1}`).join(' ')}`);
+  const obj = ['mtllib box.mtl', 'usemtl skin', ...v, 'vt 0 0', 'vt 1 0', 'vt 1 1', 'vt 0 1', ...faces].join('\n');
+  await page.getByLabel('My own mesh').check();
+  await page.locator('#mesh-file').setInputFiles([
+    { name: 'box.obj', mimeType: 'model/obj', buffer: Buffer.from(obj) },
+    { name: 'box.mtl', mimeType: 'text/plain', buffer: Buffer.from('newmtl skin\nKd 1 1 1\nmap_Kd picture.png\n') },
+    { name: 'picture.png', mimeType: 'image/png', buffer: png },
+  ]);
+  const status = page.locator('#mesh-status');
+  await eventually(async () => /box\.obj: .*1 texture/.test(await status.textContent()), {
+    what: 'the upload summary with its texture',
+  });
   await page.getByLabel('From the library').check();
 });
 
