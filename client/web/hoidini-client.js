@@ -117,9 +117,10 @@ export class HoidiniClient {
    * {"object": {"meshId": id}}.
    */
   uploadMesh(file, { format = extensionOf(file.name), units = null, files = [] } = {}) {
-    const query = new URLSearchParams({ format });
+    const query = new URLSearchParams();
+    if (format) query.set('format', format); // none known: the server names the missing format
     if (units) query.set('units', units);
-    const path = `/v1/meshes?${query}`;
+    const path = `/v1/meshes${query.toString() ? `?${query}` : ''}`;
     if (!files.length) {
       const type = MESH_CONTENT_TYPES[format] ?? 'application/octet-stream';
       return this.#json('POST', path, { body: file, headers: { 'Content-Type': type } });

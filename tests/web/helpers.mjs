@@ -1,9 +1,12 @@
-// helpers.mjs: what the browser test of the page (page.test.mjs) needs around it: the real
-// hoidini-server on loopback (as tests/server/helpers.py starts it: `--port 0 --data-dir DIR
-// --threads-per-job 1`, plus `--web-root client/web`; $HOIDINI_SERVER names another binary and
-// $HOIDINI_WEB_ROOT another page folder, an installed share/hoidini/web say), Debian's Chromium
-// ($HOIDINI_CHROMIUM) driven by playwright-core from tests/js/node_modules, and pixel statistics.
+// helpers.mjs: what the web tests need around them: the real hoidini-server on loopback (as
+// tests/server/helpers.py starts it: `--port 0 --data-dir DIR --threads-per-job 1`, plus `--web-root
+// client/web`; $HOIDINI_SERVER names another binary and $HOIDINI_WEB_ROOT another page folder, an
+// installed share/hoidini/web say), on a port and a data folder of the test's choosing when it
+// restarts one; a free loopback port; a recorder of the requests fetch() makes and a textured box
+// OBJ (the client test's); Debian's Chromium ($HOIDINI_CHROMIUM) driven by playwright-core from tests/js/node_modules, and
+// pixel statistics (the page test's).
 import { spawn } from 'node:child_process';
+import { createServer } from 'node:net';
 import { mkdtempSync, rmSync, openSync, readFileSync, existsSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
@@ -25,10 +28,13 @@ export function vendorFiles() {
 }
 
 /**
- * Starts hoidini-server with the page and waits for /readyz. Resolves with {base, stop(), stderr()}.
- * The data folder is a fresh temporary one, removed by stop().
+ * Starts hoidini-server with the page and waits for /readyz. Resolves with {base, stop(), kill(),
+ * stderr()}: stop() ends it with SIGTERM (SIGKILL after 10 s) and removes its temporary folder;
+ * kill() ends it with SIGKILL at once, as a crash would, and keeps the folder until stop().
+ * `port` 0 takes a free one. The data folder is a fresh one in the temporary folder, or `dataDir`,
+ * which stop() leaves in place (a restart starts a second server on the same port and folder).
  */
-export async function startServer(flags = [], { readyTimeoutMs = 60000 } = {}) {
+export async function startServer(flags = [], { readyTimeoutMs = 60000, port = 0, dataDir = null } = {}) {
   if (!existsSync(SERVER)) {
     throw new Error(`hoidini-server not found at ${SERVER} (build it, or set HOIDINI_SERVER)`);
   }
@@ -36,7 +42,7 @@ export async function startServer(flags = [], { readyTimeoutMs = 60000 } = {}) {
   const stderrPath = join(dir, 'server.stderr');
   const env = { ...process.env };
   delete env.HOIDINI_API_KEY; // a key in the caller's environment would turn authentication on
-  const argv = ['--port', '0', '--data-dir', join(dir, 'data'), '--threads-per-job', '1'];
+  const argv = ['--port', String(port), '--data-dir', dataDir ?? join(dir, 'data'), '--threads-per-job', '1'];
   const child = spawn(SERVER, [...argv, '--web-root', WEB_ROOT, ...flags], {
     stdio: ['ignore', 'pipe', openSync(stderrPath, 'a')],
     env,
@@ -55,15 +61,85 @@ export async function startServer(flags = [], { readyTimeoutMs = 60000 } = {}) {
     }
     rmSync(dir, { recursive: true, force: true });
   };
+  const kill = async () => {
+    if (child.exitCode === null && child.signalCode === null) child.kill('SIGKILL');
+    await exited;
+  };
   try {
     const base = await listeningBase(child, exited, readyTimeoutMs);
     await waitReady(base, exited, readyTimeoutMs);
-    return { base, stop, stderr };
+    return { base, stop, kill, stderr };
   } catch (error) {
     const log = stderr().slice(-4000);
     await stop();
     throw new Error(`${error.message}\nserver stderr:\n${log}`);
   }
+}
+
+/** A loopback port that was free a moment ago: bound with port 0, then closed. */
+export function freePort() {
+  return new Promise((done, fail) => {
+    const probe = createServer();
+    probe.once('error', fail);
+    probe.listen(0, '127.0.0.1', () => {
+      const { port } = probe.address();
+      probe.close(() => done(port));
+    });
+  });
+}
+
+/**
+ * Records the requests made through the global fetch() (which hoidini-client.js calls) while
+ * passing each on, unchanged, to the real fetch: it answers nothing itself. Returns {requests,
+ * restore()}; each request is {method, url, path, headers, body}, the headers as an object with
+ * lower-case names. Requests to /readyz (the helpers' own polling) are left out.
+ */
+export function recordFetch() {
+  const original = globalThis.fetch;
+  const requests = [];
+  globalThis.fetch = (input, init = {}) => {
+    const url = new URL(String(input));
+    if (url.pathname !== '/readyz') {
+      const headers = Object.fromEntries(new Headers(init.headers ?? {}));
+      requests.push({
+        method: init.method ?? 'GET',
+        url: url.href,
+        path: url.pathname + url.search,
+        headers,
+        body: init.body,
+      });
+    }
+    return original(input, init);
+  };
+  return {
+    requests,
+    restore: () => {
+      globalThis.fetch = original;
+    },
+  };
+}
+
+/**
+ * A textured box (8 x 6 x 10 cm, its base at z 0) as OBJ text whose six faces each map the whole
+ * image, and its MTL, which names `image`: {obj, mtl}; the OBJ names the MTL `box.mtl`.
+ */
+export function texturedBoxObj(image) {
+  const v = [];
+  for (const z of [0, 0.1])
+    for (const y of [-0.03, 0.03]) for (const x of [-0.04, 0.04]) v.push(`v ${x} ${y} ${z}`);
+  const quads = [
+    [1, 3, 4, 2],
+    [5, 6, 8, 7],
+    [1, 2, 6, 5],
+    [3, 7, 8, 4],
+    [1, 5, 7, 3],
+    [2, 4, 8, 6],
+  ];
+  const faces = quads.map((q) => `f ${q.map((i, k) => `${i}/${k + 1}`).join(' ')}`);
+  const obj = ['mtllib box.mtl', 'usemtl skin', ...v, 'vt 0 0', 'vt 1 0', 'vt 1 1', 'vt 0 1', ...faces].join(
+    '\n',
+  );
+  return { obj, mtl: `newmtl skin\nKd 1 1 1\nmap_Kd ${image}\n` };
 }
 
 /** The base URL from the server's first stdout line, `listening on http://HOST:PORT`. */

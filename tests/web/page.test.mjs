@@ -18,6 +18,7 @@ import {
   eventually,
   launchBrowser,
   startServer,
+  texturedBoxObj,
   thumbDifference,
   vendorFiles,
 } from './helpers.mjs';
@@ -212,15 +213,11 @@ test("a broken mesh upload shows the server's message at the field", async () =>
 test('a textured OBJ dropped with its MTL and image uploads as one mesh with its texture', async () => {
   // A box whose six faces each map the whole image; the image is any PNG (this repository's own).
   const png = readFileSync(resolve(import.meta.dirname, '../../docs/web-page.png'));
-  const v = [];
-  for (const z of [0, 0.1]) for (const y of [-0.03, 0.03]) for (const x of [-0.04, 0.04]) v.push(`v ${x} ${y} ${z}`);
-  const quads = [[1, 3, 4, 2], [5, 6, 8, 7], [1, 2, 6, 5], [3, 7, 8, 4], [1, 5, 7, 3], [2, 4, 8, 6]];
-  const faces = quads.map((q) => `f ${q.map((i, k) => `${i}/${k + 1}`).join(' ')}`);
-  const obj = ['mtllib box.mtl', 'usemtl skin', ...v, 'vt 0 0', 'vt 1 0', 'vt 1 1', 'vt 0 1', ...faces].join('\n');
+  const { obj, mtl } = texturedBoxObj('picture.png');
   await page.getByLabel('My own mesh').check();
   await page.locator('#mesh-file').setInputFiles([
     { name: 'box.obj', mimeType: 'model/obj', buffer: Buffer.from(obj) },
-    { name: 'box.mtl', mimeType: 'text/plain', buffer: Buffer.from('newmtl skin\nKd 1 1 1\nmap_Kd picture.png\n') },
+    { name: 'box.mtl', mimeType: 'text/plain', buffer: Buffer.from(mtl) },
     { name: 'picture.png', mimeType: 'image/png', buffer: png },
   ]);
   const status = page.locator('#mesh-status');
