@@ -634,11 +634,13 @@ paths:
       summary: Upload an object mesh
       description: |
         Stores a mesh for later jobs ({"object": {"meshId": ID}}). The body is the file itself, or a
-        multipart/form-data form with the file in the field `mesh`. The format is `?format=`, else
+        multipart/form-data form with the file in the field `mesh` and the files it refers to (a
+        textured OBJ's MTL and images) in fields `files`. The format is `?format=`, else
         the Content-Type (model/obj, model/stl, application/sla, model/x-ply, application/ply,
         model/ply, model/off, model/gltf-binary, model/gltf+json), else the multipart file name's
         extension. The mesh is loaded and checked as the command line does (readable, not empty,
-        finite, of a plausible size: 1 cm .. 3 m after the units). The id is the bytes' FNV-1a hash,
+        finite, of a plausible size: 1 cm .. 3 m after the units). The id is the FNV-1a hash of the
+        bytes and of the companion files,
         the format and an explicit unit (`82ed83102fc44009-ply`, `82ed83102fc44009-ply-metres`), so
         the same upload gives the same id and description.
       parameters:
@@ -684,6 +686,14 @@ paths:
                   type: string
                   contentMediaType: application/octet-stream
                   description: The mesh file; its name's extension gives the format when ?format= is absent.
+                files:
+                  type: array
+                  maxItems: 16
+                  description: |
+                    The files the mesh refers to (an OBJ's MTL and its PNG/JPEG images), one form field
+                    `files` each, matched by base name; nothing else is read. Names: 1-128 of
+                    A-Z a-z 0-9 . _ - and space, not starting with a dot.
+                  items: {type: string, contentMediaType: application/octet-stream}
       responses:
         "200":
           description: The stored mesh's description.
