@@ -15,7 +15,7 @@ void reply_json(httplib::Response& res, int status, const json& body) {
 
 void reply_bytes(const httplib::Request& req, httplib::Response& res, std::string bytes, const std::string& type,
                  const std::string& cache_control, std::string etag) {
-  if (etag.empty()) etag = "\"" + api::hex64(api::fnv1a64(bytes)) + "\"";
+  if (etag.empty()) etag = etag_of(bytes);
   res.set_header("ETag", etag);
   res.set_header("Cache-Control", cache_control);
   if (req.get_header_value("If-None-Match") == etag) {
@@ -24,6 +24,13 @@ void reply_bytes(const httplib::Request& req, httplib::Response& res, std::strin
   }
   res.status = -1;  // httplib's choice: 200, or 206 with Content-Range for a Range request
   res.set_content(std::move(bytes), type.c_str());
+}
+
+std::string etag_of(const std::string& bytes) {
+  std::string etag = "\"";  // appended, not `"\"" + ...`: GCC 12 warns falsely (-Wrestrict) on that
+  etag += api::hex64(api::fnv1a64(bytes));
+  etag += '"';
+  return etag;
 }
 
 const char* status_name(int s) {

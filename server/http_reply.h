@@ -39,6 +39,9 @@ void reply_error(httplib::Response& res, const ErrorReply& e);
 void reply_bytes(const httplib::Request& req, httplib::Response& res, std::string bytes, const std::string& type,
                  const std::string& cache_control, std::string etag = {});
 
+// A strong ETag of `bytes`: their FNV-1a hash, quoted.
+std::string etag_of(const std::string& bytes);
+
 // The google.rpc code name of an HTTP status ("INVALID_ARGUMENT" for 400, ...).
 const char* status_name(int http_status);
 

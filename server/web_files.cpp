@@ -4,7 +4,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "hash.h"
+#include "http_reply.h"
 #include "nn/check.h"
 
 namespace hoidini::server {
@@ -22,6 +22,13 @@ std::string content_type(const fs::path& file) {
       {".glb", "model/gltf-binary"},          {".txt", "text/plain; charset=utf-8"}};
   const auto it = kTypes.find(file.extension().string());
   return it != kTypes.end() ? it->second : "text/plain; charset=utf-8";  // LICENSE and the like
+}
+
+// prefix + path, appended (GCC 12 warns falsely, -Wrestrict, on `"/" + path`).
+std::string url_of(const char* prefix, const std::string& path) {
+  std::string url = prefix;
+  url += path;
+  return url;
 }
 
 std::string read_all(const fs::path& file) {
@@ -46,7 +53,7 @@ WebFiles::WebFiles(const std::string& root) : root_(root) {
     }
     if (!it->is_regular_file() || name == "package.json" || name == "package-lock.json" || name == "vendor.txt")
       continue;
-    add("/" + fs::relative(it->path(), r).generic_string(), it->path().string());
+    add(url_of("/", fs::relative(it->path(), r).generic_string()), it->path().string());
   }
   std::ifstream vendor(r / "vendor.txt");
   for (std::string line; std::getline(vendor, line);) {
@@ -54,14 +61,14 @@ WebFiles::WebFiles(const std::string& root) : root_(root) {
     const fs::path file = r / "node_modules" / line;
     HOI_CHECK(fs::is_regular_file(file, ec), file.string(),
               ": missing (vendor.txt names it; scripts/install-deps runs npm ci in client/web)");
-    add("/vendor/" + line, file.string());
+    add(url_of("/vendor/", line), file.string());
   }
   if (const auto index = files_.find("/index.html"); index != files_.end()) files_["/"] = index->second;
 }
 
 void WebFiles::add(const std::string& url, const std::string& file) {
   WebFile f{read_all(file), content_type(file), ""};
-  f.etag = "\"" + api::hex64(api::fnv1a64(f.bytes)) + "\"";
+  f.etag = etag_of(f.bytes);
   files_[url] = std::move(f);
 }
 
