@@ -1,5 +1,6 @@
 #include "service.h"
 
+#include <omp.h>
 #include <sys/socket.h>
 
 #include <algorithm>
@@ -138,6 +139,12 @@ bool Service::authorized(const httplib::Request& req) const {
 
 httplib::Server::Handler Service::handle(const std::string& route, Handler h, bool is_public, bool stream) {
   return [this, route, h = std::move(h), is_public, stream](const httplib::Request& req, httplib::Response& res) {
+    // An HTTP thread's OpenMP regions (a submission's checks, a mesh upload) run on that thread
+    // alone: a team of two leaves an idle libgomp pool behind, and once libgomp manages more
+    // threads than there are cores its barriers stop spinning: the jobs' threads then slept at
+    // every barrier (decisions.md "OpenMP and the HTTP threads").
+    static thread_local const bool serial = (omp_set_num_threads(1), true);
+    (void)serial;
     const auto t0 = std::chrono::steady_clock::now();
     const std::string rid = res.get_header_value("X-Request-Id");  // set before routing
     if (!is_public && !authorized(req)) {
