@@ -29,7 +29,14 @@ function(hoidini_test name)
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 900)
   endif()
-  gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} TIMEOUT ${T_TIMEOUT}
+  # An integration test runs whole jobs on OpenMP teams of every core: two at once oversubscribe the
+  # cores, and libgomp's threads then spin at barriers for a sibling that is not running (a 76 s
+  # test took over 900 s beside another). They take the machine to themselves, like server_pytest.
+  set(exclusive "")
+  if(T_LABEL STREQUAL "integration")
+    set(exclusive PROCESSORS 2 RESOURCE_LOCK cores)
+  endif()
+  gtest_discover_tests(${name} PROPERTIES LABELS ${T_LABEL} TIMEOUT ${T_TIMEOUT} ${exclusive}
                        DISCOVERY_TIMEOUT 60)
 endfunction()
 
