@@ -40,7 +40,7 @@ target_link_libraries(hoidini_core
   PRIVATE hoidini_options Eigen3::Eigen nlohmann_json::nlohmann_json)
 add_subdirectory(geometry)   # adds its sources and the Embree, assimp, meshoptimizer links
 # .npz archives (a user's SMPL-X model) are zips: zlib's minizip, which assimp links anyway.
-target_sources(hoidini_core PRIVATE io/npz.cpp io/json_file.cpp)
+target_sources(hoidini_core PRIVATE io/npz.cpp io/json_file.cpp io/read_file.cpp)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MINIZIP REQUIRED IMPORTED_TARGET GLOBAL minizip)
 target_link_libraries(hoidini_core PRIVATE PkgConfig::MINIZIP)

@@ -6,10 +6,9 @@
 
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
-#include <sstream>
 
+#include "io/read_file.h"
 #include "nn/atomic_file.h"
 #include "nn/check.h"
 #include "output_folder.h"
@@ -22,14 +21,6 @@ using nlohmann::json;
 namespace {
 
 constexpr const char* kFormatName = "hoidini-server-data";
-
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  HOI_CHECK(in, path, ": cannot be read");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 void write_json(const std::string& path, const json& j) {
   const std::string text = j.dump(1, ' ', false, json::error_handler_t::replace) + "\n";
@@ -51,7 +42,7 @@ void check_format(const std::string& dir) {
     write_json(path, {{"format", kFormatName}, {"version", kDataFormatVersion}});
     return;
   }
-  const json f = json::parse(read_text(path), nullptr, false);
+  const json f = json::parse(io::read_file_or_fail(path, "data folder's format file"), nullptr, false);
   HOI_CHECK(f.is_object() && f.value("format", "") == kFormatName && f.contains("version") &&
                 f["version"].is_number_integer(),
             path, ": not a hoidini-server data folder (expected {\"format\": \"", kFormatName, "\", \"version\": N})");
@@ -158,7 +149,7 @@ std::vector<std::shared_ptr<Job>> JobStore::load(std::vector<std::string>& warni
       continue;
     }
     try {
-      const json r = json::parse(read_text(path));
+      const json r = json::parse(io::read_file_or_fail(path, "job record"));
       auto job = job_from_record(r);
       HOI_CHECK(job->id == e.path().filename().string(), "the record's id is not its folder's");
       jobs.push_back(std::move(job));

@@ -2,11 +2,10 @@
 
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include "hash.h"
 #include "job_store.h"
+#include "io/read_file.h"
 #include "nn/atomic_file.h"
 #include "nn/check.h"
 
@@ -88,11 +87,9 @@ json MeshStore::put(const std::string& bytes, const std::string& format, geometr
 
 std::optional<json> MeshStore::describe(const std::string& id) const {
   if (!valid_id(id)) return std::nullopt;
-  std::ifstream in(dir_ + "/" + id + ".json");
-  if (!in) return std::nullopt;
-  std::ostringstream s;
-  s << in.rdbuf();
-  json meta = json::parse(s.str(), nullptr, false);
+  const std::optional<std::string> text = io::read_file(dir_ + "/" + id + ".json");
+  if (!text) return std::nullopt;
+  json meta = json::parse(*text, nullptr, false);
   if (!meta.is_object()) return std::nullopt;
   meta.erase("requestedUnits");
   return meta;
@@ -104,12 +101,10 @@ std::shared_ptr<const api::MeshObject> MeshStore::get(const std::string& id) con
     std::lock_guard lock(mutex_);
     if (auto it = loaded_.find(id); it != loaded_.end()) return it->second;
   }
-  std::ifstream meta_in(dir_ + "/" + id + ".json"), in(dir_ + "/" + id + ".bin", std::ios::binary);
-  if (!meta_in || !in) return nullptr;
-  std::ostringstream ms, bs;
-  ms << meta_in.rdbuf();
-  bs << in.rdbuf();
-  const json meta = json::parse(ms.str(), nullptr, false);
+  const std::optional<std::string> meta_text = io::read_file(dir_ + "/" + id + ".json"),
+                                   bytes = io::read_file(dir_ + "/" + id + ".bin");
+  if (!meta_text || !bytes) return nullptr;
+  const json meta = json::parse(*meta_text, nullptr, false);
   if (!meta.is_object() || !meta.contains("format")) return nullptr;
   geometry::MeshLoadOptions options;
   options.limits = limits_;
@@ -118,12 +113,9 @@ std::shared_ptr<const api::MeshObject> MeshStore::get(const std::string& id) con
     Companions companions;
     std::error_code ec;
     for (const auto& f : fs::directory_iterator(dir_ + "/" + id + ".files", ec)) {
-      std::ifstream c(f.path(), std::ios::binary);
-      std::ostringstream cs;
-      cs << c.rdbuf();
-      companions[f.path().filename().string()] = cs.str();
+      companions[f.path().filename().string()] = io::read_file_or_fail(f.path().string(), "stored mesh's file");
     }
-    auto m = api::mesh_object_from_memory(bs.str(), meta["format"].get<std::string>(), id, options, companions);
+    auto m = api::mesh_object_from_memory(*bytes, meta["format"].get<std::string>(), id, options, companions);
     std::lock_guard lock(mutex_);
     return loaded_[id] = std::move(m);
   } catch (const std::exception&) {

@@ -3,10 +3,9 @@
 // POST /v1/meshes (a raw body, or a form with the `mesh` and the `files` it refers to), GET
 // /v1/meshes/{id}.
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 
 #include "geometry/sealed_files.h"
+#include "io/read_file.h"
 #include "service.h"
 
 namespace hoidini::server {
@@ -17,14 +16,6 @@ using detail::concat;
 namespace {
 
 constexpr size_t kMaxCompanions = 16;  // files sent with a mesh (an MTL and its images)
-
-std::optional<std::string> read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return std::nullopt;
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 // The mesh format of an upload: ?format=, else the Content-Type, else the multipart file's extension.
 std::string upload_format(const httplib::Request& req, const std::string& filename) {
@@ -57,7 +48,7 @@ void Service::install_file_routes() {
         return reply_error(res, {400, "JOB_NOT_SUCCEEDED", concat("Job '", j->id, "' is ", state_name(j->state),
                                                                   "; results exist once it has SUCCEEDED")});
     }
-    std::optional<std::string> bytes = read_file(store_.result_path(j->id, file));
+    std::optional<std::string> bytes = io::read_file(store_.result_path(j->id, file));
     if (!bytes) return reply_error(res, {404, "RESULT_NOT_FOUND", "The job has no " + file});
     if (!download_name.empty()) res.set_header("Content-Disposition", "attachment; filename=\"" + download_name + "\"");
     reply_bytes(req, res, std::move(*bytes), type, "private, max-age=3600");

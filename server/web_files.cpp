@@ -2,9 +2,9 @@
 
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 
 #include "http_reply.h"
+#include "io/read_file.h"
 #include "nn/check.h"
 
 namespace hoidini::server {
@@ -29,14 +29,6 @@ std::string url_of(const char* prefix, const std::string& path) {
   std::string url = prefix;
   url += path;
   return url;
-}
-
-std::string read_all(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  HOI_CHECK(in, file.string(), ": cannot read");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 }  // namespace
@@ -67,7 +59,7 @@ WebFiles::WebFiles(const std::string& root) : root_(root) {
 }
 
 void WebFiles::add(const std::string& url, const std::string& file) {
-  WebFile f{read_all(file), content_type(file), ""};
+  WebFile f{io::read_file_or_fail(file, "web file"), content_type(file), ""};
   f.etag = etag_of(f.bytes);
   files_[url] = std::move(f);
 }

@@ -56,6 +56,7 @@ hoidini_test(test_unit_pointnet LABEL unit SOURCES unit/test_pointnet_sampling.c
 hoidini_test(test_parity_cphoi LABEL parity SOURCES parity/test_parity_cphoi.cpp)
 hoidini_test(test_grad_layers LABEL gradcheck SOURCES gradcheck/test_grad_layers.cpp)
 hoidini_test(test_safetensors LABEL unit SOURCES unit/test_safetensors.cpp)
+hoidini_test(test_files LABEL unit SOURCES unit/test_files.cpp)
 hoidini_test(test_engine_basics LABEL unit SOURCES unit/test_engine_basics.cpp)
 hoidini_test(test_parity_optim LABEL parity SOURCES parity/test_parity_optim.cpp)
 hoidini_test(test_optim LABEL unit SOURCES unit/test_optim.cpp)

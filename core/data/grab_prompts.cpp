@@ -3,11 +3,10 @@
 #include <algorithm>
 #include <cctype>
 #include <cstring>
-#include <fstream>
 #include <set>
-#include <sstream>
 #include <vector>
 
+#include "io/read_file.h"
 #include "nn/check.h"
 
 namespace hoidini::data {
@@ -97,11 +96,7 @@ std::string gerund(const std::string& verb) {
 }  // namespace
 
 GrabPrompts GrabPrompts::read_csv(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  HOI_CHECK(in, path, ": cannot open the prompts CSV");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
+  const std::string text = io::read_file_or_fail(path, "prompts CSV");
   GrabPrompts p;
   p.path_ = path;
   size_t pos = 0;

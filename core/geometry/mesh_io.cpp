@@ -16,11 +16,10 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <sstream>
 #include <memory>
 #include <utility>
 
+#include "io/read_file.h"
 #include "nn/check.h"
 
 namespace hoidini::geometry {
@@ -188,10 +187,7 @@ LoadedMesh load_mesh(const std::string& path, const MeshLoadOptions& options) {
     const auto size = std::filesystem::file_size(file, ec);
     if (ec) return std::nullopt;
     if (static_cast<int64_t>(size) > max_bytes) return why = "is over the size limit", std::nullopt;
-    std::ifstream in(file, std::ios::binary);
-    std::ostringstream out;
-    out << in.rdbuf();
-    return out.str();
+    return io::read_file(file.string());
   };
   return finish(imp.ReadFile(path, kImportFlags), imp, format, what, options, beside);
 }

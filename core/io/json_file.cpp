@@ -1,19 +1,14 @@
 #include "io/json_file.h"
 
-#include <fstream>
-#include <sstream>
-
+#include "io/read_file.h"
 #include "nn/check.h"
 
 namespace hoidini::io {
 
 nlohmann::json read_json_file(const std::string& path, const char* what) {
-  std::ifstream in(path, std::ios::binary);
-  HOI_CHECK(in, path, ": cannot open the ", what);
-  std::stringstream ss;
-  ss << in.rdbuf();
+  const std::string text = read_file_or_fail(path, what);
   try {
-    return nlohmann::json::parse(ss.str());
+    return nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     HOI_FAIL(path, ": invalid JSON (", e.what(), ")");
   }

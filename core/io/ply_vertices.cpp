@@ -4,9 +4,9 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <fstream>
 #include <sstream>
 
+#include "io/read_file.h"
 #include "nn/check.h"
 
 namespace hoidini::io {
@@ -107,14 +107,7 @@ class PlyBinary {
 }  // namespace
 
 std::vector<float> read_ply_vertices(const std::string& path) {
-  std::string data;
-  {
-    std::ifstream in(path, std::ios::binary);
-    HOI_CHECK(in, path, ": cannot open the PLY file");
-    std::stringstream ss;
-    ss << in.rdbuf();
-    data = ss.str();
-  }
+  const std::string data = read_file_or_fail(path, "PLY file");
   const size_t end = data.find("end_header");
   HOI_CHECK(data.rfind("ply", 0) == 0 && end != std::string::npos, path, ": not a PLY file");
   size_t body = data.find('\n', end);
