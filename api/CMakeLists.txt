@@ -14,6 +14,7 @@ add_library(hoidini_api STATIC
   generation_request.cpp
   generation.cpp
   job.cpp
+  prompt_goals.cpp
   job_export.cpp
   generator.cpp
   output_folder.cpp

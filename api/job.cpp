@@ -5,6 +5,7 @@
 #include <random>
 
 #include "nn/check.h"
+#include "prompt_goals.h"
 #include "quaternion.h"
 
 namespace hoidini::api {
@@ -101,16 +102,15 @@ void resolve_start(const GenerationRequest& r, const GenerationModel& model, con
   }
 }
 
-// A prompt that asks to put the object back (nn::PromptReading::end) gets the goal of being there:
-// its start position at the last frame, location only, as a requested goal (docs/dno.md, "Goals").
-// Not when the request names goals of its own, nor from a sequence's start.
-void add_prompt_goals(const GenerationRequest& r, PreparedJob& job) {
-  if (job.prompt.end != "at_start" || !r.goals.empty() || r.start.sequence || r.mode == dno::Mode::InferenceOnly) return;
-  dno::GoalTarget g{r.frames - 1, {}, std::nullopt};
-  for (int k = 0; k < 3; ++k) g.translation[k] = job.scene.object->translation[k];
-  job.goals.push_back(g);
-  job.goals_from_prompt = 1;
-  job.warnings.push_back("prompt: asks to put it back: a goal at the last frame where the object starts");
+// What the prompt asks, as goals (prompt_goals.h), unless the request names goals of its own, starts
+// from a sequence or only samples.
+void add_prompt_goals(const GenerationRequest& r, const body::BodyModel& body, PreparedJob& job) {
+  if (!r.goals.empty() || r.start.sequence || r.mode == dno::Mode::InferenceOnly) return;
+  PromptGoals p = prompt_goals(job.prompt, job.scene, *job.mesh, body, r.frames);
+  job.goals_from_prompt = int64_t(p.goals.size());
+  job.goals.insert(job.goals.end(), p.goals.begin(), p.goals.end());
+  job.warnings.insert(job.warnings.end(), p.said.begin(), p.said.end());
+  job.options.release_from = p.release_from;
 }
 
 }  // namespace
@@ -155,8 +155,8 @@ PreparedJob prepare_job(const GenerationRequest& r, const GenerationModel& model
     }
     job.goals.push_back(t);
   }
-  add_prompt_goals(r, job);
   job.options = pipeline_options(model, r.mode, r.dno);
+  add_prompt_goals(r, body, job);
   job.segments = diffusion::rollout_segments(r.frames, model.config().context_len, model.config().pred_len);
   return job;
 }

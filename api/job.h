@@ -31,7 +31,7 @@ struct PreparedJob {
   diffusion::StartState start;            // context_len frames
   std::vector<float> prefix, decode_tfm;  // the start replicated per sample: [K, C, 721], [K, 4, 4]
   std::vector<dno::GoalTarget> goals;
-  int64_t goals_from_prompt = 0;  // the last of `goals` added for what the prompt asks (put it back)
+  int64_t goals_from_prompt = 0;  // the last of `goals` added for what the prompt asks (prompt_goals.h)
   dno::PipelineOptions options;
   int64_t segments = 0;
   std::vector<std::string> warnings;

@@ -42,6 +42,7 @@ json dno_json(dno::Mode mode, const dno::PipelineOptions& o, int64_t segments) {
   if (mode == dno::Mode::ClassifierGuidance) j["cg_scale"] = o.guidance_step;
   if (o.candidates() > 1) j["contact_candidates"] = o.candidates();
   if (o.rests_object()) j["object_rest"] = true;
+  if (o.release_from >= 0 && runs_phase2(mode)) j["release_from"] = o.release_from;
   if (mode != dno::Mode::InferenceOnly) {
     const std::array<double, dno::kTerms> w = o.weights.by_term();
     json weights = json::object();
@@ -107,9 +108,13 @@ json job_provenance(const GenerationRequest& req, const PreparedJob& job, const 
             {"unknown", job.prompt.unknown},
             {"understood",
              {{"action", job.prompt.action},
+              {"actions", job.prompt.actions},
               {"object", job.prompt.object},
               {"hand", job.prompt.hand},
-              {"end", job.prompt.end}}}}},
+              {"end", job.prompt.end},
+              {"relocate", job.prompt.relocate},
+              {"direction", job.prompt.direction},
+              {"distance_m", job.prompt.distance_m > 0 ? nlohmann::json(job.prompt.distance_m) : nlohmann::json(nullptr)}}}}},
           {"goals_from_prompt", job.goals_from_prompt},
           {"warnings", job.warnings}};
 }

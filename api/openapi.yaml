@@ -1329,12 +1329,18 @@ components:
                 understood:
                   type: object
                   additionalProperties: false
-                  required: [action, object, hand, end]
+                  required: [action, actions, object, hand, end, relocate, direction, distance_m]
                   properties:
-                    action: {type: string}
+                    action: {type: string, description: "The first action word's action."}
+                    actions: {type: array, items: {type: string}, description: "Every action asked for, in order."}
                     object: {type: string}
                     hand: {type: string}
                     end: {type: string}
+                    relocate: {type: boolean, description: "The prompt asks to move the object to another spot."}
+                    direction: {type: string, description: "left, right, away, toward (the person's frame), or empty."}
+                    distance_m:
+                      type: [number, "null"]
+                      description: "The move's distance the prompt names, in metres."
             - {type: "null"}
         seed:
           description: The seed used, as a decimal string (proto3 int64), like request.seed.

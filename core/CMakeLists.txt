@@ -52,6 +52,7 @@ target_sources(hoidini_core PRIVATE
   losses/scene_losses.cpp
   losses/object_losses.cpp
   losses/contact.cpp
+  losses/release.cpp
   losses/penetration.cpp
   losses/motion_losses.cpp)
 # A generated sample in the world (decode + FK + skinning), and the metrics of motions and samples.

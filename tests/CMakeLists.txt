@@ -150,6 +150,7 @@ add_dependencies(test_install hoidini hoidini-server)
 # The quality checks on hand-made motions (issue 16).
 hoidini_test(test_checks LABEL unit SOURCES unit/test_checks.cpp)
 hoidini_test(test_prompt_reading LABEL unit SOURCES unit/test_prompt_reading.cpp)
+hoidini_test(test_prompt_goals LABEL unit SOURCES unit/test_prompt_goals.cpp)
 # api/openapi.yaml linted by the Redocly CLI pinned in tests/openapi (npm ci by scripts/install-deps).
 add_test(NAME openapi_lint COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/openapi/lint.sh)
 set_tests_properties(openapi_lint PROPERTIES LABELS unit TIMEOUT 120)

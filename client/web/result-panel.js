@@ -22,7 +22,11 @@ export function renderResult(container, job, sample, animation) {
 }
 
 function promptReading(reading) {
-  const understood = Object.entries(reading?.understood ?? {}).filter(([, value]) => value !== '');
+  // What was not asked for (no end state, no move, no distance) is left out.
+  const asked = (value) => value !== '' && value !== null && value !== false && !(Array.isArray(value) && !value.length);
+  const understood = Object.entries(reading?.understood ?? {})
+    .filter(([, value]) => asked(value))
+    .map(([key, value]) => [key, Array.isArray(value) ? value.join(', ') : value]);
   const unknown = reading?.unknown?.length
     ? el('p', {}, `Not understood: ${reading.unknown.join(', ')}`)
     : null;

@@ -6,7 +6,8 @@
 // floating is spent almost entirely in such frames (docs/results.md). The hold gives every
 // generated frame whose planned object is lifted (geometry::Table::at_table_height false) and which
 // has no active anchor the contact values and local points of the nearest frame that has one
-// (earlier on ties): the grasp, in the object's own frame, carries over the gap.
+// (earlier on ties): the grasp, in the object's own frame, carries over the gap. Frames the plan
+// releases (ContactPlan::release) are left as they are.
 #pragma once
 
 #include <cstdint>

@@ -39,20 +39,23 @@ struct SamplePlan {
   float* rot;             // [F, 9]
   float* trans;           // [F, 3]
   const float* contacts;  // [F, kAnchors]
+  const uint8_t* release;  // [F], or null: ContactPlan::release
 };
 
-// How deep the object posed at frame f is under the table's top plane (0 when above it).
-double sunk(const geometry::Mesh& m, const SamplePlan& p, int64_t f, const geometry::Table& table) {
-  double deepest = 0;
+// The height of the object's lowest vertex over the table's top plane at frame f (negative: sunk).
+double clearance(const geometry::Mesh& m, const SamplePlan& p, int64_t f, const geometry::Table& table) {
+  double lowest = 1e30;
   for (int64_t v = 0; v < m.num_vertices(); ++v)
-    deepest = std::max(deepest, -table.signed_height(geometry::posed_point(p.rot + 9 * f, p.trans + 3 * f, m.vertex(v))));
-  return deepest;
+    lowest = std::min(lowest, table.signed_height(geometry::posed_point(p.rot + 9 * f, p.trans + 3 * f, m.vertex(v))));
+  return lowest;
 }
 
 void rest_sample(SamplePlan p, int64_t C, int64_t F, const geometry::Mesh& m, const geometry::Table& table,
                  int64_t blend, uint8_t* changed) {
-  // Moved by the hand: lifted off the top, or with a contact on (a slide along the top).
+  // Moved by the hand: lifted off the top, or with a contact on (a slide along the top); never
+  // where the plan releases it.
   const auto moved = [&](int64_t f) {
+    if (p.release && p.release[f]) return false;
     const float* c = p.contacts + f * body::kAnchors;
     return std::any_of(c, c + body::kAnchors, [](float v) { return v > 0.5f; }) ||
            !table.at_table_height(m, p.rot + 9 * f, p.trans + 3 * f);
@@ -88,10 +91,12 @@ void rest_sample(SamplePlan p, int64_t C, int64_t F, const geometry::Mesh& m, co
   }
   if (first < 0) return;
   // Back at table height and released after the last such frame: it stays as it landed, on the top.
+  // Let go of by the plan's release, it lands on the top from wherever it was.
   const int64_t landed = last + 1;
   if (landed >= F) return;
-  const double sink = sunk(m, p, landed, table);
-  if (sink > 0) p.trans[3 * landed + 2] += float(sink / table.normal()[2]), changed[landed] = 1;
+  const double above = clearance(m, p, landed, table);
+  if (above < 0 || (p.release && p.release[landed] && above > 0))
+    p.trans[3 * landed + 2] -= float(above / table.normal()[2]), changed[landed] = 1;
   for (int64_t f = landed + 1; f < F; ++f) {
     std::copy_n(p.rot + 9 * landed, 9, p.rot + 9 * f);
     std::copy_n(p.trans + 3 * landed, 3, p.trans + 3 * f);
@@ -109,8 +114,42 @@ std::vector<uint8_t> rest_object(ContactPlan& plan, int64_t prefix_frames, const
   std::vector<uint8_t> changed(plan.batch * F, 0);
   for (int64_t b = 0; b < plan.batch; ++b)
     rest_sample({plan.object_rot.data() + b * F * 9, plan.object_trans.data() + b * F * 3,
-                 plan.contacts.data() + b * F * body::kAnchors},
+                 plan.contacts.data() + b * F * body::kAnchors,
+                 plan.release.empty() ? nullptr : plan.release.data() + b * F},
                 prefix_frames, F, object, table, blend, changed.data() + b * F);
+  return changed;
+}
+
+std::vector<uint8_t> settle_object(ContactPlan& plan, int64_t first_frame, int64_t from, const geometry::Mesh& object,
+                                   const geometry::Table& table, int64_t blend) {
+  const int64_t F = plan.frames, s = from - kSettleFrames;
+  std::vector<uint8_t> changed(plan.batch * F, 0);
+  if (s - blend < first_frame || s >= F) return changed;
+  for (int64_t b = 0; b < plan.batch; ++b) {
+    SamplePlan p{plan.object_rot.data() + b * F * 9, plan.object_trans.data() + b * F * 3, nullptr, nullptr};
+    float rot[9], t[3];
+    std::copy_n(p.rot + 9 * s, 9, rot);
+    std::copy_n(p.trans + 3 * s, 3, t);
+    t[2] -= float(clearance(object, p, s, table) / table.normal()[2]);
+    // The offset from the plan's own pose at s, faded in over the frames before it.
+    float d_rot[9], d_trans[3];
+    mul_t(d_rot, rot, p.rot + 9 * s);
+    for (int k = 0; k < 3; ++k) d_trans[k] = t[k] - p.trans[3 * s + k];
+    for (int64_t f = s - blend; f < s; ++f) {
+      const double part_of = double(f - (s - blend) + 1) / double(blend + 1);
+      float part[9], r[9];
+      scaled(part, d_rot, part_of);
+      mul(r, part, p.rot + 9 * f);
+      std::copy_n(r, 9, p.rot + 9 * f);
+      for (int k = 0; k < 3; ++k) p.trans[3 * f + k] += float(part_of * d_trans[k]);
+      changed[b * F + f] = 1;
+    }
+    for (int64_t f = s; f < F; ++f) {
+      std::copy_n(rot, 9, p.rot + 9 * f);
+      std::copy_n(t, 3, p.trans + 3 * f);
+      changed[b * F + f] = 1;
+    }
+  }
   return changed;
 }
 

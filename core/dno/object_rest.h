@@ -3,8 +3,10 @@
 // the top, geometry::Table::at_table_height, or with a contact label on: a slide), it keeps the
 // start's last pose, and the motion blends in over `blend` frames (the offset the drift had built up
 // fades out, so the path has no jump); after the last such frame, it keeps the pose of the frame
-// after it, raised onto the top when it sank under it. The model's plans let an untouched object drift and sink a centimetre
-// or two at table height before the hand arrives (docs/results.md, issue 16).
+// after it, raised onto the top when it sank under it. Frames the plan releases (ContactPlan::release)
+// never count as moved, and an object landing there is also lowered onto the top: the hand let go
+// of it. The model's plans let an untouched object drift and sink a centimetre or two at table
+// height before the hand arrives (docs/results.md, issue 16).
 #pragma once
 
 #include <cstdint>
@@ -21,6 +23,17 @@ namespace hoidini::dno {
 // sample and frame [B * frames], whether the frame's object pose changed.
 std::vector<uint8_t> rest_object(ContactPlan& plan, int64_t prefix_frames, const geometry::Mesh& object,
                                  const geometry::Table& table, int64_t blend = 10);
+
+// Before a release (ContactPlan::release from frame `from`), the hand sets the object down and holds
+// it still: from frame from - kSettleFrames on, every sample's object keeps that frame's pose moved
+// onto the top (raised or lowered by its lowest vertex's height over it), blended in over the `blend`
+// frames before (the offset fades in, no jump), so it is at rest through the end. The prompt's end
+// goals are met within a centimetre or so, not exactly: without this an object let go of 9 mm over
+// the top dropped there, and the end of a put-down was not still (docs/results.md). Returns, per
+// sample and frame, whether the pose changed; nothing when from - kSettleFrames - blend < first_frame.
+inline constexpr int64_t kSettleFrames = 7;
+std::vector<uint8_t> settle_object(ContactPlan& plan, int64_t first_frame, int64_t from, const geometry::Mesh& object,
+                                   const geometry::Table& table, int64_t blend = 5);
 
 // Writes the plan's object poses of the changed generated frames (and of the frame before each, whose
 // velocity feature leads into it) into r's normalised features, so that they decode to the plan's

@@ -11,6 +11,7 @@
 #include "losses/common.h"
 #include "losses/contact.h"
 #include "losses/motion_losses.h"
+#include "losses/release.h"
 #include "losses/scene_losses.h"
 #include "nn/rng.h"
 #include "repr/features.h"
@@ -81,13 +82,23 @@ void decode_normalised(const repr::Motion<T>& out, CView<T> features, CView<T> t
 
 const char* term_name(int term) {
   static const char* const names[kTerms] = {"object_table", "goal",       "static", "contact",   "penetration",
-                                            "body_table",   "side_table", "jitter", "foot_skate"};
+                                            "body_table",   "side_table", "jitter", "foot_skate", "release"};
   HOI_CHECK(term >= 0 && term < kTerms, "DNO: no loss term ", term);
   return names[term];
 }
 
 std::array<double, kTerms> LossWeights::by_term() const {
-  return {object_table, goal, keep_static, contact, penetration, body_table, side_table, jitter, foot_skate};
+  return {object_table, goal, keep_static, contact, penetration, body_table, side_table, jitter, foot_skate, release};
+}
+
+void release_hands(ContactPlan& plan, int64_t from) {
+  const int64_t B = plan.batch, F = plan.frames, A = kAnchors;
+  plan.release.assign(size_t(B * F), 0);
+  for (int64_t b = 0; b < B; ++b)
+    for (int64_t f = std::max<int64_t>(0, from); f < F; ++f) {
+      plan.release[size_t(b * F + f)] = 1;
+      std::fill_n(plan.contacts.begin() + (b * F + f) * A, A, 0.0f);
+    }
 }
 
 std::vector<float> reachable_vertices(const geometry::Mesh& mesh) {
@@ -351,6 +362,26 @@ void SegmentObjective<T>::contact_targets(Call& c, CView<T> verts, View<T> tr, V
   std::copy(cached_targets_.begin(), cached_targets_.end(), targets.data);
 }
 
+// The release term over the segment's frames that the plan releases (none: 0).
+template <class T>
+void SegmentObjective<T>::release_term(Call& c, CView<T> v4, CView<T> rot, CView<T> trans, View<T> d_verts) {
+  const int64_t B = c.B, P = c.P, S = c.S;
+  std::vector<uint8_t> mask(size_t(B * P), 0);
+  bool any = false;
+  if (plan_ && !plan_->release.empty())
+    for (int64_t b = 0; b < B; ++b)
+      for (int64_t p = 0; p < P; ++p) {
+        mask[size_t(b * P + p)] = plan_->release[size_t(b * plan_->frames + S + p)];
+        any = any || mask[size_t(b * P + p)];
+      }
+  const std::vector<losses::ReleasePoint> points =
+      any ? losses::release_select<T>(v4, scene_.layout, rot, trans, scene_.penetration.object(), mask,
+                                      losses::kReleaseClearance)
+          : std::vector<losses::ReleasePoint>();
+  losses::release_loss<T>(c.value, d_verts, v4, scene_.layout, points, mask, losses::kReleaseClearance, c.w(kRelease));
+  c.record(kRelease);
+}
+
 template <class T>
 void SegmentObjective<T>::human_terms(Call& c) {
   nn::Arena& a = scratch_;
@@ -395,6 +426,7 @@ void SegmentObjective<T>::human_terms(Call& c) {
   c.record(kJitter);
   losses::foot_skate<T>(c.value, dj4, j4, c.w(kFootSkate));
   c.record(kFootSkate);
+  release_term(c, v4, tr, tt, d_verts);
 
   // Back through skinning and FK to the window's rotations and translations.
   View<T> d_grot_s = a.alloc<T>(grot_s.shape), d_joints_s = a.alloc<T>(joints_s.shape), d_lrot_s;

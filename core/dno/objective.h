@@ -47,6 +47,7 @@ enum Term : int {
   kSideTable,    // phase 2 HoiSideTableLoss
   kJitter,       // phase 2 JointsJitterLoss
   kFootSkate,    // phase 2 FootSkateLoss
+  kRelease,      // phases 2 and 3 (ours): the hands clear of the object where the plan releases it
   kTerms
 };
 const char* term_name(int term);
@@ -55,6 +56,7 @@ const char* term_name(int term);
 struct LossWeights {
   double object_table = 1.2, goal = 0.5, keep_static = 0.9;
   double contact = 0.95, penetration = 0.05, body_table = 0.2, side_table = 0.2, jitter = 8e-5, foot_skate = 0.5;
+  double release = 1.0;  // ours (losses/release.h): the contact term's scale, both are distances in m
   std::array<double, kTerms> by_term() const;
 };
 
@@ -98,7 +100,14 @@ struct ContactPlan {
   std::vector<float> object_trans;  // [B, frames, 3]
   std::vector<float> contacts;      // [B, frames, 60]
   std::vector<float> local_points;  // [B, frames, 60, 3] object rest frame
+  // [B, frames]: 1 where the hands are to have let go of the object (release_hands); empty: nowhere.
+  std::vector<uint8_t> release;
 };
+
+// From output frame `from` on, the plan releases the object: no contact labels, and the release term
+// (losses/release.h) keeps the hands clear of it. For prompts that leave the object resting at the
+// end (api/prompt_goals.h).
+void release_hands(ContactPlan& plan, int64_t from);
 
 // The plan of normalised features [B, frames, 721] decoded with decode_tfm [B, 4, 4].
 ContactPlan plan_from_features(CView<float> features, CView<float> decode_tfm, const repr::Normalizer& normalizer);
@@ -154,6 +163,7 @@ class SegmentObjective {
   void decode(Call& c, CView<T> x, const diffusion::SegmentInput<T>& in);
   void object_terms(Call& c);
   void human_terms(Call& c);
+  void release_term(Call& c, CView<T> verts, CView<T> rot, CView<T> trans, View<T> d_verts);
   // The segment's contact targets [B, P, 60, 3] with the frames' object poses, labels and points
   // (the plan's, refit as due, or the sample's own), from the segment's body vertices [B, P, m, 3].
   void contact_targets(Call& c, CView<T> verts, View<T> rot, View<T> trans, View<T> contacts, View<T> local,

@@ -368,9 +368,17 @@ PipelineResult run_pipeline(diffusion::CphoiSegmentModel<float>& model, const di
   const ContactPlan decoded = *result.plan;  // what the merged result's contact features decode to
   if (options.mode == Mode::NnContacts)
     nearest_neighbour_contacts(*result.plan, phase1, tfm, normalizer, scene);
-  const std::vector<uint8_t> rested =
-      options.rests_object() ? rest_object(*result.plan, prefix.shape[1], scene.object_template, scene.table)
-                             : std::vector<uint8_t>();
+  // The object's edited frames: set down before a release, at rest where nothing moves it.
+  std::vector<uint8_t> rested;
+  if (options.release_from >= 0) {
+    release_hands(*result.plan, options.release_from);
+    rested = settle_object(*result.plan, prefix.shape[1], options.release_from, scene.object_template, scene.table);
+  }
+  if (options.rests_object()) {
+    const std::vector<uint8_t> r = rest_object(*result.plan, prefix.shape[1], scene.object_template, scene.table);
+    if (rested.empty()) rested.assign(r.size(), 0);
+    for (size_t i = 0; i < r.size(); ++i) rested[i] |= r[i];
+  }
   SegmentObjective<float> human(scene, normalizer, tfm, Objective::Human, options.weights, g, &*result.plan,
                                 options.phase2_refit_every());
   result.final = merge(p.run(Phase::HumanDno, p.dno(Phase::HumanDno, human, options.phase2)), *result.phase1);

@@ -108,6 +108,10 @@ struct PipelineOptions {
   // The object rests until the hand moves it and after it is released (object_rest.h; hoidini and
   // phase2_only): the plan's poses there, and so the result's.
   bool object_rest = false;
+  // From this output frame on the plan releases the object (release_hands: no contact labels, the
+  // hands kept clear of it in phases 2 and 3); -1: never. Set by the job layer for prompts that leave
+  // the object resting at the end (api/prompt_goals.h); hoidini, phase2_only and nn_contacts.
+  int64_t release_from = -1;
   bool rests_object() const { return object_rest && (mode == Mode::Hoidini || mode == Mode::Phase2Only); }
   int64_t candidates() const {
     return mode == Mode::Hoidini || mode == Mode::Phase2Only ? std::max<int64_t>(1, contact_candidates) : 1;

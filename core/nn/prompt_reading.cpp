@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cctype>
 #include <map>
+#include <optional>
 #include <set>
 
 namespace hoidini::nn {
@@ -89,11 +90,81 @@ void understand(PromptReading& r) {
   for (const std::string& p : WordTokenizer::split(r.text)) {
     if (p == "put" || p == "set" || p == "place") putting = true;
     if (putting && (p == "back" || p == "down")) r.end = p == "back" ? "at_start" : "on_table", putting = false;
+    if (actions.count(p) && !r.asks(actions.at(p))) r.actions.push_back(actions.at(p));
     if (r.action.empty() && actions.count(p)) r.action = actions.at(p);
     if (r.object.empty() && objects.count(p)) r.object = p == "glass" ? "wine_glass" : p;
     if (r.hand.empty() && (p == "left" || p == "right")) r.hand = p;
     if (p == "both" || p == "two") r.hand = "both";
   }
+}
+
+// A number written as digits ("20", "0.3") or as a word up to fifty; nullopt otherwise.
+std::optional<double> number_of(const std::string& w) {
+  static const std::map<std::string, double> words = {
+      {"one", 1},      {"two", 2},      {"three", 3},   {"four", 4},    {"five", 5},   {"six", 6},
+      {"seven", 7},    {"eight", 8},    {"nine", 9},    {"ten", 10},    {"eleven", 11}, {"twelve", 12},
+      {"fifteen", 15}, {"twenty", 20},  {"thirty", 30}, {"forty", 40},  {"fifty", 50}, {"half", 0.5}};
+  if (const auto it = words.find(w); it != words.end()) return it->second;
+  if (w.empty() || w.find_first_not_of("0123456789.") != std::string::npos || w.find_first_of("0123456789") == std::string::npos)
+    return std::nullopt;
+  try {
+    return std::stod(w);
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+}
+
+// Metres per unit word; 0 for none.
+double unit_of(const std::string& w) {
+  static const std::map<std::string, double> units = {
+      {"cm", 0.01},          {"cms", 0.01},        {"centimetre", 0.01}, {"centimetres", 0.01}, {"centimeter", 0.01},
+      {"centimeters", 0.01}, {"mm", 0.001},        {"millimetre", 0.001}, {"millimetres", 0.001},
+      {"millimeter", 0.001}, {"millimeters", 0.001}, {"m", 1},            {"metre", 1},         {"metres", 1},
+      {"meter", 1},          {"meters", 1},        {"inch", 0.0254},     {"inches", 0.0254}};
+  const auto it = units.find(w);
+  return it != units.end() ? it->second : 0;
+}
+
+// relocate, direction and distance_m from the user's pieces (PromptReading).
+void understand_placement(const std::vector<std::string>& pieces, PromptReading& r) {
+  static const std::set<std::string> moving = {"move",   "moving", "moves",   "shift",     "slide",     "push",
+                                               "nudge",  "carry",  "carries", "relocate", "reposition", "drag",
+                                               "transport", "haul", "bring",  "shove"};
+  static const std::set<std::string> putting = {"put", "set", "place", "lay", "stand"};
+  static const std::set<std::string> limb = {"hand", "hands", "one", "arm", "palm"};
+  static const std::map<std::string, std::string> directions = {
+      {"away", "away"},     {"further", "away"},  {"farther", "away"}, {"forward", "away"},  {"forwards", "away"},
+      {"front", "away"},    {"across", "away"},   {"toward", "toward"}, {"towards", "toward"}, {"closer", "toward"},
+      {"nearer", "toward"}, {"near", "toward"}};
+  bool verb = false, put = false, elsewhere = false;
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    const std::string& p = pieces[i];
+    const std::string next = i + 1 < pieces.size() ? pieces[i + 1] : "";
+    verb = verb || moving.count(p) > 0;
+    put = put || putting.count(p) > 0;
+    elsewhere = elsewhere || p == "elsewhere" || (p == "else" && i > 0 && pieces[i - 1] == "somewhere") ||
+                ((p == "other" || p == "opposite") && next == "side");
+    std::string d;
+    if ((p == "left" || p == "right") && !limb.count(next)) d = p;
+    if (const auto it = directions.find(p); it != directions.end()) d = it->second;
+    if ((p == "other" || p == "opposite") && next == "side") d = "away";
+    if (r.direction.empty()) r.direction = d;
+    if (r.distance_m == 0) {
+      // "20 cm", "ten centimetres", and "20cm" in one piece
+      const size_t digits = p.find_first_not_of("0123456789.");
+      std::string written = p;  // the pieces split "0.3" into "0", ".", "3"
+      if (i >= 2 && pieces[i - 1] == "." && number_of(pieces[i - 2]) && digits == std::string::npos)
+        written = pieces[i - 2] + "." + p;
+      std::optional<double> n = number_of(written);
+      // "twenty five": the tens word before a units word adds to it
+      if (n && *n < 10 && i > 0 && number_of(pieces[i - 1]).value_or(0) >= 20) *n += *number_of(pieces[i - 1]);
+      if (n && unit_of(next) > 0) r.distance_m = *n * unit_of(next);
+      else if (digits != std::string::npos && digits > 0 && unit_of(p.substr(digits)) > 0)
+        if (const auto m = number_of(p.substr(0, digits))) r.distance_m = *m * unit_of(p.substr(digits));
+    }
+  }
+  r.relocate = verb || elsewhere || (put && !r.direction.empty());
+  if (!r.relocate) r.direction.clear(), r.distance_m = 0;
 }
 
 }  // namespace
@@ -140,6 +211,7 @@ PromptReading read_prompt(const std::string& prompt, const WordTokenizer& v) {
     r.text = prompt;
   }
   understand(r);
+  understand_placement(pieces, r);
   return r;
 }
 

@@ -12,6 +12,7 @@
 // the text it gives the model, and the end state asked for.
 #pragma once
 
+#include <algorithm>
 #include <string>
 #include <utility>
 #include <vector>
@@ -25,9 +26,18 @@ struct PromptReading {
   std::vector<std::pair<std::string, std::string>> replaced;  // piece -> replacement (base or synonym)
   std::vector<std::string> dropped, unknown;
   std::string action, object, hand;  // "lift", "drink", ...; "mug", ...; "left", "right", "both"; "" for none
+  std::vector<std::string> actions;  // every action asked for, in order, once each ("lift", "drink")
+  bool asks(const std::string& a) const { return std::find(actions.begin(), actions.end(), a) != actions.end(); }
   // "at_start" when the text asks to put it back ("put ... back", "set ... back"), "on_table" for
   // "put ... down" (the last such request wins), "" otherwise.
   std::string end;
+  // From the user's own words (not the model's): whether the prompt asks to move the object to
+  // another spot on the table (a move / shift / carry verb, "elsewhere", or a put / set / place verb
+  // with a direction), the direction in the person's frame ("left", "right", "away", "toward"; ""
+  // for none) and the distance ("20 cm", "ten centimetres", "0.3 m"; 0 for none, in metres).
+  bool relocate = false;
+  std::string direction;
+  double distance_m = 0;
   bool changed() const { return !replaced.empty() || !dropped.empty(); }
 };
 

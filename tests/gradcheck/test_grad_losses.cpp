@@ -18,6 +18,7 @@
 #include "losses/motion_losses.h"
 #include "losses/object_losses.h"
 #include "losses/penetration.h"
+#include "losses/release.h"
 #include "losses/scene_losses.h"
 #include "support/buffer.h"
 #include "support/gradcheck.h"
@@ -228,6 +229,47 @@ TEST(GradLosses, Contact) {
   const Buf d = g.added();
   auto f = [&] {
     contact_loss<double>(loss.view(), {}, v.cview(), layout, targets.cview(), contacts.cview(), kW);
+    return total(loss);
+  };
+  EXPECT_EQ(check_gradients(f, {{"verts", v.view(), d.cview()}}), "");
+}
+
+// Anchors 3-15 mm outside the faces of a posed box (within the 2 cm clearance), a few inside it and
+// some in unmasked frames; the selection (which anchors, their closest points) is frozen at the base
+// point, as the backward freezes it.
+TEST(GradLosses, ReleaseFrozenSelection) {
+  nn::Rng rng(12);
+  std::array<HandSpec, 2> hands{HandSpec{cube_mesh(0.01f), {0, 1}}, HandSpec{cube_mesh(0.01f), {0, 1}}};
+  const BodyLossVertices layout = synthetic_layout(70, hands, {0, 8});
+  const float h = 0.04f;
+  const geometry::Scene object(cube_mesh(h));
+  const int64_t B = 2, F = 4;
+  Buf rot = regular_rotations(B * F, rng), trans = randn({B, F, 3}, rng, 0.2);
+  rot.shape = Shape{B, F, 3, 3};
+  Buf v = randn({B, F, 70, 3}, rng, 0.3);
+  for (int64_t bf = 0; bf < B * F; ++bf)
+    for (int a = 0; a < 60; ++a) {
+      // On the face of axis a % 3, side by a's parity; a fifth of them inside the box.
+      const int axis = a % 3;
+      double p[3] = {rng.uniform(-0.8, 0.8) * h, rng.uniform(-0.8, 0.8) * h, rng.uniform(-0.8, 0.8) * h};
+      p[axis] = ((a / 3) % 2 ? 1 : -1) * (a % 5 == 0 ? 0.5 * h : h + rng.uniform(0.003, 0.015));
+      const geometry::Vec3d w = geometry::posed_point(rot.data.data() + 9 * bf, trans.data.data() + 3 * bf, p);
+      for (int c = 0; c < 3; ++c) v.data[(bf * 70 + layout.anchors[a]) * 3 + c] = w[c];
+    }
+  const std::vector<uint8_t> mask = {0, 1, 1, 1, 1, 0, 1, 0};
+  const std::vector<ReleasePoint> points =
+      release_select<double>(v.cview(), layout, rot.cview(), trans.cview(), object, mask, kReleaseClearance);
+  // 48 of 60 anchors outside, in 5 masked frames.
+  EXPECT_EQ(points.size(), 5u * 48);
+  for (const ReleasePoint& p : points) EXPECT_TRUE(mask[size_t(p.batch * F + p.frame)]);
+  Grad g(v.shape, rng);
+  Buf loss({B});
+  release_loss<double>(loss.view(), g.buf.view(), v.cview(), layout, points, mask, kReleaseClearance, kW);
+  ASSERT_GT(loss.data[0], 0.005);
+  ASSERT_LT(loss.data[0], kReleaseClearance);
+  const Buf d = g.added();
+  auto f = [&] {
+    release_loss<double>(loss.view(), {}, v.cview(), layout, points, mask, kReleaseClearance, kW);
     return total(loss);
   };
   EXPECT_EQ(check_gradients(f, {{"verts", v.view(), d.cview()}}), "");

@@ -146,6 +146,31 @@ TEST(GradObjective, HumanCentricTermsThroughKinematicsAndSkinning) {
   EXPECT_EQ(check_at(eval, s.x), "");
 }
 
+// A plan released from the segment's third frame on (dno::release_hands): no contact labels there,
+// the release term in the terms, and the gradient still checks.
+TEST(GradObjective, AReleasedPlanDropsItsContactsAndKeepsTheGradient) {
+  ObjectiveSetup s(geometry::Table::canonical());
+  const dno::LossScene scene(s.body, s.box, low_table(), 1);
+  dno::ContactPlan plan = human_setup(s);
+  dno::release_hands(plan, C + 2);
+  ASSERT_EQ(plan.release.size(), size_t(C + P));
+  for (int64_t f = 0; f < C + P; ++f) {
+    EXPECT_EQ(plan.release[size_t(f)], f >= C + 2) << f;
+    const float* c = plan.contacts.data() + f * A;
+    if (f >= C + 2) {
+      EXPECT_EQ(*std::max_element(c, c + A), 0.0f) << f;
+    }
+  }
+  const std::vector<losses::GoalPose> goals;
+  dno::SegmentObjective<double> objective(scene, s.identity, s.decode_tfm(), dno::Objective::Human, {}, goals, &plan);
+  Evaluation eval{objective, s.input(), {}, {}, {}};
+  eval(s.x);
+  EXPECT_GT(eval.terms[dno::kContact], 0) << "the segment's first two frames still have contact";
+  EXPECT_GE(eval.terms[dno::kRelease], 0);
+  EXPECT_EQ(std::string(dno::term_name(dno::kRelease)), "release");
+  EXPECT_EQ(check_at(eval, s.x), "");
+}
+
 // The contact refit (dno/contact_refit.h) rewrites the plan's active points of the segment, only
 // from the refit call on, with reachable template vertices; its points are constants of the
 // backward, and a refit at the same body gives the same points, so the gradient check holds there.

@@ -319,18 +319,29 @@ TEST(Generator, KeepsTheFirstNoiseCandidateThatPlansAContact) {
     EXPECT_EQ(o.json["provenance"]["noise"]["seed"], 3) << o.name;
 }
 
-TEST(Generator, APromptThatAsksToPutItBackGetsThatGoal) {
+TEST(Generator, WhatThePromptAsksBecomesGoals) {
   api::GenerationRequest r = request();
   r.prompt = "lift the mug and put it back";
   const api::GenerationResult res = generator().run(r);
   EXPECT_EQ(res.provenance["prompt_reading"]["understood"]["end"], "at_start");
-  EXPECT_EQ(res.provenance["goals_from_prompt"], 1);
-  EXPECT_EQ(res.outputs[0].json["metrics"]["goal_frames"], 1) << "the last frame's";
+  // frames = 40: the start's 28 still frames leave the goals at 28 and 35 and the last frame's
+  EXPECT_EQ(res.provenance["goals_from_prompt"], 3);
+  EXPECT_EQ(res.outputs[0].json["metrics"]["goal_frames"], 3);
+  EXPECT_EQ(res.provenance["dno"]["release_from"], 32) << "the last 8 frames";
   EXPECT_NE(res.warnings.back().find("put it back"), std::string::npos);
   // Not with goals of the request's own, nor in plain sampling.
   r.goals = {{30, {0.1, 0.5, 0.8}}};
   EXPECT_EQ(generator().run(r).provenance["goals_from_prompt"], 0);
   r.goals.clear();
+  // A move: where to, as understood, and its goals.
+  r.prompt = "slide the mug 12 cm to the left";
+  const api::GenerationResult moved = generator().run(r);
+  const auto& understood = moved.provenance["prompt_reading"]["understood"];
+  EXPECT_EQ(understood["relocate"], true);
+  EXPECT_EQ(understood["direction"], "left");
+  EXPECT_NEAR(understood["distance_m"].get<double>(), 0.12, 1e-12);
+  EXPECT_EQ(moved.provenance["goals_from_prompt"], 3);
+  EXPECT_NE(moved.warnings.back().find("move it left"), std::string::npos) << moved.warnings.back();
   r.mode = dno::Mode::InferenceOnly;
   r.dno = {};
   EXPECT_EQ(generator().run(r).provenance["goals_from_prompt"], 0);

@@ -1,12 +1,14 @@
 // The DNO optimiser (dno/optimizer.h) on small synthetic tasks: the learning-rate schedule of spec
 // 9.3, the decorrelation regulariser's scale, a task loss that falls, samples independent of their
 // batch, identical reruns, the loss stop and cancellation within one iteration; the pieces of phase 2
-// beside it: reachable template vertices and the hand-shaped contact refit.
+// beside it: reachable template vertices, the hand-shaped contact refit, the object's rest and its
+// setting down before a release.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <map>
 
 #include "body/skeleton.h"
@@ -278,30 +280,43 @@ TEST(Dno, ModesParseByName) {
   EXPECT_EQ(dno::mode_names(), "hoidini, inference_only, phase2_only, single_phase, nn_contacts, classifier_guidance");
 }
 
+// A 6 x 6 x 10 cm box with its base at z = 0, as the library's objects stand.
+geometry::Mesh standing_box() {
+  geometry::Mesh m = box_mesh({0.03f, 0.03f, 0.05f});
+  for (size_t i = 2; i < m.vertices.size(); i += 3) m.vertices[i] += 0.05f;
+  return m;
+}
+
+// A plan of F frames of sample 0 with identity rotations, the translations made by at(f) and every
+// contact value `contact`.
+dno::ContactPlan box_plan(int64_t F, float contact, const std::function<std::array<float, 3>(int64_t)>& at) {
+  dno::ContactPlan plan;
+  plan.batch = 1, plan.frames = F;
+  plan.contacts.assign(F * body::kAnchors, contact);
+  plan.local_points.assign(F * body::kAnchors * 3, 0.f);
+  for (int64_t f = 0; f < F; ++f) {
+    plan.object_rot.insert(plan.object_rot.end(), {1, 0, 0, 0, 1, 0, 0, 0, 1});
+    const std::array<float, 3> t = at(f);
+    plan.object_trans.insert(plan.object_trans.end(), t.begin(), t.end());
+  }
+  return plan;
+}
+
 // dno::rest_object on a plan whose untouched box drifts 1 cm at table height, is lifted, and lands
 // 3 mm into the top and slides on: it rests at its start until the lift, the lift blends in without
 // a jump, and after landing it stays where it landed, on the top; write_plan_object puts the poses
 // into features that decode to them.
 TEST(Dno, TheObjectRestsUntilTheHandMovesItAndAfterItIsReleased) {
-  const geometry::Mesh box = [] {
-    geometry::Mesh m = box_mesh({0.03f, 0.03f, 0.05f});
-    for (size_t i = 2; i < m.vertices.size(); i += 3) m.vertices[i] += 0.05f;  // its base at z = 0
-    return m;
-  }();
+  const geometry::Mesh box = standing_box();
   const geometry::Table table = geometry::Table::canonical();
   const int64_t F = 60, C = 5;
-  dno::ContactPlan plan;
-  plan.batch = 1, plan.frames = F;
-  plan.contacts.assign(F * body::kAnchors, 0.f);
-  plan.local_points.assign(F * body::kAnchors * 3, 0.f);
-  for (int64_t f = 0; f < F; ++f) {
-    plan.object_rot.insert(plan.object_rot.end(), {1, 0, 0, 0, 1, 0, 0, 0, 1});
+  dno::ContactPlan plan = box_plan(F, 0.f, [&](int64_t f) {
     float x = 0.1f, y = 0.5f, z = 0.75f;
     if (f >= C) x += 0.01f * float(std::min<int64_t>(f - C, 15)) / 15;  // the drift
     if (f >= 20 && f < 40) z += 0.1f * float(std::sin(M_PI * double(f - 20) / 20));  // the lift
     if (f >= 40) z -= 0.003f, y += 0.002f * float(f - 40);  // sunk, sliding
-    plan.object_trans.insert(plan.object_trans.end(), {x, y, z});
-  }
+    return std::array<float, 3>{x, y, z};
+  });
   const dno::ContactPlan before = plan;
   const std::vector<uint8_t> changed = dno::rest_object(plan, C, box, table);
   const auto t = [&](const dno::ContactPlan& p, int64_t f, int k) { return p.object_trans[3 * f + k]; };
@@ -346,6 +361,51 @@ TEST(Dno, TheObjectRestsUntilTheHandMovesItAndAfterItIsReleased) {
   EXPECT_FLOAT_EQ(t(slid, 39, 1), 0.5f) << "at rest until the hand touches it";
   for (int64_t f = 50; f < 55; ++f) EXPECT_FLOAT_EQ(t(slid, f, 1), t(before, f, 1)) << "the slide, " << f;
   for (int64_t f = 56; f < F; ++f) EXPECT_FLOAT_EQ(t(slid, f, 1), t(slid, 55, 1)) << "released, " << f;
+  // Still lifted (3 cm up) and held from frame 30 on, but the plan releases it from 50: it lands on
+  // the top at 50 and stays there, though its contact labels were on.
+  dno::ContactPlan held = before;
+  for (int64_t f = 30; f < F; ++f) {
+    held.object_trans[3 * f + 2] = 0.78f;
+    held.contacts[f * body::kAnchors + 7] = 1.f;
+  }
+  dno::release_hands(held, 50);
+  EXPECT_EQ(held.contacts[50 * body::kAnchors + 7], 0.f) << "no contact label where released";
+  dno::rest_object(held, C, box, table);
+  EXPECT_FLOAT_EQ(t(held, 49, 2), 0.78f) << "held up until the release";
+  for (int64_t f = 50; f < F; ++f) {
+    EXPECT_NEAR(t(held, f, 2), 0.75f, 1e-6) << "on the top, " << f;
+    EXPECT_FLOAT_EQ(t(held, f, 1), t(before, 50, 1)) << f;
+  }
+}
+
+// dno::settle_object: an object still 1.2 cm over the top and drifting when the plan releases it at
+// frame 50 is set down at frame 50 - kSettleFrames and kept there; the offset fades in before.
+TEST(Dno, TheObjectIsSetDownBeforeTheRelease) {
+  const geometry::Mesh box = standing_box();
+  const geometry::Table table = geometry::Table::canonical();
+  const int64_t F = 60, C = 5, s = 50 - dno::kSettleFrames;
+  dno::ContactPlan plan =
+      box_plan(F, 1.f, [](int64_t f) { return std::array<float, 3>{0.1f + 0.001f * float(f), 0.5f, 0.762f}; });
+  const dno::ContactPlan before = plan;
+  const std::vector<uint8_t> changed = dno::settle_object(plan, C, 50, box, table);
+  const auto t = [&](const dno::ContactPlan& p, int64_t f, int k) { return p.object_trans[3 * f + k]; };
+  for (int64_t f = 0; f < s - 5; ++f) {
+    EXPECT_FALSE(changed[f]) << f;
+    EXPECT_FLOAT_EQ(t(plan, f, 2), 0.762f) << f;
+  }
+  for (int64_t f = s; f < F; ++f) {
+    EXPECT_TRUE(changed[f]);
+    EXPECT_NEAR(t(plan, f, 2), 0.75f, 1e-6) << "on the top, " << f;
+    EXPECT_FLOAT_EQ(t(plan, f, 0), t(before, s, 0)) << "still, " << f;
+  }
+  for (int64_t f = s - 5; f < s; ++f) {
+    EXPECT_LT(t(plan, f, 2), t(plan, f - 1, 2)) << "coming down, " << f;
+    EXPECT_GT(t(plan, f, 2), 0.75f) << f;
+  }
+  // Too early to blend in after the start: nothing changes.
+  dno::ContactPlan early = before;
+  const std::vector<uint8_t> none = dno::settle_object(early, C, C + 8, box, table);
+  EXPECT_EQ(*std::max_element(none.begin(), none.end()), 0);
 }
 
 }  // namespace

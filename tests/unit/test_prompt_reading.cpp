@@ -82,5 +82,35 @@ TEST(PromptReading, ThePromptSetLeavesNoUnknownContentWord) {
   std::printf("unknown: %s\n", list.c_str());
 }
 
+// Where a move goes, from the user's words (prompts of this test's own, none of the prompt set's).
+TEST(PromptReading, AMovesDirectionAndDistanceInThePersonsWords) {
+  struct Case {
+    const char* prompt;
+    bool relocate;
+    const char* direction;
+    double distance_m;
+  };
+  for (const Case& c : std::vector<Case>{
+           {"slide the bowl 12 cm to the right", true, "right", 0.12},
+           {"bring the mug closer to me", true, "toward", 0},
+           {"Could you push the box forward by fifteen centimetres?", true, "away", 0.15},
+           {"move it 0.3 m left", true, "left", 0.3},
+           {"shift the box twenty five centimeters to the right", true, "right", 0.25},
+           {"place the camera 8cm to the left", true, "left", 0.08},
+           {"set the can down on the opposite side of the table", true, "away", 0},
+           {"put the mug somewhere else", true, "", 0},
+           {"shift the phone", true, "", 0},
+           {"put the phone down", false, "", 0},
+           {"pick up the mug and put it back", false, "", 0},
+           {"lift the can with your left hand", false, "", 0},
+           {"pass the ball to your left", false, "", 0},
+           {"hold the box up in front of you", false, "", 0}}) {
+    const nn::PromptReading r = nn::read_prompt(c.prompt, vocabulary());
+    EXPECT_EQ(r.relocate, c.relocate) << c.prompt;
+    EXPECT_EQ(r.direction, c.direction) << c.prompt;
+    EXPECT_NEAR(r.distance_m, c.distance_m, 1e-12) << c.prompt;
+  }
+}
+
 }  // namespace
 }  // namespace hoidini::test

@@ -1,0 +1,218 @@
+#include "prompt_goals.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "body/face.h"
+#include "body/pose.h"
+#include "body/skeleton.h"
+#include "nn/check.h"
+
+namespace hoidini::api {
+
+namespace {
+
+using body::Mat3;
+using body::Vec3;
+using geometry::operator+;
+using geometry::operator-;
+using geometry::operator*;
+using geometry::dot;
+
+constexpr double kReach = 0.7;            // m from the start pelvis, horizontally, for a moved object
+constexpr double kTableMargin = 0.01;     // m between a moved object's base and the table's edges
+constexpr double kBaseBand = 0.01;        // m above the object's lowest point: its base
+constexpr double kShortestMove = 0.06;    // m: a move is not shortened below this (the checks ask 5 cm)
+constexpr double kDrinkTilt = 30, kTallDrinkTilt = 15, kPourTilt = 85;  // degrees
+constexpr double kRimBand = 0.005, kLipGap = 0.01;  // m: the top's band that is the rim; rim to mouth
+constexpr double kPourRise = 0.2;         // m above the start
+constexpr double kShakeAhead = 0.35, kShakeSide = 0.12, kShakeBelowMouth = 0.4, kShakeSwing = 0.05;  // m
+constexpr int kShakeGoals = 6, kShakeEvery = 3;  // frames apart: ~3.3 Hz strokes at 20 fps
+// The end spot is held over the last kRestFrames frames, a goal every kRestEvery: the check of a
+// put-down wants the object still over the last 0.5 s, and the hand lets go in the last
+// kReleaseFrames of them (measured: with goals at F - 11 and F - 1 alone the object still slid
+// 7 mm there, docs/results.md).
+constexpr int64_t kRestFrames = 14, kRestEvery = 7;
+
+// The scene at the start: the person's frame and the body's pelvis and mouth.
+struct Start {
+  Vec3 forward, right, pelvis, mouth;
+};
+
+Start start_of(const diffusion::SceneSpec& scene, const body::BodyModel& body) {
+  const body::WorldPose w = body::world_pose(body, diffusion::standing_pose(body, scene.start));
+  std::vector<float> joints(w.joints.begin(), w.joints.end()), rot(w.global.begin(), w.global.end());
+  Start s;
+  s.forward = {-std::sin(scene.start.yaw), std::cos(scene.start.yaw), 0};
+  s.right = {s.forward[1], -s.forward[0], 0};
+  s.pelvis = w.joint(0);
+  s.mouth = body::posed_on_joint(body, body::kHead, body::rest_mouth_point(body), joints.data(), rot.data());
+  return s;
+}
+
+double horizontal(const Vec3& v) { return std::hypot(v[0], v[1]); }
+
+class Builder {
+ public:
+  Builder(const nn::PromptReading& r, const diffusion::SceneSpec& scene, const geometry::Mesh& mesh,
+          const body::BodyModel& body, int64_t frames)
+      : r_(r), scene_(scene), mesh_(mesh),
+        pose_(scene.object ? *scene.object : diffusion::default_object_pose(mesh, scene.table, scene.start)),
+        box_(geometry::bounds(mesh)),
+        s_(start_of(scene, body)),
+        frames_(frames) {
+    for (int64_t v = 0; v < mesh.num_vertices(); ++v)
+      if (mesh.vertex(v)[2] <= box_.lo[2] + kBaseBand) base_.push_back(geometry::to_d(mesh.vertex(v)));
+    const Vec3 to_object = pose_.translation - s_.pelvis;
+    side_ = r.hand == "left" ? -1 : r.hand == "right" ? 1 : (dot(to_object, s_.right) < 0 ? -1 : 1);
+  }
+
+  PromptGoals build() {
+    if (frames_ <= kStillFrames + 4) return {};
+    const bool back = r_.end == "at_start";
+    if (r_.relocate) relocate(back ? frame(0.6) : frames_ - 1);
+    // A move's own end goals put it down where it goes.
+    if (back || (r_.end == "on_table" && !r_.relocate)) rest_at(pose_.translation, back ? "put it back" : "put it down");
+    if (r_.asks("drink")) drink();
+    if (r_.asks("pour")) pour();
+    if (r_.asks("shake")) shake();
+    return std::move(out_);
+  }
+
+ private:
+  int64_t frame(double u) const { return kStillFrames + std::llround(u * double(frames_ - 1 - kStillFrames)); }
+
+  void add(int64_t f, const Vec3& t, const Mat3* rot = nullptr) {
+    dno::GoalTarget g{f, t, std::nullopt};
+    if (rot) g.rotation = *rot;
+    out_.goals.push_back(g);
+  }
+
+  // At t over the last kRestFrames frames (after the start's still frames), so the hand has time to
+  // let go.
+  void add_at_end(const Vec3& t) {
+    const int64_t first = std::max(kStillFrames, frames_ - 1 - kRestFrames);
+    for (int64_t f = first; f < frames_ - 1; f += kRestEvery) add(f, t);
+    add(frames_ - 1, t);
+    out_.release_from = std::max(first + 1, frames_ - kReleaseFrames);
+  }
+
+  std::string frames_said(size_t from) const {
+    std::string s;
+    for (size_t i = from; i < out_.goals.size(); ++i) s += (s.empty() ? "" : ", ") + std::to_string(out_.goals[i].frame);
+    return s;
+  }
+
+  // Where the object ends, as it asks to (put it back, put it down).
+  void rest_at(const Vec3& t, const char* what) {
+    const size_t from = out_.goals.size();
+    add_at_end(t);
+    out_.said.push_back(detail::concat("prompt: asks to ", what, ": goals where the object starts at frames ",
+                                       frames_said(from)));
+  }
+
+  Vec3 direction(const std::string& d) const {
+    if (d == "left") return -1.0 * s_.right;
+    if (d == "right") return s_.right;
+    if (d == "toward") return -1.0 * s_.forward;
+    return s_.forward;
+  }
+
+  // How far the object can go along u (<= want): every vertex of its base still over the table
+  // (kTableMargin inside its edges, or no closer to them than at the start), the base within reach.
+  double room(const Vec3& u, double want) const {
+    const auto margin = [&](double d) {
+      double m = 1e30;
+      for (const Vec3& v : base_) m = std::min(m, scene_.table.edge_distance(pose_.to_world(v) + d * u));
+      return m;
+    };
+    const double need = std::min(kTableMargin, margin(0));
+    const auto fits = [&](double d) {
+      return margin(d) >= need && horizontal(pose_.translation + d * u - s_.pelvis) <= kReach;
+    };
+    double s = want;
+    while (s > kShortestMove && !fits(s)) s -= 0.01;
+    return std::max(s, kShortestMove);
+  }
+
+  void relocate(int64_t f) {
+    const double want = r_.distance_m > 0 ? r_.distance_m : kDefaultMove;
+    std::string named = r_.direction;
+    if (named.empty()) {  // the direction with the most room
+      double best = -1;
+      for (const char* d : {"right", "left", "away", "toward"})
+        if (const double s = room(direction(d), want); s > best + 1e-9) best = s, named = d;
+    }
+    const Vec3 u = direction(named);
+    const double s = room(u, want);
+    const Vec3 t = pose_.translation + s * u;
+    const size_t from = out_.goals.size();
+    if (f == frames_ - 1) {
+      add_at_end(t);
+    } else {
+      add(f, t);
+    }
+    out_.said.push_back(detail::concat("prompt: asks to move it ", named, r_.direction.empty() ? " (the most room)" : "",
+                                       ": goals ", std::lround(100 * s), " cm that way at frames ", frames_said(from)));
+  }
+
+  void drink() {
+    const double height = box_.size()[2];
+    const double tilt = (height > 0.15 ? kTallDrinkTilt : kDrinkTilt) * M_PI / 180;
+    const Mat3 rot = body::mul(body::axis_angle_matrix(s_.right, tilt), pose_.rotation);
+    // The near rim: of the vertices within kRimBand of the top, the one nearest the person once tilted.
+    Vec3 rim{};
+    double nearest = 1e30;
+    for (int64_t v = 0; v < mesh_.num_vertices(); ++v) {
+      if (mesh_.vertex(v)[2] < box_.hi[2] - kRimBand) continue;
+      const Vec3 p = body::mat_vec(rot, geometry::to_d(mesh_.vertex(v)));
+      if (dot(p, s_.forward) < nearest) nearest = dot(p, s_.forward), rim = p;
+    }
+    const Vec3 t = s_.mouth + kLipGap * s_.forward - rim;
+    const size_t from = out_.goals.size();
+    add(frame(0.6), t, &rot);
+    add(frame(0.75), t, &rot);
+    out_.said.push_back("prompt: asks to drink: goals with the rim at the mouth at frames " + frames_said(from));
+  }
+
+  void pour() {
+    const Mat3 rot = body::mul(body::axis_angle_matrix(s_.forward, -side_ * kPourTilt * M_PI / 180), pose_.rotation);
+    const Vec3 t = pose_.translation + Vec3{0, 0, kPourRise};
+    const size_t from = out_.goals.size();
+    add(frame(0.55), t, &rot);
+    add(frame(0.75), t, &rot);
+    out_.said.push_back("prompt: asks to pour: goals tipped toward the midline at frames " + frames_said(from));
+  }
+
+  void shake() {
+    Vec3 c = s_.pelvis + kShakeAhead * s_.forward + (side_ * kShakeSide) * s_.right;
+    c[2] = s_.mouth[2] - kShakeBelowMouth;
+    const size_t from = out_.goals.size();
+    for (int k = 0; k < kShakeGoals; ++k) {
+      const int64_t f = frame(0.45) + k * kShakeEvery;
+      if (f >= frames_) break;
+      add(f, c + ((k % 2 ? -1.0 : 1.0) * kShakeSwing) * s_.right);
+    }
+    out_.said.push_back("prompt: asks to shake: goals swinging side to side at frames " + frames_said(from));
+  }
+
+  const nn::PromptReading& r_;
+  const diffusion::SceneSpec& scene_;
+  const geometry::Mesh& mesh_;
+  const body::ObjectPose pose_;
+  const geometry::Bounds box_;
+  const Start s_;
+  const int64_t frames_;
+  std::vector<Vec3> base_;  // the vertices of the object's base (mesh frame)
+  int side_ = 1;
+  PromptGoals out_;
+};
+
+}  // namespace
+
+PromptGoals prompt_goals(const nn::PromptReading& reading, const diffusion::SceneSpec& scene,
+                         const geometry::Mesh& mesh, const body::BodyModel& body, int64_t frames) {
+  return Builder(reading, scene, mesh, body, frames).build();
+}
+
+}  // namespace hoidini::api

@@ -1,0 +1,51 @@
+// Object goals for what a prompt asks, when the request names none (docs/dno.md, "Goals from the
+// prompt"): phase 1 (object-centric) then plans an object trajectory that does it, and phase 2 moves
+// the body to realise it. From the prompt's reading (nn::PromptReading: action, hand, end state,
+// direction and distance) and the resolved scene, in the person's frame at the start (forward:
+// the start pose's heading; right: forward turned -90° about z):
+//   put it back (end at_start)   the start pose's location at the last frame;
+//   put it down (end on_table)   the same (a spot it is known to rest on);
+//   move / place / carry         the start spot moved along the direction (the one with the most
+//                                room when none is named) by the distance (kDefaultMove when none),
+//                                shortened until the object's footprint stays on the table and
+//                                within reach; at the last frame, or mid-way when it is to go back;
+//   drink                        the object's top at the start body's mouth point, tilted toward the
+//                                face, over two frames mid-motion;
+//   pour                         raised and tipped about the forward axis toward the midline;
+//   shake                        at chest height, alternately to either side every few frames.
+// An object left resting at the end (put back, down, moved) is also let go of: the hands are kept
+// clear of it over the last kReleaseFrames frames (release_from).
+// Frames are output frames ([0, frames)); the first kStillFrames keep the start pose (dno's own
+// goal), so an action's frames lie after them.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "body/body_model.h"
+#include "diffusion/start_state.h"
+#include "dno/pipeline.h"
+#include "geometry/mesh.h"
+#include "nn/prompt_reading.h"
+
+namespace hoidini::api {
+
+inline constexpr double kDefaultMove = 0.2;  // m, a move without a distance
+inline constexpr int64_t kStillFrames = 28;  // dno's return_to_start head
+
+inline constexpr int64_t kReleaseFrames = 8;  // the last frames, hands clear of an object left at rest
+
+struct PromptGoals {
+  std::vector<dno::GoalTarget> goals;
+  // The first frame of the last kReleaseFrames when the object is to be left resting at the end
+  // (dno::PipelineOptions::release_from); -1 otherwise.
+  int64_t release_from = -1;
+  std::vector<std::string> said;  // one line per kind of goal, for the result's warnings
+};
+
+// The object starts at scene.object (default_object_pose when unset). No goals for an action without one of its own
+// (lift, inspect, pass) or when frames <= kStillFrames + 4.
+PromptGoals prompt_goals(const nn::PromptReading& reading, const diffusion::SceneSpec& scene,
+                         const geometry::Mesh& mesh, const body::BodyModel& body, int64_t frames);
+
+}  // namespace hoidini::api

@@ -1,0 +1,152 @@
+// api::prompt_goals: the object goals a prompt's reading gives, in the canonical scene with the
+// built-in body and the library's mug: where each goal puts the object and at which frames.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "body/face.h"
+#include "body/pose.h"
+#include "body/skeleton.h"
+#include "geometry/mesh_io.h"
+#include "nn/model_file.h"
+#include "nn/prompt_reading.h"
+#include "prompt_goals.h"
+#include "support/assets.h"
+
+namespace hoidini::test {
+namespace {
+
+using geometry::Vec3d;
+using geometry::operator+;
+
+const geometry::Mesh& mug() {
+  static const geometry::Mesh m = geometry::load_mesh(library_mesh_file("mug")).mesh;
+  return m;
+}
+
+nn::PromptReading read(const std::string& prompt) {
+  static const nn::WordTokenizer v(nn::read_model(embedded_model_file()).config.compact_text.vocab);
+  return nn::read_prompt(prompt, v);
+}
+
+// The canonical scene, turned about z by yaw with the person.
+diffusion::SceneSpec scene(double yaw = 0) {
+  diffusion::SceneSpec s;
+  s.start.yaw = yaw;
+  const Vec3d c = geometry::Table::kCanonicalCentre;
+  s.table = geometry::Table::rectangle({c[0] * std::cos(yaw) - c[1] * std::sin(yaw), c[0] * std::sin(yaw) + c[1] * std::cos(yaw), c[2]},
+                                       geometry::Table::kCanonicalSizeX, geometry::Table::kCanonicalSizeY, yaw);
+  s.object = diffusion::default_object_pose(mug(), s.table, s.start);
+  return s;
+}
+
+api::PromptGoals goals(const std::string& prompt, const diffusion::SceneSpec& s = scene(), int64_t frames = 115) {
+  return api::prompt_goals(read(prompt), s, mug(), builtin_body(), frames);
+}
+
+Vec3d translation(const dno::GoalTarget& g) { return g.translation; }
+double distance(const Vec3d& a, const Vec3d& b) { return std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]); }
+
+TEST(PromptGoals, AMoveEndsTheNamedWayAndRestsThere) {
+  const diffusion::SceneSpec s = scene();
+  const Vec3d t0 = s.object->translation;
+  const api::PromptGoals g = goals("move the mug 15 cm to the left");
+  ASSERT_EQ(g.goals.size(), 3u);
+  EXPECT_EQ(g.goals[0].frame, 114 - 14);
+  EXPECT_EQ(g.goals[1].frame, 114 - 7);
+  EXPECT_EQ(g.goals[2].frame, 114);
+  EXPECT_EQ(g.release_from, 115 - 8) << "the hands let go over the last 8 frames";
+  for (const dno::GoalTarget& t : g.goals) {
+    EXPECT_FALSE(t.rotation.has_value()) << "location only";
+    EXPECT_NEAR(distance(translation(t), {t0[0] - 0.15, t0[1], t0[2]}), 0, 1e-9) << "the person's left is -x at yaw 0";
+  }
+  ASSERT_EQ(g.said.size(), 1u);
+  EXPECT_NE(g.said[0].find("left"), std::string::npos) << g.said[0];
+  // Turned with the person: at a heading of 90° (facing -x) the left is -y.
+  const diffusion::SceneSpec turned = scene(M_PI / 2);
+  const Vec3d u0 = turned.object->translation, u = translation(goals("move the mug 15 cm to the left", turned).goals[2]);
+  EXPECT_NEAR(u[0] - u0[0], 0, 1e-9);
+  EXPECT_NEAR(u[1] - u0[1], -0.15, 1e-9);
+}
+
+TEST(PromptGoals, AMoveTooFarIsShortenedToTheTableAndTheReach) {
+  const diffusion::SceneSpec s = scene();
+  const Vec3d t0 = s.object->translation;
+  const Vec3d t = translation(goals("push the mug 80 cm away").goals.back());
+  EXPECT_NEAR(t[0], t0[0], 1e-9);
+  EXPECT_GT(t[1] - t0[1], 0.06 - 1e-9);
+  EXPECT_LT(t[1] - t0[1], 0.8);
+  const Vec3d pelvis = body::world_pose(builtin_body(), diffusion::standing_pose(builtin_body(), s.start)).joint(0);
+  EXPECT_LE(std::hypot(t[0] - pelvis[0], t[1] - pelvis[1]), 0.7 + 1e-9);
+  body::ObjectPose p = *s.object;
+  p.translation = t;
+  for (int64_t v = 0; v < mug().num_vertices(); ++v)
+    EXPECT_GE(s.table.edge_distance(p.to_world(geometry::to_d(mug().vertex(v)))), 0.01 - 1e-9) << "on the table";
+}
+
+TEST(PromptGoals, SettingItDownElsewhereHasOnlyTheMovesEnd) {
+  const Vec3d t0 = scene().object->translation;
+  const api::PromptGoals g = goals("set the mug down 15 cm to the right");
+  ASSERT_EQ(g.goals.size(), 3u);
+  for (const dno::GoalTarget& t : g.goals) EXPECT_NEAR(t.translation[0] - t0[0], 0.15, 1e-9);
+}
+
+TEST(PromptGoals, MovingItAndPuttingItBackEndsAtTheStart) {
+  const Vec3d t0 = scene().object->translation;
+  const api::PromptGoals g = goals("move the mug to the right, then put it back");
+  ASSERT_EQ(g.goals.size(), 4u);
+  EXPECT_GT(translation(g.goals[0])[0] - t0[0], 0.05) << "the move, mid-way";
+  EXPECT_LT(g.goals[0].frame, g.goals[1].frame);
+  EXPECT_NEAR(distance(translation(g.goals[3]), t0), 0, 1e-12);
+  EXPECT_EQ(g.goals[3].frame, 114);
+}
+
+TEST(PromptGoals, ADrinkBringsTheRimToTheMouthTiltedTowardTheFace) {
+  const diffusion::SceneSpec s = scene();
+  const api::PromptGoals g = goals("have a sip from the mug");
+  ASSERT_EQ(g.goals.size(), 2u);
+  const body::WorldPose w = body::world_pose(builtin_body(), diffusion::standing_pose(builtin_body(), s.start));
+  std::vector<float> joints(w.joints.begin(), w.joints.end()), rot(w.global.begin(), w.global.end());
+  const Vec3d mouth = body::posed_on_joint(builtin_body(), body::kHead, body::rest_mouth_point(builtin_body()),
+                                           joints.data(), rot.data());
+  const geometry::Bounds b = geometry::bounds(mug());
+  for (const dno::GoalTarget& t : g.goals) {
+    ASSERT_TRUE(t.rotation.has_value());
+    body::ObjectPose p{*t.rotation, t.translation};
+    // The mug's nearest top vertex (its near rim) is at the mouth, within the rim's thickness.
+    double nearest = 1e9;
+    for (int64_t v = 0; v < mug().num_vertices(); ++v)
+      if (mug().vertex(v)[2] > b.hi[2] - 0.005) nearest = std::min(nearest, distance(p.to_world(geometry::to_d(mug().vertex(v))), mouth));
+    EXPECT_NEAR(nearest, 0.01, 1e-6) << "1 cm in front of the lips";
+    const Vec3d up = body::mat_vec(*t.rotation, {0, 0, 1});
+    EXPECT_LT(up[1], -0.3) << "the top leans toward the person (-y)";
+  }
+}
+
+TEST(PromptGoals, APourTipsTowardTheMidlineAndAShakeSwings) {
+  const api::PromptGoals pour = goals("pour out the mug");
+  ASSERT_EQ(pour.goals.size(), 2u);
+  const Vec3d up = body::mat_vec(*pour.goals[0].rotation, {0, 0, 1});
+  EXPECT_NEAR(std::acos(up[2]) * 180 / M_PI, 85, 1e-6);
+  EXPECT_LT(up[0], 0) << "the mug starts on the right: it tips toward -x";
+  const api::PromptGoals shake = goals("shake the mug");
+  ASSERT_EQ(shake.goals.size(), 6u);
+  for (size_t k = 1; k < shake.goals.size(); ++k) {
+    EXPECT_EQ(shake.goals[k].frame - shake.goals[k - 1].frame, 3);
+    const double dx = shake.goals[k].translation[0] - shake.goals[k - 1].translation[0];
+    EXPECT_NEAR(std::abs(dx), 0.1, 1e-9);
+    EXPECT_EQ(dx > 0, k % 2 == 0) << "alternate sides";
+  }
+}
+
+TEST(PromptGoals, NoGoalsForActionsWithoutThemOrAWindowTooShort) {
+  EXPECT_TRUE(goals("lift the mug").goals.empty());
+  EXPECT_TRUE(goals("look at the mug").goals.empty());
+  EXPECT_TRUE(goals("pass the mug to the left hand").goals.empty());
+  EXPECT_TRUE(goals("move the mug to the left", scene(), 30).goals.empty());
+  EXPECT_EQ(goals("lift the mug and put it down").goals.size(), 3u);
+  EXPECT_EQ(goals("lift the mug").release_from, -1) << "held at the end: no release";
+}
+
+}  // namespace
+}  // namespace hoidini::test
