@@ -43,6 +43,8 @@ Metrics::Metrics(const std::string& version)
       workers_busy_(BuildGauge().Name("hoidini_workers_busy").Help("Workers running a job").Register(*registry_).Add({})),
       worker_busy_seconds_(BuildCounter().Name("hoidini_worker_busy_seconds_total").Help("Seconds workers spent running jobs").Register(*registry_).Add({})),
       streams_(BuildGauge().Name("hoidini_sse_streams").Help("Open event streams and long polls").Register(*registry_).Add({})),
+      http_threads_(BuildGauge().Name("hoidini_http_threads").Help("HTTP threads (--http-threads)").Register(*registry_).Add({})),
+      http_busy_(BuildGauge().Name("hoidini_http_threads_busy").Help("HTTP threads running a handler").Register(*registry_).Add({})),
       retained_jobs_(BuildGauge().Name("hoidini_results_retained").Help("Finished jobs whose results are kept").Register(*registry_).Add({})),
       retained_bytes_(BuildGauge().Name("hoidini_results_retained_bytes").Help("Bytes of the kept results").Register(*registry_).Add({})),
       ready_(BuildGauge().Name("hoidini_ready").Help("1 when the model is loaded and the server takes jobs").Register(*registry_).Add({})) {

@@ -37,6 +37,10 @@ class Metrics {
   void workers(int64_t total, int64_t busy);
   void worker_busy_seconds(double s) { worker_busy_seconds_.Increment(s); }
   void streams(int64_t open) { streams_.Set(double(open)); }
+  void http_threads(int64_t n) { http_threads_.Set(double(n)); }
+  // A handler starts or ends on an HTTP thread (an event stream's handler ends when its stream is set up).
+  void handler_started() { http_busy_.Increment(); }
+  void handler_ended() { http_busy_.Decrement(); }
   void results_retained(int64_t jobs, int64_t bytes);
   void ready(bool r) { ready_.Set(r ? 1 : 0); }
 
@@ -62,6 +66,8 @@ class Metrics {
   prometheus::Gauge& workers_busy_;
   prometheus::Counter& worker_busy_seconds_;
   prometheus::Gauge& streams_;
+  prometheus::Gauge& http_threads_;
+  prometheus::Gauge& http_busy_;
   prometheus::Gauge& retained_jobs_;
   prometheus::Gauge& retained_bytes_;
   prometheus::Gauge& ready_;

@@ -65,6 +65,7 @@ Service::Service(ServerConfig config)
       queue_(store_, meshes_, metrics_, config_.queue, &notifier_) {
   restore_warnings_ = queue_.restore();
   http_.new_task_queue = [n = config_.http_threads] { return new httplib::ThreadPool(size_t(n)); };
+  metrics_.http_threads(config_.http_threads);
   http_.set_keep_alive_timeout(time_t(std::max(1.0, config_.keep_alive_s)));
   http_.set_keep_alive_max_count(100);
   http_.set_read_timeout(time_t(config_.read_timeout_s));
@@ -146,6 +147,11 @@ httplib::Server::Handler Service::handle(const std::string& route, Handler h, bo
     static thread_local const bool serial = (omp_set_num_threads(1), true);
     (void)serial;
     const auto t0 = std::chrono::steady_clock::now();
+    metrics_.handler_started();
+    struct Ended {
+      Metrics& m;
+      ~Ended() { m.handler_ended(); }
+    } ended{metrics_};
     const std::string rid = res.get_header_value("X-Request-Id");  // set before routing
     if (!is_public && !authorized(req)) {
       res.set_header("WWW-Authenticate", "Bearer");

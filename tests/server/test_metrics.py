@@ -46,6 +46,8 @@ def test_metrics_parse_and_names(server):
     v = samples(r.text)
     assert v[("hoidini_ready", frozenset())] == 1
     assert v[("hoidini_workers", frozenset())] == 1
+    assert v[("hoidini_http_threads", frozenset())] >= 8
+    assert v[("hoidini_http_threads_busy", frozenset())] == 1, "the scrape itself"
     # Every state and rejection reason exists from the start.
     for state in ("QUEUED", "RUNNING", "CANCELLING", "SUCCEEDED", "FAILED", "CANCELLED"):
         assert ("hoidini_jobs", frozenset({("state", state)})) in v
