@@ -12,14 +12,16 @@ import { ScenePreview } from './scene-preview.js';
 
 const FPS = 20; // output frames per second (docs/http-api.md: `frames` at 20 fps)
 
-/** Prompts the embedded model does well, with their objects: the actions its checks pass at the
- * defaults (lift, inspect, pass; docs/results.md "What users see"), in prompt_set.json's wording.
- * It does not drink, pour, shake or place yet (issue 16). */
+/** Prompts the embedded model does well, with their objects: prompts whose checks pass at the
+ * defaults (docs/results.md "Goals from the prompt and the release"), in prompt_set.json's wording. */
 const EXAMPLES = [
   { prompt: 'lift the mug with the right hand', object: 'mug' },
   { prompt: 'pick up the water bottle, hold it up for a second, then put it down', object: 'bottle' },
+  { prompt: 'Could you grab the bottle with your right hand, take a drink, and keep holding it?', object: 'bottle' },
+  { prompt: 'tip out the water bottle', object: 'bottle' },
+  { prompt: 'give the bottle a shake', object: 'bottle' },
+  { prompt: 'put the cup a little further away', object: 'mug' },
   { prompt: 'have a look at the mug', object: 'mug' },
-  { prompt: 'hold the box up and examine it from all sides', object: 'box' },
   { prompt: 'pass the ball from your right hand to your left', object: 'ball' },
 ];
 
