@@ -3,7 +3,7 @@
 // the body to realise it. From the prompt's reading (nn::PromptReading: action, hand, end state,
 // direction and distance) and the resolved scene, in the person's frame at the start (forward:
 // the start pose's heading; right: forward turned -90° about z):
-//   put it back (end at_start)   the start pose's location at the last frame;
+//   put it back (end at_start)   the start pose's location over the last 14 frames;
 //   put it down (end on_table)   the same (a spot it is known to rest on);
 //   move / place / carry         the start spot moved along the direction (the one with the most
 //                                room when none is named) by the distance (kDefaultMove when none),
@@ -43,8 +43,8 @@ struct PromptGoals {
   std::vector<std::string> said;  // one line per kind of goal, for the result's warnings
 };
 
-// The object starts at scene.object (default_object_pose when unset). No goals for an action without one of its own
-// (lift, inspect, pass) or when frames <= kStillFrames + 4.
+// The object starts at scene.object (default_object_pose when unset). No goals for an action
+// without one of its own (lift, inspect, pass) or when frames <= kStillFrames + 4.
 PromptGoals prompt_goals(const nn::PromptReading& reading, const diffusion::SceneSpec& scene,
                          const geometry::Mesh& mesh, const body::BodyModel& body, int64_t frames);
 

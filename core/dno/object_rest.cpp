@@ -42,6 +42,35 @@ struct SamplePlan {
   const uint8_t* release;  // [F], or null: ContactPlan::release
 };
 
+// The rigid offset that takes the pose (rot, trans) to (to_rot, to_trans).
+struct Offset {
+  float rot[9], trans[3];
+};
+Offset offset_to(const float* to_rot, const float* to_trans, const float* rot, const float* trans) {
+  Offset o;
+  mul_t(o.rot, to_rot, rot);
+  for (int k = 0; k < 3; ++k) o.trans[k] = to_trans[k] - trans[k];
+  return o;
+}
+
+// Frame f moved by the fraction w of the offset (its rotation's angle scaled by w).
+void apply_offset(const SamplePlan& p, int64_t f, const Offset& o, double w) {
+  float part[9], rot[9];
+  scaled(part, o.rot, w);
+  mul(rot, part, p.rot + 9 * f);
+  std::copy_n(rot, 9, p.rot + 9 * f);
+  for (int k = 0; k < 3; ++k) p.trans[3 * f + k] += float(w * o.trans[k]);
+}
+
+// Frames [from, to) take the pose (rot, trans).
+void hold_pose(const SamplePlan& p, int64_t from, int64_t to, const float* rot, const float* trans, uint8_t* changed) {
+  for (int64_t f = from; f < to; ++f) {
+    std::copy_n(rot, 9, p.rot + 9 * f);
+    std::copy_n(trans, 3, p.trans + 3 * f);
+    changed[f] = 1;
+  }
+}
+
 // The height of the object's lowest vertex over the table's top plane at frame f (negative: sunk).
 double clearance(const geometry::Mesh& m, const SamplePlan& p, int64_t f, const geometry::Table& table) {
   double lowest = 1e30;
@@ -71,21 +100,10 @@ void rest_sample(SamplePlan p, int64_t C, int64_t F, const geometry::Mesh& m, co
   const int64_t until = first < 0 ? F : first;  // never moved: it rests throughout
   if (until > C) {
     // The offset at the last resting frame, faded over the blend.
-    float d_rot[9], d_trans[3];
-    mul_t(d_rot, r0, p.rot + 9 * (until - 1));
-    for (int k = 0; k < 3; ++k) d_trans[k] = t0[k] - p.trans[3 * (until - 1) + k];
-    for (int64_t f = C; f < until; ++f) {
-      std::copy_n(r0, 9, p.rot + 9 * f);
-      std::copy_n(t0, 3, p.trans + 3 * f);
-      changed[f] = 1;
-    }
+    const Offset d = offset_to(r0, t0, p.rot + 9 * (until - 1), p.trans + 3 * (until - 1));
+    hold_pose(p, C, until, r0, t0, changed);
     for (int64_t f = until; f < std::min(F, until + blend); ++f) {
-      const double keep = 1 - double(f - until + 1) / double(blend + 1);
-      float part[9], rot[9];
-      scaled(part, d_rot, keep);
-      mul(rot, part, p.rot + 9 * f);
-      std::copy_n(rot, 9, p.rot + 9 * f);
-      for (int k = 0; k < 3; ++k) p.trans[3 * f + k] += float(keep * d_trans[k]);
+      apply_offset(p, f, d, 1 - double(f - until + 1) / double(blend + 1));
       changed[f] = 1;
     }
   }
@@ -97,11 +115,7 @@ void rest_sample(SamplePlan p, int64_t C, int64_t F, const geometry::Mesh& m, co
   const double above = clearance(m, p, landed, table);
   if (above < 0 || (p.release && p.release[landed] && above > 0))
     p.trans[3 * landed + 2] -= float(above / table.normal()[2]), changed[landed] = 1;
-  for (int64_t f = landed + 1; f < F; ++f) {
-    std::copy_n(p.rot + 9 * landed, 9, p.rot + 9 * f);
-    std::copy_n(p.trans + 3 * landed, 3, p.trans + 3 * f);
-    changed[f] = 1;
-  }
+  hold_pose(p, landed + 1, F, p.rot + 9 * landed, p.trans + 3 * landed, changed);
 }
 
 }  // namespace
@@ -132,23 +146,12 @@ std::vector<uint8_t> settle_object(ContactPlan& plan, int64_t first_frame, int64
     std::copy_n(p.trans + 3 * s, 3, t);
     t[2] -= float(clearance(object, p, s, table) / table.normal()[2]);
     // The offset from the plan's own pose at s, faded in over the frames before it.
-    float d_rot[9], d_trans[3];
-    mul_t(d_rot, rot, p.rot + 9 * s);
-    for (int k = 0; k < 3; ++k) d_trans[k] = t[k] - p.trans[3 * s + k];
+    const Offset d = offset_to(rot, t, p.rot + 9 * s, p.trans + 3 * s);
     for (int64_t f = s - blend; f < s; ++f) {
-      const double part_of = double(f - (s - blend) + 1) / double(blend + 1);
-      float part[9], r[9];
-      scaled(part, d_rot, part_of);
-      mul(r, part, p.rot + 9 * f);
-      std::copy_n(r, 9, p.rot + 9 * f);
-      for (int k = 0; k < 3; ++k) p.trans[3 * f + k] += float(part_of * d_trans[k]);
+      apply_offset(p, f, d, double(f - (s - blend) + 1) / double(blend + 1));
       changed[b * F + f] = 1;
     }
-    for (int64_t f = s; f < F; ++f) {
-      std::copy_n(rot, 9, p.rot + 9 * f);
-      std::copy_n(t, 3, p.trans + 3 * f);
-      changed[b * F + f] = 1;
-    }
+    hold_pose(p, s, F, rot, t, changed.data() + b * F);
   }
   return changed;
 }
