@@ -368,9 +368,11 @@ void SegmentObjective<T>::release_term(Call& c, CView<T> v4, CView<T> rot, CView
   const int64_t B = c.B, P = c.P, S = c.S;
   std::vector<uint8_t> mask(size_t(B * P), 0);
   bool any = false;
+  // The plan covers the output frames; a segment may run past them (a window longer than the job).
+  const int64_t rows = plan_ ? std::clamp<int64_t>(plan_->frames - S, 0, P) : 0;
   if (plan_ && !plan_->release.empty())
     for (int64_t b = 0; b < B; ++b)
-      for (int64_t p = 0; p < P; ++p) {
+      for (int64_t p = 0; p < rows; ++p) {
         mask[size_t(b * P + p)] = plan_->release[size_t(b * plan_->frames + S + p)];
         any = any || mask[size_t(b * P + p)];
       }

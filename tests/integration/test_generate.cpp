@@ -116,6 +116,21 @@ TEST(Generate, SameInputsGiveIdenticalFiles) {
   }
 }
 
+// A prompt that puts the object down releases it (the release term reads the plan's release mask):
+// the same bytes too, and at a length shorter than the model's window, where a segment runs past the
+// plan's frames (a read past the mask there once made every run differ). The shipped model: its
+// window is longer than 60 frames.
+TEST(Generate, AReleaseGivesIdenticalFilesAtAShortLength) {
+  const std::string a = fresh_dir("release_a"), b = fresh_dir("release_b");
+  const std::string job = "--prompt 'lift the mug and put it down' --object mug --frames 60 --dno-steps 10,10 "
+                          "--grasp-refine 5 --seed 1 --out ";
+  ASSERT_EQ(generate(job + a).code, 0);
+  ASSERT_EQ(generate(job + b).code, 0);
+  EXPECT_GE(json::parse(read_all(a + "/sample_0.json"))["provenance"]["dno"]["release_from"].get<int>(), 0);
+  for (const char* f : {"sample_0.json", "sample_0.glb", "losses.csv"})
+    EXPECT_EQ(read_all(a + "/" + f), read_all(b + "/" + f)) << f;
+}
+
 TEST(Generate, ARerunLeavesOnlyItsOwnSamples) {
   const std::string dir = fresh_dir("rerun");
   const std::string args = with_model("--prompt 'a person lifts the mug' --object mug --frames 40 --out " + dir);
