@@ -14,6 +14,7 @@ inline constexpr int kRightHandFirstJoint = 37;
 inline constexpr int kAnchorsPerHand = 30;
 inline constexpr int kAnchors = 60;           // left hand's 30 first
 inline constexpr int kLeftWrist = 20, kRightWrist = 21, kLeftFoot = 10, kRightFoot = 11, kHead = 15;
+inline constexpr int kLeftAnkle = 7, kRightAnkle = 8;
 inline constexpr int kSpine1 = 3, kSpine2 = 6, kSpine3 = 9, kNeck = 12;
 
 // Parent of each joint (-1 for the pelvis); parents precede children.

@@ -82,13 +82,14 @@ void decode_normalised(const repr::Motion<T>& out, CView<T> features, CView<T> t
 
 const char* term_name(int term) {
   static const char* const names[kTerms] = {"object_table", "goal",       "static", "contact",   "penetration",
-                                            "body_table",   "side_table", "jitter", "foot_skate", "release"};
+                                            "body_table",   "side_table", "jitter", "foot_skate", "release",
+                                            "foot_plant"};
   HOI_CHECK(term >= 0 && term < kTerms, "DNO: no loss term ", term);
   return names[term];
 }
 
 std::array<double, kTerms> LossWeights::by_term() const {
-  return {object_table, goal, keep_static, contact, penetration, body_table, side_table, jitter, foot_skate, release};
+  return {object_table, goal, keep_static, contact, penetration, body_table, side_table, jitter, foot_skate, release, foot_plant};
 }
 
 void release_hands(ContactPlan& plan, int64_t from) {
@@ -428,6 +429,8 @@ void SegmentObjective<T>::human_terms(Call& c) {
   c.record(kJitter);
   losses::foot_skate<T>(c.value, dj4, j4, c.w(kFootSkate));
   c.record(kFootSkate);
+  losses::foot_plant<T>(c.value, dj4, j4, c.w(kFootPlant));
+  c.record(kFootPlant);
   release_term(c, v4, tr, tt, d_verts);
 
   // Back through skinning and FK to the window's rotations and translations.

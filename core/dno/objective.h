@@ -48,6 +48,7 @@ enum Term : int {
   kJitter,       // phase 2 JointsJitterLoss
   kFootSkate,    // phase 2 FootSkateLoss
   kRelease,      // phases 2 and 3 (ours): the hands clear of the object where the plan releases it
+  kFootPlant,    // phase 2 (ours): a planted ankle stays where it was planted
   kTerms
 };
 const char* term_name(int term);
@@ -57,6 +58,7 @@ struct LossWeights {
   double object_table = 1.2, goal = 0.5, keep_static = 0.9;
   double contact = 0.95, penetration = 0.05, body_table = 0.2, side_table = 0.2, jitter = 8e-5, foot_skate = 0.5;
   double release = 1.0;  // ours (losses/release.h): the contact term's scale, both are distances in m
+  double foot_plant = 1.0;  // ours (losses/motion_losses.h), docs/decisions.md "Planted feet"
   std::array<double, kTerms> by_term() const;
 };
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "body/skeleton.h"
 #include "nn/check.h"
@@ -26,6 +27,7 @@ T sign(T x) {
 }
 
 constexpr int kFeet[2] = {body::kLeftFoot, body::kRightFoot};
+constexpr int kAnkles[2] = {body::kLeftAnkle, body::kRightAnkle};
 
 }  // namespace
 
@@ -111,6 +113,52 @@ void foot_skate(View<T> loss, View<T> d_joints, CView<T> joints, T grad_scale) {
 }
 
 template <class T>
+void foot_plant(View<T> loss, View<T> d_joints, CView<T> joints, T grad_scale) {
+  const BatchFrames bf = check_joints(loss, d_joints, joints, "foot_plant");
+  const int64_t frames = bf.frames;
+  for (int64_t b = 0; b < bf.batch; ++b) {
+    const auto at = [&](int64_t f, int ankle) { return ((b * frames + f) * kJoints + kAnkles[ankle]) * 3; };
+    // Each planted stretch [begin, end) of each ankle with its mean xy.
+    struct Stretch {
+      int ankle;
+      int64_t begin, end;
+      double mean[2];
+    };
+    std::vector<Stretch> stretches;
+    for (int ankle = 0; ankle < 2; ++ankle) {
+      double floor = INFINITY;
+      for (int64_t f = 0; f < frames; ++f) floor = std::min(floor, double(joints.data[at(f, ankle) + 2]));
+      for (int64_t f = 0; f < frames;) {
+        int64_t e = f;
+        while (e < frames && double(joints.data[at(e, ankle) + 2]) - floor < kFootPlantHeight) ++e;
+        if (e - f >= 2) stretches.push_back({ankle, f, e, {0, 0}});
+        f = std::max(e, f + 1);
+      }
+    }
+    double sum = 0;
+    int64_t count = 0;
+    for (Stretch& s : stretches) {
+      for (int c = 0; c < 2; ++c) {
+        for (int64_t f = s.begin; f < s.end; ++f) s.mean[c] += double(joints.data[at(f, s.ankle) + c]);
+        s.mean[c] /= double(s.end - s.begin);
+      }
+      for (int64_t f = s.begin; f < s.end; ++f)
+        for (int c = 0; c < 2; ++c) sum += std::pow(double(joints.data[at(f, s.ankle) + c]) - s.mean[c], 2);
+      count += s.end - s.begin;
+    }
+    const double value = count ? std::sqrt(sum / double(count)) : 0.0;
+    loss[b] = T(value);
+    if (d_joints.empty() || value == 0) continue;
+    // d value / d x_f = (x_f - mean) / (count value): the mean's own terms sum to zero over a stretch.
+    const double g = double(grad_scale) / (double(count) * value);
+    for (const Stretch& s : stretches)
+      for (int64_t f = s.begin; f < s.end; ++f)
+        for (int c = 0; c < 2; ++c)
+          d_joints.data[at(f, s.ankle) + c] += T(g * (double(joints.data[at(f, s.ankle) + c]) - s.mean[c]));
+  }
+}
+
+template <class T>
 void feet_floor_contact(View<T> loss, View<T> d_joints, CView<T> joints, T grad_scale) {
   const BatchFrames bf = check_joints(loss, d_joints, joints, "feet_floor_contact");
   const int64_t frames = bf.frames;
@@ -131,6 +179,7 @@ void feet_floor_contact(View<T> loss, View<T> d_joints, CView<T> joints, T grad_
 #define HOI_INSTANTIATE(T)                                              \
   template void joint_jitter<T>(View<T>, View<T>, CView<T>, double, T); \
   template void foot_skate<T>(View<T>, View<T>, CView<T>, T);           \
+  template void foot_plant<T>(View<T>, View<T>, CView<T>, T);           \
   template void feet_floor_contact<T>(View<T>, View<T>, CView<T>, T);
 HOI_INSTANTIATE(float)
 HOI_INSTANTIATE(double)

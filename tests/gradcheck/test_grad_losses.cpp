@@ -385,6 +385,29 @@ TEST(GradLosses, FootSkate) {
   EXPECT_EQ(check_gradients(f, {{"joints", j.view(), d.cview()}}), "");
 }
 
+TEST(GradLosses, FootPlant) {
+  nn::Rng rng(12);
+  const int64_t frames = 12;
+  Buf j = randn({2, frames, body::kJoints, 3}, rng, 0.1);
+  // Ankles planted (within 1 cm of their lowest point) on most frames, lifted 10 cm on a few: several
+  // stretches of each ankle, gliding at random.
+  for (int64_t b = 0; b < 2; ++b)
+    for (int64_t f = 0; f < frames; ++f)
+      for (int ankle : {body::kLeftAnkle, body::kRightAnkle})
+        j.data[((b * frames + f) * body::kJoints + ankle) * 3 + 2] =
+            (f % 5 == 2 ? 0.2 : 0.08) + rng.uniform(0.0, 0.01);
+  Grad g(j.shape, rng);
+  Buf loss({2});
+  foot_plant<double>(loss.view(), g.buf.view(), j.cview(), kW);
+  ASSERT_GT(loss.data[0], 0);
+  const Buf d = g.added();
+  auto f = [&] {
+    foot_plant<double>(loss.view(), {}, j.cview(), kW);
+    return total(loss);
+  };
+  EXPECT_EQ(check_gradients(f, {{"joints", j.view(), d.cview()}}), "");
+}
+
 TEST(GradLosses, FeetFloorContact) {
   nn::Rng rng(11);
   const int64_t frames = 8;

@@ -554,6 +554,43 @@ TEST(Losses, FootSkateOfASlidingPlantedFoot) {
   EXPECT_EQ(loss.data[0], 0.0);
 }
 
+TEST(Losses, FootPlantOfAGlideAndOfAStep) {
+  const int64_t frames = 10;
+  Buf<> j({1, frames, kJoints, 3});
+  const auto ankle = [&](int64_t f, int k) { return j.data.data() + (f * kJoints + k) * 3; };
+  for (int64_t f = 0; f < frames; ++f) {
+    ankle(f, body::kLeftAnkle)[0] = 0.01 * double(f);  // planted, gliding 1 cm per frame
+    ankle(f, body::kLeftAnkle)[2] = 0.08;
+    ankle(f, body::kRightAnkle)[1] = 0.3;  // planted, still
+    ankle(f, body::kRightAnkle)[2] = 0.08 + 0.002 * double(f % 2);
+  }
+  Buf<> loss({1}), d({1, frames, kJoints, 3});
+  foot_plant<double>(loss.view(), d.view(), j.cview(), 1.0);
+  // The glide: offsets 0.01 (f - 4.5); the still foot adds 0 over its 10 frames.
+  double sum = 0;
+  for (int64_t f = 0; f < frames; ++f) sum += std::pow(0.01 * (double(f) - 4.5), 2);
+  const double value = std::sqrt(sum / 20);
+  EXPECT_NEAR(loss.data[0], value, 1e-12);
+  EXPECT_NEAR(d.data[(0 * kJoints + body::kLeftAnkle) * 3], -0.045 / (20 * value), 1e-12);
+  EXPECT_NEAR(d.data[(0 * kJoints + body::kRightAnkle) * 3 + 1], 0.0, 1e-12);
+  // A step instead: the left ankle still for 4 frames, in the air for 2, still again 20 cm on.
+  for (int64_t f = 0; f < frames; ++f) {
+    ankle(f, body::kLeftAnkle)[0] = f < 5 ? 0.0 : 0.2;
+    ankle(f, body::kLeftAnkle)[2] = (f == 4 || f == 5) ? 0.15 : 0.08;
+  }
+  foot_plant<double>(loss.view(), {}, j.cview(), 1.0);
+  EXPECT_NEAR(loss.data[0], 0.0, 1e-12) << "a step costs nothing";
+  // The same displacement with the foot down throughout is a glide.
+  ankle(4, body::kLeftAnkle)[2] = ankle(5, body::kLeftAnkle)[2] = 0.08;
+  foot_plant<double>(loss.view(), {}, j.cview(), 1.0);
+  EXPECT_NEAR(loss.data[0], std::sqrt(10 * 0.01 / 20), 1e-12);
+  // Both ankles in the air but for single frames: no stretch, 0.
+  for (int64_t f = 1; f < frames; ++f)
+    ankle(f, body::kLeftAnkle)[2] = ankle(f, body::kRightAnkle)[2] = 0.3 + 0.1 * double(f);
+  foot_plant<double>(loss.view(), {}, j.cview(), 1.0);
+  EXPECT_EQ(loss.data[0], 0.0);
+}
+
 TEST(Losses, FeetFloorContact) {
   Buf<> j({1, 2, kJoints, 3});
   j.data[(0 * kJoints + body::kLeftFoot) * 3 + 2] = 0.05;
