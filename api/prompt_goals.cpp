@@ -28,6 +28,7 @@ constexpr double kRimBand = 0.005, kLipGap = 0.01;  // m: the top's band that is
 constexpr double kPourRise = 0.2;         // m above the start
 constexpr double kShakeAhead = 0.35, kShakeSide = 0.12, kShakeBelowMouth = 0.4, kShakeSwing = 0.05;  // m
 constexpr int kShakeGoals = 6, kShakeEvery = 3;  // frames apart: ~3.3 Hz strokes at 20 fps
+constexpr double kInspectAhead = 0.3, kInspectSide = 0.05, kInspectAboveMouth = 0.02;  // m, the centre from the mouth
 // The end spot is held over the last kRestFrames frames, a goal every kRestEvery: the check of a
 // put-down wants the object still over the last 0.5 s, and the hand lets go in the last
 // kReleaseFrames of them (measured: with goals at F - 11 and F - 1 alone the object still slid
@@ -76,6 +77,7 @@ class Builder {
     if (r_.asks("drink")) drink();
     if (r_.asks("pour")) pour();
     if (r_.asks("shake")) shake();
+    if (r_.asks("inspect")) inspect();
     return std::move(out_);
   }
 
@@ -194,6 +196,17 @@ class Builder {
       add(f, c + ((k % 2 ? -1.0 : 1.0) * kShakeSwing) * s_.right);
     }
     out_.said.push_back("prompt: asks to shake: goals swinging side to side at frames " + frames_said(from));
+  }
+
+  // Held up before the eyes, on the hand's side: its centre a forearm's length in front of the face.
+  void inspect() {
+    Vec3 c = s_.mouth + kInspectAhead * s_.forward + (side_ * kInspectSide) * s_.right;
+    c[2] += kInspectAboveMouth;
+    const Vec3 centre = body::mat_vec(pose_.rotation, box_.center());
+    const size_t from = out_.goals.size();
+    add(frame(0.55), c - centre);
+    add(frame(0.75), c - centre);
+    out_.said.push_back("prompt: asks to look at it: goals before the eyes at frames " + frames_said(from));
   }
 
   const nn::PromptReading& r_;

@@ -12,7 +12,9 @@
 //   drink                        the object's top at the start body's mouth point, tilted toward the
 //                                face, over two frames mid-motion;
 //   pour                         raised and tipped about the forward axis toward the midline;
-//   shake                        at chest height, alternately to either side every few frames.
+//   shake                        at chest height, alternately to either side every few frames;
+//   inspect / look at            held up before the eyes (its centre 30 cm in front of the mouth),
+//                                location only, over two frames mid-motion.
 // An object left resting at the end (put back, down, moved) is also let go of: the hands are kept
 // clear of it over the last kReleaseFrames frames (release_from).
 // Frames are output frames ([0, frames)); the first kStillFrames keep the start pose (dno's own
@@ -44,7 +46,7 @@ struct PromptGoals {
 };
 
 // The object starts at scene.object (default_object_pose when unset). No goals for an action
-// without one of its own (lift, inspect, pass) or when frames <= kStillFrames + 4.
+// without one of its own (lift, pass) or when frames <= kStillFrames + 4.
 PromptGoals prompt_goals(const nn::PromptReading& reading, const diffusion::SceneSpec& scene,
                          const geometry::Mesh& mesh, const body::BodyModel& body, int64_t frames);
 

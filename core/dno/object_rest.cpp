@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 
 #include "body/skeleton.h"
 #include "body/rotations.h"
@@ -36,9 +37,10 @@ void scaled(float* out, const float* d, double s) {
 }
 
 struct SamplePlan {
-  float* rot;             // [F, 9]
-  float* trans;           // [F, 3]
-  const float* contacts;  // [F, kAnchors]
+  float* rot;              // [F, 9]
+  float* trans;            // [F, 3]
+  float* contacts;         // [F, kAnchors], or null
+  float* local_points;     // [F, kAnchors, 3], or null
   const uint8_t* release;  // [F], or null: ContactPlan::release
 };
 
@@ -79,25 +81,47 @@ double clearance(const geometry::Mesh& m, const SamplePlan& p, int64_t f, const 
   return lowest;
 }
 
+bool labelled(const SamplePlan& p, int64_t f) {
+  const float* c = p.contacts + f * body::kAnchors;
+  return std::any_of(c, c + body::kAnchors, [](float v) { return v > 0.5f; });
+}
+
+// Where the hand first takes the object, from `moved` (its first frame, -1: never): never in the
+// first kReachFrames after the start (their labels go), and the first labelled frame's grasp is
+// carried back to a lift that comes before it.
+int64_t first_grasp(const SamplePlan& p, int64_t C, int64_t F, const std::function<bool(int64_t)>& moved) {
+  const int64_t reach = std::min(F, C + kReachFrames);
+  for (int64_t f = C; f < reach; ++f) std::fill_n(p.contacts + f * body::kAnchors, body::kAnchors, 0.0f);
+  int64_t first = -1;
+  for (int64_t f = reach; f < F && first < 0; ++f)
+    if (moved(f)) first = f;
+  if (first < 0) return -1;
+  int64_t label = first;
+  while (label < F && !labelled(p, label)) ++label;
+  for (int64_t f = first; f < label && label < F; ++f) {
+    if (p.release && p.release[f]) break;
+    std::copy_n(p.contacts + label * body::kAnchors, body::kAnchors, p.contacts + f * body::kAnchors);
+    std::copy_n(p.local_points + label * body::kAnchors * 3, body::kAnchors * 3, p.local_points + f * body::kAnchors * 3);
+  }
+  return first;
+}
+
 void rest_sample(SamplePlan p, int64_t C, int64_t F, const geometry::Mesh& m, const geometry::Table& table,
                  int64_t blend, uint8_t* changed) {
   // Moved by the hand: lifted off the top, or with a contact on (a slide along the top); never
   // where the plan releases it.
-  const auto moved = [&](int64_t f) {
+  const std::function<bool(int64_t)> moved = [&](int64_t f) {
     if (p.release && p.release[f]) return false;
-    const float* c = p.contacts + f * body::kAnchors;
-    return std::any_of(c, c + body::kAnchors, [](float v) { return v > 0.5f; }) ||
-           !table.at_table_height(m, p.rot + 9 * f, p.trans + 3 * f);
+    return labelled(p, f) || !table.at_table_height(m, p.rot + 9 * f, p.trans + 3 * f);
   };
-  int64_t first = -1, last = -1;
-  for (int64_t f = C; f < F; ++f)
-    if (moved(f)) {
-      if (first < 0) first = f;
-      last = f;
-    }
+  const int64_t first = first_grasp(p, C, F, moved);
+  int64_t last = -1;
+  for (int64_t f = std::max<int64_t>(C, first); first >= 0 && f < F; ++f)
+    if (moved(f)) last = f;
   const float* r0 = p.rot + 9 * (C - 1);
   const float* t0 = p.trans + 3 * (C - 1);
-  const int64_t until = first < 0 ? F : first;  // never moved: it rests throughout
+  // Never moved: it rests throughout; else until the hand has held it kGraspFrames.
+  const int64_t until = first < 0 ? F : std::min(F, first + kGraspFrames);
   if (until > C) {
     // The offset at the last resting frame, faded over the blend.
     const Offset d = offset_to(r0, t0, p.rot + 9 * (until - 1), p.trans + 3 * (until - 1));
@@ -128,7 +152,7 @@ std::vector<uint8_t> rest_object(ContactPlan& plan, int64_t prefix_frames, const
   std::vector<uint8_t> changed(plan.batch * F, 0);
   for (int64_t b = 0; b < plan.batch; ++b)
     rest_sample({plan.object_rot.data() + b * F * 9, plan.object_trans.data() + b * F * 3,
-                 plan.contacts.data() + b * F * body::kAnchors,
+                 plan.contacts.data() + b * F * body::kAnchors, plan.local_points.data() + b * F * body::kAnchors * 3,
                  plan.release.empty() ? nullptr : plan.release.data() + b * F},
                 prefix_frames, F, object, table, blend, changed.data() + b * F);
   return changed;
@@ -140,7 +164,7 @@ std::vector<uint8_t> settle_object(ContactPlan& plan, int64_t first_frame, int64
   std::vector<uint8_t> changed(plan.batch * F, 0);
   if (s - blend < first_frame || s >= F) return changed;
   for (int64_t b = 0; b < plan.batch; ++b) {
-    SamplePlan p{plan.object_rot.data() + b * F * 9, plan.object_trans.data() + b * F * 3, nullptr, nullptr};
+    SamplePlan p{plan.object_rot.data() + b * F * 9, plan.object_trans.data() + b * F * 3, nullptr, nullptr, nullptr};
     float rot[9], t[3];
     std::copy_n(p.rot + 9 * s, 9, rot);
     std::copy_n(p.trans + 3 * s, 3, t);

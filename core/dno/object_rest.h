@@ -1,9 +1,12 @@
 // The object rests where nothing moves it (ours, embedded profile; docs/dno.md "Object rest"): in the
 // contact plan, from the end of the start until the object is first moved by the hand (lifted off
-// the top, geometry::Table::at_table_height, or with a contact label on: a slide), it keeps the
-// start's last pose, and the motion blends in over `blend` frames (the offset the drift had built up
-// fades out, so the path has no jump); after the last such frame, it keeps the pose of the frame
-// after it, raised onto the top when it sank under it. Frames the plan releases (ContactPlan::release)
+// the top, geometry::Table::at_table_height, or with a contact label on: a slide) and held still
+// kGraspFrames more, it keeps the start's last pose, and the motion blends in over `blend` frames
+// (the offset the drift had built up fades out, so the path has no jump); after the last such
+// frame, it keeps the pose of the frame after it, raised onto the top when it sank under it. No hand
+// reaches the object in the first kReachFrames after the start: their contact labels are cleared
+// and a lift there waits. A lift before the first labelled frame is the hand's: that frame's labels
+// and contact points are carried back to it, so phase 2 brings the hand there first. Frames the plan releases (ContactPlan::release)
 // never count as moved, and an object landing there is also lowered onto the top: the hand let go
 // of it. The model's plans let an untouched object drift and sink a centimetre or two at table
 // height before the hand arrives (docs/results.md, issue 16).
@@ -19,8 +22,12 @@
 
 namespace hoidini::dno {
 
-// Edits sample b's generated frames [prefix_frames, frames) of the plan in place. Returns, per
-// sample and frame [B * frames], whether the frame's object pose changed.
+inline constexpr int64_t kReachFrames = 10;  // 0.5 s at 20 fps: the hands start ~45 cm from the object
+inline constexpr int64_t kGraspFrames = 3;   // the hand holds the object still before it moves it
+
+// Edits sample b's generated frames [prefix_frames, frames) of the plan in place (object poses,
+// contact labels and points). Returns, per sample and frame [B * frames], whether the frame's object
+// pose changed.
 std::vector<uint8_t> rest_object(ContactPlan& plan, int64_t prefix_frames, const geometry::Mesh& object,
                                  const geometry::Table& table, int64_t blend = 10);
 

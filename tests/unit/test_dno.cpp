@@ -321,7 +321,7 @@ TEST(Dno, TheObjectRestsUntilTheHandMovesItAndAfterItIsReleased) {
   const std::vector<uint8_t> changed = dno::rest_object(plan, C, box, table);
   const auto t = [&](const dno::ContactPlan& p, int64_t f, int k) { return p.object_trans[3 * f + k]; };
   for (int64_t f = 0; f < C; ++f) EXPECT_FALSE(changed[f]) << "the start stays";
-  for (int64_t f = C; f < 21; ++f) {  // resting until the first lifted frame (21: 3 mm up)
+  for (int64_t f = C; f < 21 + dno::kGraspFrames; ++f) {  // resting until the first lifted frame (21: 3 mm up), held
     EXPECT_TRUE(changed[f]);
     EXPECT_FLOAT_EQ(t(plan, f, 0), 0.1f) << f;
     EXPECT_FLOAT_EQ(t(plan, f, 2), 0.75f) << f;
@@ -359,7 +359,9 @@ TEST(Dno, TheObjectRestsUntilTheHandMovesItAndAfterItIsReleased) {
   for (int64_t f = 40; f < 55; ++f) slid.contacts[f * body::kAnchors + 7] = 1.f;
   dno::rest_object(slid, C, box, table);
   EXPECT_FLOAT_EQ(t(slid, 39, 1), 0.5f) << "at rest until the hand touches it";
-  for (int64_t f = 50; f < 55; ++f) EXPECT_FLOAT_EQ(t(slid, f, 1), t(before, f, 1)) << "the slide, " << f;
+  for (int64_t f = 40; f < 40 + dno::kGraspFrames; ++f) EXPECT_FLOAT_EQ(t(slid, f, 1), 0.5f) << "held still, " << f;
+  for (int64_t f = 40 + dno::kGraspFrames + 10; f < 55; ++f)
+    EXPECT_FLOAT_EQ(t(slid, f, 1), t(before, f, 1)) << "the slide, " << f;
   for (int64_t f = 56; f < F; ++f) EXPECT_FLOAT_EQ(t(slid, f, 1), t(slid, 55, 1)) << "released, " << f;
   // Still lifted (3 cm up) and held from frame 30 on, but the plan releases it from 50: it lands on
   // the top at 50 and stays there, though its contact labels were on.
@@ -376,6 +378,37 @@ TEST(Dno, TheObjectRestsUntilTheHandMovesItAndAfterItIsReleased) {
     EXPECT_NEAR(t(held, f, 2), 0.75f, 1e-6) << "on the top, " << f;
     EXPECT_FLOAT_EQ(t(held, f, 1), t(before, 50, 1)) << f;
   }
+}
+
+// dno::rest_object where the plan touches the object too early or lifts it before its first label:
+// no hand is at the object in the first kReachFrames, and the lift that comes before the plan's
+// first labelled frame gets that frame's grasp.
+TEST(Dno, TheHandTakesTheObjectBeforeItMoves) {
+  const geometry::Mesh box = standing_box();
+  const geometry::Table table = geometry::Table::canonical();
+  const int64_t F = 60, C = 5, lift = 25, label = 32;
+  dno::ContactPlan plan = box_plan(F, 0.f, [&](int64_t f) {
+    const float z = 0.75f + (f >= lift ? 0.01f * float(f - lift) : 0.f);
+    return std::array<float, 3>{0.1f, 0.5f, z};
+  });
+  for (int64_t f = C; f < C + 4; ++f) plan.contacts[f * body::kAnchors + 3] = 1.f;  // at once: out of reach
+  for (int64_t f = label; f < F; ++f) {
+    plan.contacts[f * body::kAnchors + 7] = 1.f;
+    plan.local_points[(f * body::kAnchors + 7) * 3] = 0.03f;
+  }
+  dno::rest_object(plan, C, box, table);
+  for (int64_t f = C; f < C + dno::kReachFrames; ++f)
+    EXPECT_EQ(plan.contacts[f * body::kAnchors + 3], 0.f) << "no touch in the first 0.5 s, " << f;
+  const int64_t first = lift + 1;  // 1 cm up: off the top
+  for (int64_t f = first; f < label; ++f) {
+    EXPECT_EQ(plan.contacts[f * body::kAnchors + 7], 1.f) << "the first grasp carried back, " << f;
+    EXPECT_EQ(plan.local_points[(f * body::kAnchors + 7) * 3], 0.03f) << f;
+  }
+  EXPECT_EQ(plan.contacts[(first - 1) * body::kAnchors + 7], 0.f);
+  for (int64_t f = C; f < first + dno::kGraspFrames; ++f)
+    EXPECT_FLOAT_EQ(plan.object_trans[3 * f + 2], 0.75f) << "at rest until held, " << f;
+  EXPECT_GT(plan.object_trans[3 * (first + dno::kGraspFrames) + 2], 0.75f) << "then it moves";
+  EXPECT_FLOAT_EQ(plan.object_trans[3 * 50 + 2], 0.75f + 0.01f * (50 - lift)) << "the plan's lift, after the blend";
 }
 
 // dno::settle_object: an object still 1.2 cm over the top and drifting when the plan releases it at

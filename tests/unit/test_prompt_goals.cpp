@@ -139,9 +139,29 @@ TEST(PromptGoals, APourTipsTowardTheMidlineAndAShakeSwings) {
   }
 }
 
+TEST(PromptGoals, ALookHoldsItUpBeforeTheEyes) {
+  const diffusion::SceneSpec s = scene();
+  const api::PromptGoals g = goals("have a close look at the mug");
+  ASSERT_EQ(g.goals.size(), 2u);
+  const body::WorldPose w = body::world_pose(builtin_body(), diffusion::standing_pose(builtin_body(), s.start));
+  std::vector<float> joints(w.joints.begin(), w.joints.end()), rot(w.global.begin(), w.global.end());
+  const Vec3d mouth = body::posed_on_joint(builtin_body(), body::kHead, body::rest_mouth_point(builtin_body()),
+                                           joints.data(), rot.data());
+  const geometry::Bounds b = geometry::bounds(mug());
+  for (const dno::GoalTarget& t : g.goals) {
+    EXPECT_FALSE(t.rotation.has_value()) << "location only";
+    body::ObjectPose p{s.object->rotation, t.translation};
+    const Vec3d c = p.to_world(b.center());
+    EXPECT_NEAR(c[1] - mouth[1], 0.3, 1e-6) << "30 cm in front of the face (+y)";
+    EXPECT_NEAR(c[0] - mouth[0], 0.05, 1e-6) << "on the side of the hand nearer the mug (the right)";
+    EXPECT_NEAR(c[2] - mouth[2], 0.02, 1e-6);
+  }
+  EXPECT_LT(g.goals[0].frame, g.goals[1].frame);
+  EXPECT_EQ(g.release_from, -1);
+}
+
 TEST(PromptGoals, NoGoalsForActionsWithoutThemOrAWindowTooShort) {
   EXPECT_TRUE(goals("lift the mug").goals.empty());
-  EXPECT_TRUE(goals("look at the mug").goals.empty());
   EXPECT_TRUE(goals("pass the mug to the left hand").goals.empty());
   EXPECT_TRUE(goals("move the mug to the left", scene(), 30).goals.empty());
   EXPECT_EQ(goals("lift the mug and put it down").goals.size(), 3u);
