@@ -2,7 +2,7 @@
 // 9.3, the decorrelation regulariser's scale, a task loss that falls, samples independent of their
 // batch, identical reruns, the loss stop and cancellation within one iteration; the pieces of phase 2
 // beside it: reachable template vertices, the hand-shaped contact refit, the object's rest and its
-// setting down before a release.
+// setting down before a release, the grasp lent to a plan that moves the object unheld.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -20,9 +20,11 @@
 #include "dno/objective.h"
 #include "dno/optimizer.h"
 #include "dno/pipeline.h"
+#include "dno/unheld_grasp.h"
 #include "geometry/mesh_io.h"
 #include "losses/contact.h"
 #include "repr/features.h"
+#include "support/assets.h"
 #include "support/meshes.h"
 
 namespace hoidini::test {
@@ -409,6 +411,41 @@ TEST(Dno, TheHandTakesTheObjectBeforeItMoves) {
     EXPECT_FLOAT_EQ(plan.object_trans[3 * f + 2], 0.75f) << "at rest until held, " << f;
   EXPECT_GT(plan.object_trans[3 * (first + dno::kGraspFrames) + 2], 0.75f) << "then it moves";
   EXPECT_FLOAT_EQ(plan.object_trans[3 * 50 + 2], 0.75f + 0.01f * (50 - lift)) << "the plan's lift, after the blend";
+}
+
+// dno::grasp_unheld: a plan that lifts the box over frames [20, 40) without a label borrows the
+// donor's frame with the most labels for every lifted frame; a plan with a label of its own, or a
+// donor without one, changes nothing.
+TEST(Dno, AnUnheldLiftBorrowsTheDonorsGrasp) {
+  const geometry::Mesh box = standing_box();
+  const geometry::Table table = geometry::Table::canonical();
+  const dno::LossScene scene(builtin_body(), box, table, 1);
+  const int64_t F = 60, C = 5, A = body::kAnchors;
+  const auto lifted = [&](int64_t f) {
+    return std::array<float, 3>{0.1f, 0.5f, 0.75f + (f >= 20 && f < 40 ? 0.05f : 0.f)};
+  };
+  const dno::ContactPlan unheld = box_plan(F, 0.f, lifted);
+  dno::ContactPlan donor = box_plan(F, 0.f, lifted);
+  for (int a : {31, 33, 40}) donor.contacts[50 * A + a] = 1.f;  // frame 50: three labels
+  for (int a : {32, 35}) donor.contacts[45 * A + a] = 1.f;      // frame 45: two
+  for (int k = 0; k < A * 3; ++k) donor.local_points[50 * A * 3 + k] = 0.001f * float(k);
+  dno::ContactPlan plan = unheld;
+  EXPECT_EQ(dno::grasp_unheld(plan, C, donor, scene), std::vector<uint8_t>{1});
+  for (int64_t f = 0; f < F; ++f) {
+    const bool up = f >= 20 && f < 40;
+    for (int a = 0; a < A; ++a)
+      EXPECT_EQ(plan.contacts[f * A + a], up ? donor.contacts[50 * A + a] : 0.f) << f << " " << a;
+    if (up)
+      for (int k = 0; k < A * 3; ++k) EXPECT_EQ(plan.local_points[f * A * 3 + k], 0.001f * float(k)) << f;
+  }
+  dno::ContactPlan held = unheld;
+  held.contacts[30 * A + 7] = 1.f;
+  EXPECT_EQ(dno::grasp_unheld(held, C, donor, scene), std::vector<uint8_t>{0});
+  EXPECT_EQ(held.contacts, [&] { auto c = unheld.contacts; c[30 * A + 7] = 1.f; return c; }()) << "held: unchanged";
+  dno::ContactPlan no_donor = unheld;
+  EXPECT_EQ(dno::grasp_unheld(no_donor, C, unheld, scene), std::vector<uint8_t>{0});
+  EXPECT_EQ(no_donor.contacts, unheld.contacts);
+  EXPECT_THROW(dno::grasp_unheld(no_donor, C, box_plan(F - 1, 0.f, lifted), scene), Error);
 }
 
 // dno::settle_object: an object still 1.2 cm over the top and drifting when the plan releases it at
