@@ -1528,11 +1528,13 @@ components:
         retention:
           type: object
           additionalProperties: false
-          required: [ttl, maxJobs, maxBytes]
+          required: [ttl, maxJobs, maxBytes, tombstoneTtl, meshTtl]
           properties:
             ttl: {type: string, pattern: "^[0-9]+s$", description: "A duration in whole seconds (\"86400s\")."}
             maxJobs: {type: integer}
             maxBytes: {$ref: "#/components/schemas/Int64String"}
+            tombstoneTtl: {type: string, pattern: "^[0-9]+s$", description: "How long after its end an expired job still answers JOB_EXPIRED; then it is forgotten (JOB_NOT_FOUND)."}
+            meshTtl: {type: string, pattern: "^[0-9]+s$", description: "How long an uploaded mesh is kept after its last use (an upload, or a job naming it)."}
     ObjectList:
       type: object
       additionalProperties: false

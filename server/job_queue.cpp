@@ -263,7 +263,7 @@ std::shared_ptr<Job> JobQueue::cancel(const std::string& id, QueueRefusal& refus
   return job;
 }
 
-bool JobQueue::remove(const std::string& id, QueueRefusal& refusal) {
+bool JobQueue::remove(const std::string& id, QueueRefusal& refusal, const char* event) {
   std::lock_guard lock(mutex_);
   auto it = jobs_.find(id);
   if (it == jobs_.end()) {
@@ -282,7 +282,7 @@ bool JobQueue::remove(const std::string& id, QueueRefusal& refusal) {
   store_.remove_job(id);
   if (!job->request_id.empty()) by_request_.erase(job->request_id);
   jobs_.erase(it);
-  log_event("info", {{"event", "job_deleted"}, {"job", id}});
+  log_event("info", {{"event", event}, {"job", id}});
   return true;
 }
 

@@ -36,6 +36,8 @@ struct QueueConfig {
   double retention_s = 86400;     // a finished job's results are kept this long after it ended
   int64_t retention_jobs = 256;   // and at most this many finished jobs (the oldest go first)
   int64_t retention_bytes = int64_t{2} << 30;  // and at most this many bytes of results
+  double tombstone_s = 7 * 86400;  // an expired job's record answers JOB_EXPIRED this long after it ended
+  double mesh_retention_s = 7 * 86400;  // an uploaded mesh no job has used this long is removed
   double progress_interval_s = 0.2;            // progress events at most 5 per second
   // The workers' nice value (their OpenMP threads inherit it): the HTTP threads, at 0, get the cores
   // first when a request arrives during a job (docs/decisions.md "The service").
@@ -84,10 +86,16 @@ class JobQueue {
   // QUEUED -> CANCELLED at once, RUNNING -> CANCELLING; cancelling or cancelled: no change.
   // Refused for SUCCEEDED / FAILED (JOB_ALREADY_TERMINAL).
   std::shared_ptr<Job> cancel(const std::string& id, QueueRefusal& refusal);
-  // Removes a finished job and its files; refused unless terminal (JOB_NOT_TERMINAL).
-  bool remove(const std::string& id, QueueRefusal& refusal);
-  // Applies retention now (also after every finished job).
+  // Removes a finished job and its files; refused unless terminal (JOB_NOT_TERMINAL). `event` names
+  // the log line.
+  bool remove(const std::string& id, QueueRefusal& refusal, const char* event = "job_deleted");
+  // Applies retention now (also after every finished job): results past the limits go (their jobs
+  // answer JOB_EXPIRED), and the records of jobs that ended over tombstone_s ago are forgotten (their
+  // ids answer JOB_NOT_FOUND, their requestIds are free again).
   void expire();
+  // Removes the uploaded meshes unused for mesh_retention_s that no queued or running job names (also
+  // part of expire(), and after every upload).
+  void expire_meshes();
 
   int64_t queued() const;
   int64_t busy() const { return busy_.load(); }
@@ -111,6 +119,7 @@ class JobQueue {
   void transition_locked(Job& job, JobState to);
   void persist_locked(const Job& job);
   void update_positions_locked();
+  void forget_tombstones(Clock::time_point now);
 
   JobStore& store_;
   MeshStore& meshes_;

@@ -66,6 +66,10 @@ cli::Args declare(Flags& f) {
       .option("--retention", q.retention_s, "S", "seconds a finished job's results are kept (default 86400)")
       .option("--retention-jobs", q.retention_jobs, "N", "finished jobs whose results are kept (default 256)")
       .option("--retention-bytes", q.retention_bytes, "B", "bytes of results kept (default 2 GiB)")
+      .option("--tombstone-retention", q.tombstone_s, "S",
+              "seconds an expired job still answers JOB_EXPIRED after it ended, then it is forgotten (default 604800)")
+      .option("--mesh-retention", q.mesh_retention_s, "S",
+              "seconds an uploaded mesh is kept after a job last used it or it was last uploaded (default 604800)")
       .option("--max-frames", q.request_limits.max_frames, "N", "frames a job may ask for (default 4000)")
       .option("--max-samples", q.request_limits.max_samples, "N", "samples a job may ask for (default 16)")
       .option("--max-dno-steps", q.request_limits.max_dno_steps, "N", "DNO steps per phase a job may ask for (default 5000)")
@@ -115,8 +119,10 @@ std::string check(Flags& f) {
     return "--http-threads must exceed --max-streams by at least 4 (health, metrics and submissions need threads)";
   if (f.config.port < 0 || f.config.port > 65535) return "--port must be in [0, 65535]";
   if (!server::valid_log_level(f.log_level)) return "--log-level must be debug, info, warning or error";
-  if (!(q.job_timeout_s > 0) || !(q.retention_s >= 0) || !(f.config.heartbeat_s > 0) || !(f.config.shutdown_grace_s >= 0))
-    return "--job-timeout, --heartbeat must be > 0 and --retention, --shutdown-grace >= 0";
+  if (!(q.job_timeout_s > 0) || !(f.config.heartbeat_s > 0)) return "--job-timeout, --heartbeat must be > 0";
+  if (!(q.mesh_retention_s > 0)) return "--mesh-retention must be > 0 (an upload must outlive its response)";
+  if (!(q.retention_s >= 0) || !(q.tombstone_s >= 0) || !(f.config.shutdown_grace_s >= 0))
+    return "--retention, --tombstone-retention, --shutdown-grace must be >= 0";
   if (!f.key_file.empty())
     for (const std::string& k : read_keys(f.key_file)) f.config.api_keys.push_back(k);
   if (const char* k = std::getenv("HOIDINI_API_KEY"); k && *k) f.config.api_keys.push_back(k);

@@ -1,6 +1,7 @@
 #include "mesh_store.h"
 
 #include <algorithm>
+#include <chrono>
 #include <filesystem>
 
 #include "hash.h"
@@ -25,6 +26,12 @@ std::string mesh_id(const std::string& bytes, const Companions& companions, cons
   std::string id = api::hex64(h) + "-" + format;
   if (units != geometry::Units::Auto) id += std::string("-") + geometry::units_name(units);
   return id;
+}
+
+// Marks the mesh as used now (its description's mtime); a mesh removed meanwhile is left alone.
+void touch(const std::string& path) {
+  std::error_code ec;
+  fs::last_write_time(path, fs::file_time_type::clock::now(), ec);
 }
 
 void write_bytes(const std::string& path, const std::string& bytes) {
@@ -65,7 +72,10 @@ json MeshStore::put(const std::string& bytes, const std::string& format, geometr
                     const Companions& companions) {
   for (const auto& [name, content] : companions) HOI_CHECK(valid_companion_name(name), "mesh store: bad file name '", name, "'");
   const std::string id = mesh_id(bytes, companions, format, units);
-  if (auto d = describe(id)) return *d;
+  if (auto d = describe(id)) {
+    touch(dir_ + "/" + id + ".json");
+    return *d;
+  }
   geometry::MeshLoadOptions options;
   options.limits = limits_;
   options.units = units;
@@ -99,7 +109,10 @@ std::shared_ptr<const api::MeshObject> MeshStore::get(const std::string& id) con
   if (!valid_id(id)) return nullptr;
   {
     std::lock_guard lock(mutex_);
-    if (auto it = loaded_.find(id); it != loaded_.end()) return it->second;
+    if (auto it = loaded_.find(id); it != loaded_.end()) {
+      touch(dir_ + "/" + id + ".json");
+      return it->second;
+    }
   }
   const std::optional<std::string> meta_text = io::read_file(dir_ + "/" + id + ".json"),
                                    bytes = io::read_file(dir_ + "/" + id + ".bin");
@@ -117,10 +130,35 @@ std::shared_ptr<const api::MeshObject> MeshStore::get(const std::string& id) con
     }
     auto m = api::mesh_object_from_memory(*bytes, meta["format"].get<std::string>(), id, options, companions);
     std::lock_guard lock(mutex_);
+    touch(dir_ + "/" + id + ".json");
     return loaded_[id] = std::move(m);
   } catch (const std::exception&) {
     return nullptr;  // a stored mesh that no longer loads (a changed loader): as if unknown
   }
+}
+
+std::vector<std::string> MeshStore::expire(double ttl_s, const std::set<std::string>& in_use) {
+  const auto now = fs::file_time_type::clock::now();
+  const auto ttl = std::chrono::duration_cast<fs::file_time_type::duration>(std::chrono::duration<double>(ttl_s));
+  std::vector<std::string> removed;
+  std::lock_guard lock(mutex_);
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(dir_, ec)) {
+    const fs::path& p = entry.path();
+    if (p.extension() != ".json") continue;
+    const std::string id = p.stem().string();
+    if (!valid_id(id) || in_use.count(id)) continue;
+    std::error_code time_ec;
+    const auto used = fs::last_write_time(p, time_ec);
+    if (time_ec || used + ttl > now) continue;
+    // The description first: without it the mesh is unknown, whatever is left of its files.
+    fs::remove(p, time_ec);
+    fs::remove(dir_ + "/" + id + ".bin", time_ec);
+    fs::remove_all(dir_ + "/" + id + ".files", time_ec);
+    loaded_.erase(id);
+    removed.push_back(id);
+  }
+  return removed;
 }
 
 }  // namespace hoidini::server

@@ -2,7 +2,8 @@
 // and submits many jobs ({"object": {"meshId": ID}}). A mesh is validated as the command line does
 // (geometry::load_mesh_from_memory: readable, not empty, finite, within the limits, of a plausible
 // size in metres or a recognised unit) before it is stored; its id is its bytes' FNV-1a hash, the
-// format and the units asked for, so the same upload gives the same id. Thread-safe.
+// format and the units asked for, so the same upload gives the same id. A mesh no job has used for
+// the mesh retention (--mesh-retention) is removed (expire). Thread-safe.
 #pragma once
 
 #include <map>
@@ -10,7 +11,9 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <string>
+#include <vector>
 
 #include "generation_request.h"
 
@@ -30,6 +33,10 @@ class MeshStore {
   // The stored mesh as a request object, or null when no such id (or a malformed one).
   std::shared_ptr<const api::MeshObject> get(const std::string& id) const;
   std::optional<nlohmann::json> describe(const std::string& id) const;
+  // Removes every stored mesh last used (stored, stored again, or resolved by get() for a job) over
+  // ttl_s seconds ago, but those in `in_use`; returns the ids removed. The last use is the mtime of
+  // <id>.json, so it survives a restart.
+  std::vector<std::string> expire(double ttl_s, const std::set<std::string>& in_use);
 
  private:
   std::string dir_;

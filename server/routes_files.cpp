@@ -110,6 +110,7 @@ void Service::install_file_routes() {
                                                              config_.queue.request_limits.max_mesh_bytes, " bytes")});
     try {
       reply_json(res, 200, meshes_.put(bytes, format, units, companions));
+      queue_.expire_meshes();
     } catch (const std::exception& e) {  // the loader's one-line reason (unreadable, empty, not finite, size)
       reply_error(res, {400, "INVALID_MESH", std::string("The mesh cannot be used: ") + e.what(), {{field, e.what()}}});
     }

@@ -36,6 +36,8 @@ json Service::info() const {
           {"retention",
            {{"ttl", concat(int64_t(config_.queue.retention_s), "s")},
             {"maxJobs", config_.queue.retention_jobs},
+            {"tombstoneTtl", concat(int64_t(config_.queue.tombstone_s), "s")},
+            {"meshTtl", concat(int64_t(config_.queue.mesh_retention_s), "s")},
             {"maxBytes", std::to_string(config_.queue.retention_bytes)}}}};
 }
 

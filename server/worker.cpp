@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <numeric>
+#include <set>
 
 #include "job_queue.h"
 #include "log.h"
@@ -203,6 +204,42 @@ void JobQueue::expire() {
     log_event("info", {{"event", "job_expired"}, {"job", job->id}});
   }
   metrics_.results_retained(kept, bytes);
+  forget_tombstones(now);
+  expire_meshes();
+}
+
+void JobQueue::expire_meshes() {
+  std::set<std::string> in_use;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& [id, job] : jobs_) {
+      std::lock_guard job_lock(job->mutex);
+      if (terminal(job->state)) continue;
+      const nlohmann::json& body = job->body;
+      if (!body.is_object() || !body.contains("object")) continue;
+      const nlohmann::json& object = body["object"];
+      if (object.is_object() && object.contains("meshId") && object["meshId"].is_string())
+        in_use.insert(object["meshId"].get<std::string>());
+    }
+  }
+  for (const std::string& id : meshes_.expire(config_.mesh_retention_s, in_use))
+    log_event("info", {{"event", "mesh_expired"}, {"mesh", id}});
+}
+
+void JobQueue::forget_tombstones(Clock::time_point now) {
+  const auto ttl = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(config_.tombstone_s));
+  std::vector<std::string> old;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& [id, job] : jobs_) {
+      std::lock_guard job_lock(job->mutex);
+      if (job->expired && job->end_time && *job->end_time + ttl <= now) old.push_back(id);
+    }
+  }
+  for (const std::string& id : old) {
+    QueueRefusal refusal;  // a tombstone is terminal: remove() refuses nothing here
+    remove(id, refusal, "job_forgotten");
+  }
 }
 
 }  // namespace hoidini::server

@@ -245,7 +245,7 @@ def test_oversubscribed_flags_exit_2():
 def test_bad_flags_exit_2():
     """Unknown flags and refused combinations exit 2 with one line on stderr."""
     for argv in (["--no-such-flag"], ["--max-streams", "8", "--http-threads", "8"], ["--workers", "0"],
-                 ["--log-level", "loud"]):
+                 ["--log-level", "loud"], ["--mesh-retention", "0"], ["--tombstone-retention", "-1"]):
         p = subprocess.run([helpers.SERVER, "--port", "0", *argv], capture_output=True, text=True, timeout=30)
         assert p.returncode == 2 and p.stderr.startswith("hoidini-server: "), (argv, p.returncode, p.stderr)
 
@@ -288,6 +288,22 @@ def test_retention_expires_old_results(server):
     assert not (s.data_dir / "jobs" / first["id"] / "result").exists()
     assert [j["id"] for j in s.get("/v1/jobs").json()["jobs"]] == [second["id"]]
     assert s.download(second["result"]["samples"][0]["glbUri"])[:4] == b"glTF"
+
+
+def test_tombstones_are_forgotten_after_their_time(server):
+    """--tombstone-retention 0: an expired job's record goes too (404 JOB_NOT_FOUND, its folder gone)
+    and its requestId takes a new job; with the default the tombstone stays (JOB_EXPIRED, above)."""
+    s = server("--workers", "1", "--retention", "0", "--tombstone-retention", "0")
+    assert s.get("/v1/info").json()["retention"]["tombstoneTtl"] == "0s"
+    first = s.wait(s.create(quick_job(requestId="reused"))["id"])
+    assert first["state"] == "SUCCEEDED"
+    deadline = time.monotonic() + 10
+    while (s.data_dir / "jobs" / first["id"]).exists():  # retention runs right after the job ends
+        assert time.monotonic() < deadline, "the tombstone was never forgotten"
+        time.sleep(0.05)
+    assert_error(s.get(f"/v1/jobs/{first['id']}"), 404, "JOB_NOT_FOUND")
+    again = s.create(quick_job(requestId="reused", frames=41))
+    assert again["id"] != first["id"], "the requestId is free again"
 
 
 def test_request_id_header_is_echoed(server):

@@ -2,6 +2,7 @@
 mesh; a textured GLB's texture kept in the result."""
 import base64
 import struct
+import time
 
 import helpers
 from helpers import assert_error, quick_job
@@ -118,6 +119,36 @@ def test_job_on_an_uploaded_mesh(server):
     assert_error(r, 400, "INVALID_ARGUMENT", "object.meshId")
     r = s.post("/v1/jobs", json=quick_job(object={"meshId": "../../etc/passwd"}))
     assert_error(r, 400, "INVALID_ARGUMENT", "object.meshId")
+
+
+def test_unused_meshes_expire(server):
+    """--mesh-retention 1: a mesh no job used for a second goes at the next upload (404, files gone,
+    a job naming it 400 object.meshId); uploading it again brings it back under the same id."""
+    s = server("--mesh-retention", "1")
+    assert s.get("/v1/info").json()["retention"]["meshTtl"] == "1s"
+    old = upload(s, helpers.obj_bytes(), params={"format": "obj"})
+    assert s.wait(s.create(quick_job(object={"meshId": old["id"]}))["id"])["state"] == "SUCCEEDED"
+    time.sleep(1.2)
+    new = upload(s, helpers.obj_bytes(size=0.07), params={"format": "obj"})
+    assert_error(s.get(f"/v1/meshes/{old['id']}"), 404, "MESH_NOT_FOUND")
+    assert not list((s.data_dir / "meshes").glob(old["id"] + "*"))
+    assert s.get(f"/v1/meshes/{new['id']}").status_code == 200
+    assert_error(s.post("/v1/jobs", json=quick_job(object={"meshId": old["id"]})), 400, "INVALID_ARGUMENT",
+                 "object.meshId")
+    assert upload(s, helpers.obj_bytes(), params={"format": "obj"})["id"] == old["id"]
+
+
+def test_a_queued_jobs_mesh_is_kept(server):
+    """A mesh named by a job still waiting in the queue outlives its retention, and the job runs on it."""
+    s = server("--mesh-retention", "1", "--workers", "1")
+    busy = s.create(helpers.busy_job())
+    mesh = upload(s, helpers.obj_bytes(), params={"format": "obj"})
+    waiting = s.create(quick_job(object={"meshId": mesh["id"]}))
+    time.sleep(1.2)
+    upload(s, helpers.obj_bytes(size=0.07), params={"format": "obj"})  # runs the expiry
+    assert s.get(f"/v1/meshes/{mesh['id']}").status_code == 200
+    s.cancel(busy["id"])
+    assert s.wait(waiting["id"])["state"] == "SUCCEEDED"
 
 
 def test_job_on_an_inline_mesh(server):
