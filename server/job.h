@@ -68,6 +68,7 @@ struct Job {
   JobState state = JobState::Queued;
   std::optional<Clock::time_point> start_time, end_time, expire_time;
   Clock::time_point update_time;
+  bool notify_pending = false;  // terminal with a webhook not yet delivered (nor given up on): resent at start
   std::chrono::steady_clock::time_point run_started;  // of this attempt, for the estimate
   int64_t attempts = 0;          // runs started (a restart runs an interrupted job again)
   std::optional<JobProgressView> progress;

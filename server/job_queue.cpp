@@ -27,9 +27,21 @@ JobQueue::JobQueue(JobStore& store, MeshStore& meshes, Metrics& metrics, QueueCo
     : store_(store), meshes_(meshes), metrics_(metrics), config_(config), notifier_(notifier) {
   metrics_.queue(0, config_.capacity);
   metrics_.workers(config_.workers, 0);
+  if (notifier_) notifier_->on_done([this](const std::string& id) { notified(id); });
 }
 
-JobQueue::~JobQueue() { shutdown(0); }
+JobQueue::~JobQueue() {
+  if (notifier_) notifier_->on_done(nullptr);
+  shutdown(0);
+}
+
+void JobQueue::notified(const std::string& id) {
+  const std::shared_ptr<Job> job = find(id);
+  if (!job) return;  // deleted meanwhile
+  std::lock_guard job_lock(job->mutex);
+  job->notify_pending = false;
+  persist_locked(*job);
+}
 
 std::vector<std::string> JobQueue::restore() {
   std::vector<std::string> warnings;
@@ -48,10 +60,11 @@ std::vector<std::string> JobQueue::restore() {
       job->expire_time = *job->end_time + std::chrono::duration_cast<Clock::duration>(
                                               std::chrono::duration<double>(config_.retention_s));
       job->error = JobError{RpcCode::Cancelled, "Cancelled by the client (the server restarted while it stopped)"};
+      job->notify_pending = !job->notify_url.empty();
       persist_locked(*job);
-      if (notifier_ && !job->notify_url.empty())
-        notifier_->send(job->notify_url, job->id, job->event_data_locked("completed"));
     }
+    // A webhook the last run did not get to deliver (or this restart's cancel's).
+    if (job->notify_pending && notifier_) notifier_->send(job->notify_url, job->id, job->event_data_locked("completed"));
     metrics_.job_state(job->state, job->state);
     if (!job->request_id.empty()) by_request_[job->request_id] = job->id;
     jobs_[job->id] = job;
@@ -109,6 +122,7 @@ void JobQueue::transition_locked(Job& job, JobState to) {
   job.state = to;
   job.update_time = Clock::now();
   if (terminal(to)) {
+    job.notify_pending = !job.notify_url.empty();
     job.end_time = job.update_time;
     job.expire_time = *job.end_time + std::chrono::duration_cast<Clock::duration>(
                                           std::chrono::duration<double>(config_.retention_s));

@@ -120,6 +120,8 @@ class JobQueue {
   void persist_locked(const Job& job);
   void update_positions_locked();
   void forget_tombstones(Clock::time_point now);
+  // The notifier ended the job's webhook delivery: no longer pending.
+  void notified(const std::string& id);
 
   JobStore& store_;
   MeshStore& meshes_;

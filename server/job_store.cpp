@@ -64,6 +64,7 @@ json job_record_locked(const Job& job) {
             {"id", job.id},
             {"requestId", job.request_id},
             {"notifyUrl", job.notify_url},
+            {"notifyPending", job.notify_pending},
             {"bodyHash", job.body_hash},
             {"sequence", job.sequence},
             {"body", job.body},
@@ -91,6 +92,7 @@ std::shared_ptr<Job> job_from_record(const json& r) {
   HOI_CHECK(valid_id(job->id), "job record: bad id");
   job->request_id = r.at("requestId").get<std::string>();
   job->notify_url = r.value("notifyUrl", "");
+  job->notify_pending = r.value("notifyPending", false);
   job->body_hash = r.at("bodyHash").get<std::string>();
   job->sequence = r.at("sequence").get<int64_t>();
   job->body = r.at("body");

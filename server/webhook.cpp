@@ -92,8 +92,24 @@ void Notifier::loop() {
         ready_.wait_for(lock, std::chrono::seconds(attempt * attempt), [&] { return stopping_; });
       }
     }
+    bool stopped;
+    {
+      std::lock_guard lock(mutex_);
+      stopped = stopping_;
+    }
+    if (!ok && stopped) {  // cut short: still pending, sent again at the next start
+      log_event("warning", {{"event", "webhook_deferred"}, {"job", d.job_id}});
+      continue;
+    }
     log_event(ok ? "info" : "warning", {{"event", ok ? "webhook_delivered" : "webhook_failed"}, {"job", d.job_id}});
+    std::lock_guard done(done_mutex_);
+    if (on_done_) on_done_(d.job_id);
   }
+}
+
+void Notifier::on_done(std::function<void(const std::string& job_id)> done) {
+  std::lock_guard lock(done_mutex_);
+  on_done_ = std::move(done);
 }
 
 bool Notifier::deliver(const Delivery& d) const {

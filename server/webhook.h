@@ -7,10 +7,14 @@
 // secret; a URL whose host is not listed is a field violation of notify.url at submission. Sent by
 // one thread of its own (never a worker or an HTTP thread), each with a timeout and up to
 // `attempts` tries with a growing pause; a delivery that fails is logged, the job is unaffected.
+// The owner learns of each delivery's end (on_done): delivered, or given up after every attempt; a
+// delivery cut short by the stop is neither, so the job queue keeps it pending and sends it again at
+// the next start (docs/http-api.md#webhooks: at least once).
 #pragma once
 
 #include <condition_variable>
 #include <deque>
+#include <functional>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -37,6 +41,9 @@ class Notifier {
   ~Notifier();  // delivers what is queued (each try bounded by the timeout), then stops
   // Queues a delivery; returns at once.
   void send(std::string url, std::string job_id, std::string body);
+  // Called on the notifier's thread when a delivery ends, delivered or given up (not when the stop
+  // cut it short); replaces the previous one, null for none. Returns after any call in progress.
+  void on_done(std::function<void(const std::string& job_id)> done);
 
  private:
   struct Delivery {
@@ -50,6 +57,8 @@ class Notifier {
   std::condition_variable ready_;
   std::deque<Delivery> queue_;
   bool stopping_ = false;
+  std::mutex done_mutex_;  // held while on_done_ runs
+  std::function<void(const std::string&)> on_done_;
   std::thread thread_;
 };
 

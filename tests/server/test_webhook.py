@@ -16,7 +16,7 @@ from helpers import assert_error, quick_job
 class Receiver:
     """A loopback HTTP server that records every POST (headers and body)."""
 
-    def __init__(self, status=200):
+    def __init__(self, status=200, port=0):
         self.posts = []
         outer = self
 
@@ -31,7 +31,7 @@ class Receiver:
             def log_message(self, *args):
                 pass
 
-        self.httpd = http.server.HTTPServer(("127.0.0.1", 0), Handler)
+        self.httpd = http.server.HTTPServer(("127.0.0.1", port), Handler)
         self.port = self.httpd.server_address[1]
         threading.Thread(target=self.httpd.serve_forever, daemon=True).start()
 
@@ -62,6 +62,32 @@ def test_webhook_posts_the_signed_final_job(server):
         sent = json.loads(post["body"])
         assert sent["id"] == job["id"] and sent["state"] == "SUCCEEDED" and sent["done"] is True
         assert sent["result"] == done["result"]
+    finally:
+        rx.close()
+
+
+def test_a_webhook_cut_short_by_kill_9_is_sent_after_the_restart(server):
+    """Nothing listens at the hook when the job ends, the server is killed during the pause between
+    tries: the record says notifyPending; the restarted server delivers it, then clears the flag."""
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    flags = ("--webhook-allow", f"127.0.0.1:{port}", "--webhook-secret", "k")
+    s = server(*flags)
+    job = s.wait(s.create(quick_job(notify={"url": f"http://127.0.0.1:{port}/hook"}))["id"])
+    record = s.data_dir / "jobs" / job["id"] / "job.json"
+    assert json.loads(record.read_text())["notifyPending"] is True  # the first try failed; 1 s pause
+    s.kill9()
+    rx = Receiver(port=port)
+    try:
+        server(*flags, data_dir=s.data_dir)
+        (post,) = rx.wait(1)
+        assert post["headers"]["X-Hoidini-Job"] == job["id"]
+        assert json.loads(post["body"])["state"] == "SUCCEEDED"
+        deadline = time.monotonic() + 10
+        while json.loads(record.read_text())["notifyPending"]:
+            assert time.monotonic() < deadline, "still pending after the delivery"
+            time.sleep(0.05)
     finally:
         rx.close()
 
