@@ -20,6 +20,10 @@
 namespace hoidini::server {
 
 using Clock = std::chrono::system_clock;
+// A duration in (fractional) seconds, as the flags give them.
+inline Clock::duration seconds(double s) {
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+}
 
 enum class JobState { Queued, Running, Cancelling, Succeeded, Failed, Cancelled };
 inline constexpr int kJobStates = 6;

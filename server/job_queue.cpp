@@ -56,11 +56,9 @@ std::vector<std::string> JobQueue::restore() {
       queue_.push_back(job);
     } else if (job->state == JobState::Cancelling) {
       job->state = JobState::Cancelled;
-      job->end_time = job->update_time = Clock::now();
-      job->expire_time = *job->end_time + std::chrono::duration_cast<Clock::duration>(
-                                              std::chrono::duration<double>(config_.retention_s));
+      job->update_time = Clock::now();
+      ended_locked(*job);
       job->error = JobError{RpcCode::Cancelled, "Cancelled by the client (the server restarted while it stopped)"};
-      job->notify_pending = !job->notify_url.empty();
       persist_locked(*job);
     }
     // A webhook the last run did not get to deliver (or this restart's cancel's).
@@ -117,16 +115,17 @@ void JobQueue::persist_locked(const Job& job) {
   }
 }
 
+void JobQueue::ended_locked(Job& job) const {
+  job.end_time = job.update_time;
+  job.expire_time = *job.end_time + seconds(config_.retention_s);
+  job.notify_pending = !job.notify_url.empty();
+}
+
 void JobQueue::transition_locked(Job& job, JobState to) {
   const JobState from = job.state;
   job.state = to;
   job.update_time = Clock::now();
-  if (terminal(to)) {
-    job.notify_pending = !job.notify_url.empty();
-    job.end_time = job.update_time;
-    job.expire_time = *job.end_time + std::chrono::duration_cast<Clock::duration>(
-                                          std::chrono::duration<double>(config_.retention_s));
-  }
+  if (terminal(to)) ended_locked(job);
   persist_locked(job);
   metrics_.job_state(from, to);
   job.push_event_locked(terminal(to) ? "completed" : "state");

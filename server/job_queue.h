@@ -118,6 +118,8 @@ class JobQueue {
   // event and counts it.
   void transition_locked(Job& job, JobState to);
   void persist_locked(const Job& job);
+  // A job that turned terminal at its update_time: its end, its results' expiry, its webhook pending.
+  void ended_locked(Job& job) const;
   void update_positions_locked();
   void forget_tombstones(Clock::time_point now);
   // The notifier ended the job's webhook delivery: no longer pending.

@@ -227,7 +227,7 @@ void JobQueue::expire_meshes() {
 }
 
 void JobQueue::forget_tombstones(Clock::time_point now) {
-  const auto ttl = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(config_.tombstone_s));
+  const Clock::duration ttl = seconds(config_.tombstone_s);
   std::vector<std::string> old;
   {
     std::lock_guard lock(mutex_);
