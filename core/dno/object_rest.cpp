@@ -83,7 +83,7 @@ double clearance(const geometry::Mesh& m, const SamplePlan& p, int64_t f, const 
 
 bool labelled(const SamplePlan& p, int64_t f) {
   const float* c = p.contacts + f * body::kAnchors;
-  return std::any_of(c, c + body::kAnchors, [](float v) { return v > 0.5f; });
+  return std::any_of(c, c + body::kAnchors, label_on);
 }
 
 // Where the hand first takes the object, from `moved` (its first frame, -1: never): never in the

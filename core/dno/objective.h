@@ -106,6 +106,11 @@ struct ContactPlan {
   std::vector<uint8_t> release;
 };
 
+// Whether a plan's contact value counts as a label on: the plan's own reading of a contact (0.5),
+// for deciding which frames hold the object (the contact term weighs anchors above
+// losses::kContactThreshold, 0.4).
+inline bool label_on(float contact) { return contact > 0.5f; }
+
 // From output frame `from` on, the plan releases the object: no contact labels, and the release term
 // (losses/release.h) keeps the hands clear of it. For prompts that leave the object resting at the
 // end (api/prompt_goals.h).

@@ -80,7 +80,7 @@ class Pipeline {
           plan_from_features(CView<float>(r.features.data(), {B, r.frames, D}), decode_tfm_, normalizer_);
       for (int64_t b = 0; b < B; ++b)
         for (int64_t i = (b * r.frames + prefix_frames) * A; !found[b] && i < (b + 1) * r.frames * A; ++i)
-          found[b] = plan.contacts[i] > 0.5f;
+          found[b] = label_on(plan.contacts[i]);
       if (std::all_of(found.begin(), found.end(), [](bool f) { return f; })) break;
     }
     for (int64_t b = 0; b < B; ++b)

@@ -13,7 +13,7 @@ using body::kAnchors;
 
 int64_t labels(const ContactPlan& plan, int64_t row) {
   const auto c = plan.contacts.begin() + row * kAnchors;
-  return std::count_if(c, c + kAnchors, [](float v) { return v > 0.5f; });
+  return std::count_if(c, c + kAnchors, label_on);
 }
 
 }  // namespace

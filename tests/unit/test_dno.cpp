@@ -435,8 +435,9 @@ TEST(Dno, AnUnheldLiftBorrowsTheDonorsGrasp) {
     const bool up = f >= 20 && f < 40;
     for (int a = 0; a < A; ++a)
       EXPECT_EQ(plan.contacts[f * A + a], up ? donor.contacts[50 * A + a] : 0.f) << f << " " << a;
-    if (up)
+    if (up) {
       for (int k = 0; k < A * 3; ++k) EXPECT_EQ(plan.local_points[f * A * 3 + k], 0.001f * float(k)) << f;
+    }
   }
   dno::ContactPlan held = unheld;
   held.contacts[30 * A + 7] = 1.f;

@@ -45,6 +45,14 @@ api::PromptGoals goals(const std::string& prompt, const diffusion::SceneSpec& s 
 }
 
 Vec3d translation(const dno::GoalTarget& g) { return g.translation; }
+
+// The mouth point of the built-in body standing at the scene's start.
+Vec3d standing_mouth(const diffusion::SceneSpec& s) {
+  const body::WorldPose w = body::world_pose(builtin_body(), diffusion::standing_pose(builtin_body(), s.start));
+  std::vector<float> joints(w.joints.begin(), w.joints.end()), rot(w.global.begin(), w.global.end());
+  return body::posed_on_joint(builtin_body(), body::kHead, body::rest_mouth_point(builtin_body()), joints.data(),
+                              rot.data());
+}
 double distance(const Vec3d& a, const Vec3d& b) { return std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]); }
 
 TEST(PromptGoals, AMoveEndsTheNamedWayAndRestsThere) {
@@ -105,10 +113,7 @@ TEST(PromptGoals, ADrinkBringsTheRimToTheMouthTiltedTowardTheFace) {
   const diffusion::SceneSpec s = scene();
   const api::PromptGoals g = goals("have a sip from the mug");
   ASSERT_EQ(g.goals.size(), 2u);
-  const body::WorldPose w = body::world_pose(builtin_body(), diffusion::standing_pose(builtin_body(), s.start));
-  std::vector<float> joints(w.joints.begin(), w.joints.end()), rot(w.global.begin(), w.global.end());
-  const Vec3d mouth = body::posed_on_joint(builtin_body(), body::kHead, body::rest_mouth_point(builtin_body()),
-                                           joints.data(), rot.data());
+  const Vec3d mouth = standing_mouth(s);
   const geometry::Bounds b = geometry::bounds(mug());
   for (const dno::GoalTarget& t : g.goals) {
     ASSERT_TRUE(t.rotation.has_value());
@@ -143,10 +148,7 @@ TEST(PromptGoals, ALookHoldsItUpBeforeTheEyes) {
   const diffusion::SceneSpec s = scene();
   const api::PromptGoals g = goals("have a close look at the mug");
   ASSERT_EQ(g.goals.size(), 2u);
-  const body::WorldPose w = body::world_pose(builtin_body(), diffusion::standing_pose(builtin_body(), s.start));
-  std::vector<float> joints(w.joints.begin(), w.joints.end()), rot(w.global.begin(), w.global.end());
-  const Vec3d mouth = body::posed_on_joint(builtin_body(), body::kHead, body::rest_mouth_point(builtin_body()),
-                                           joints.data(), rot.data());
+  const Vec3d mouth = standing_mouth(s);
   const geometry::Bounds b = geometry::bounds(mug());
   for (const dno::GoalTarget& t : g.goals) {
     EXPECT_FALSE(t.rotation.has_value()) << "location only";
