@@ -28,6 +28,8 @@ constexpr double kRimBand = 0.005, kLipGap = 0.01;  // m: the top's band that is
 constexpr double kPourRise = 0.2;         // m above the start
 constexpr double kShakeAhead = 0.35, kShakeSide = 0.12, kShakeBelowMouth = 0.4, kShakeSwing = 0.05;  // m
 constexpr int kShakeGoals = 6, kShakeEvery = 3;  // frames apart: ~3.3 Hz strokes at 20 fps
+constexpr double kLiftRise = 0.2;         // m above the start, a lift asked for alone
+constexpr double kPassAhead = 0.35, kPassBelowMouth = 0.35;  // m, the hand-over's centre from the pelvis, mouth
 constexpr double kInspectAhead = 0.3, kInspectSide = 0.05, kInspectAboveMouth = 0.02;  // m, the centre from the mouth
 // The end spot is held over the last kRestFrames frames, a goal every kRestEvery: the check of a
 // put-down wants the object still over the last 0.5 s, and the hand lets go in the last
@@ -78,6 +80,14 @@ class Builder {
     if (r_.asks("pour")) pour();
     if (r_.asks("shake")) shake();
     if (r_.asks("inspect")) inspect();
+    if (r_.actions == std::vector<std::string>{"lift"} && !r_.relocate && r_.end.empty()) lift();
+    out_.second_hand.right = {float(s_.right[0]), float(s_.right[1]), float(s_.right[2])};
+    if (r_.asks("pass")) {
+      pass();
+    } else if (r_.hand == "both" || r_.asks("carry")) {
+      out_.second_hand.hands = dno::Hands::Both;
+      out_.said.push_back("prompt: asks for both hands: the other hand takes the mirror of the plan's grasp");
+    }
     return std::move(out_);
   }
 
@@ -196,6 +206,32 @@ class Builder {
       add(f, c + ((k % 2 ? -1.0 : 1.0) * kShakeSwing) * s_.right);
     }
     out_.said.push_back("prompt: asks to shake: goals swinging side to side at frames " + frames_said(from));
+  }
+
+  // Straight up from where it stands, when nothing else is asked of it.
+  void lift() {
+    const Vec3 t = pose_.translation + Vec3{0, 0, kLiftRise};
+    const size_t from = out_.goals.size();
+    add(frame(0.6), t);
+    add(frame(0.8), t);
+    out_.said.push_back("prompt: asks to lift it: goals 20 cm above its start at frames " + frames_said(from));
+  }
+
+  // Handed over before the chest on the midline, where both hands reach it; the second hand takes the
+  // mirror of the first's grasp there (dno/second_hand.h).
+  void pass() {
+    Vec3 c = s_.pelvis + kPassAhead * s_.forward;
+    c[2] = s_.mouth[2] - kPassBelowMouth;
+    const Vec3 centre = body::mat_vec(pose_.rotation, box_.center());
+    const int64_t at = frame(0.5);
+    const size_t from = out_.goals.size();
+    add(at - dno::kPassOverlap, c - centre);
+    add(at + dno::kPassOverlap, c - centre);
+    out_.second_hand.hands = dno::Hands::Pass;
+    out_.second_hand.pass_at = at;
+    out_.second_hand.first = r_.hand == "left" ? 0 : r_.hand == "right" ? 1 : -1;
+    out_.said.push_back(detail::concat("prompt: asks to pass it: goals before the chest at frames ", frames_said(from),
+                                       ", the other hand takes it at frame ", at));
   }
 
   // Held up before the eyes, on the hand's side: its centre a forearm's length in front of the face.

@@ -14,7 +14,12 @@
 //   pour                         raised and tipped about the forward axis toward the midline;
 //   shake                        at chest height, alternately to either side every few frames;
 //   inspect / look at            held up before the eyes (its centre 30 cm in front of the mouth),
-//                                location only, over two frames mid-motion.
+//                                location only, over two frames mid-motion;
+//   lift, and nothing else       20 cm straight above its start, location only, over two frames
+//                                mid-motion;
+//   pass                         held before the chest on the midline around the hand-over mid-motion,
+//                                and the second hand takes it there (dno::Hands::Pass);
+//   both hands, carry            the second hand holds it too (dno::Hands::Both).
 // An object left resting at the end (put back, down, moved) is also let go of: the hands are kept
 // clear of it over the last kReleaseFrames frames (release_from).
 // Frames are output frames ([0, frames)); the first kStillFrames keep the start pose (dno's own
@@ -42,11 +47,14 @@ struct PromptGoals {
   // The first frame of the last kReleaseFrames when the object is to be left resting at the end
   // (dno::PipelineOptions::release_from); -1 otherwise.
   int64_t release_from = -1;
+  // Both hands (a prompt naming both, or a carry) or a hand-over (pass; its frame), in the person's
+  // frame (dno::PipelineOptions::second_hand).
+  dno::SecondHand second_hand;
   std::vector<std::string> said;  // one line per kind of goal, for the result's warnings
 };
 
 // The object starts at scene.object (default_object_pose when unset). No goals for an action
-// without one of its own (lift, pass) or when frames <= kStillFrames + 4.
+// when frames <= kStillFrames + 4.
 PromptGoals prompt_goals(const nn::PromptReading& reading, const diffusion::SceneSpec& scene,
                          const geometry::Mesh& mesh, const body::BodyModel& body, int64_t frames);
 

@@ -68,7 +68,7 @@ target_sources(hoidini_core PRIVATE data/synth_motion.cpp data/synth_labels.cpp)
 target_sources(hoidini_core PRIVATE diffusion/schedule.cpp diffusion/sampler.cpp diffusion/start_state.cpp
   diffusion/chain_grad.cpp)
 # DNO (spec 9-11): the optimiser, the segment objective, the two-phase pipeline and its baselines.
-target_sources(hoidini_core PRIVATE dno/object_rest.cpp dno/unheld_grasp.cpp dno/contact_hold.cpp dno/contact_refit.cpp dno/decorrelation.cpp dno/grasp_refine.cpp dno/optimizer.cpp dno/objective.cpp dno/pipeline.cpp)
+target_sources(hoidini_core PRIVATE dno/object_rest.cpp dno/unheld_grasp.cpp dno/second_hand.cpp dno/contact_hold.cpp dno/contact_refit.cpp dno/decorrelation.cpp dno/grasp_refine.cpp dno/optimizer.cpp dno/objective.cpp dno/pipeline.cpp)
 # Training windows and their augmentations (spec 7.2).
 target_sources(hoidini_core PRIVATE data/windows.cpp)
 # The trainer (spec 6.2, 7): data pipeline, optimisation, validation, checkpoints.

@@ -374,6 +374,7 @@ PipelineResult run_pipeline(diffusion::CphoiSegmentModel<float>& model, const di
     grasp_unheld(*result.plan, prefix.shape[1],
                  plan_from_features(CView<float>(result.phase0.features.data(), {B, n_frames, D}), tfm, normalizer),
                  scene);
+  if (options.rests_object()) add_second_hand(*result.plan, prefix.shape[1], options.second_hand, scene);
   // The object's edited frames: set down before a release, at rest where nothing moves it.
   std::vector<uint8_t> rested;
   if (options.release_from >= 0) {

@@ -28,6 +28,7 @@
 #include "dno/object_rest.h"
 #include "dno/objective.h"
 #include "dno/optimizer.h"
+#include "dno/second_hand.h"
 
 namespace hoidini::dno {
 
@@ -112,6 +113,9 @@ struct PipelineOptions {
   // hands kept clear of it in phases 2 and 3); -1: never. Set by the job layer for prompts that leave
   // the object resting at the end (api/prompt_goals.h); hoidini, phase2_only and nn_contacts.
   int64_t release_from = -1;
+  // Both hands, or a hand-over, for prompts that ask for them (second_hand.h; hoidini and
+  // phase2_only, with object_rest). Set by the job layer.
+  SecondHand second_hand;
   bool rests_object() const { return object_rest && (mode == Mode::Hoidini || mode == Mode::Phase2Only); }
   int64_t candidates() const {
     return mode == Mode::Hoidini || mode == Mode::Phase2Only ? std::max<int64_t>(1, contact_candidates) : 1;

@@ -223,10 +223,18 @@ CheckResult step_check(const MotionView& m, const Track& t, const AskedStep& s, 
   return c;
 }
 
-CheckResult hand_check(const MotionView& m, const Track& t, HandLabel hand, const PromptCheckLimits& lim) {
+// A pass's named hand is the one it starts in ("from your left hand to your right"): the first
+// holder; otherwise the hand's share of the lifted frames.
+CheckResult hand_check(const MotionView& m, const Track& t, const PromptLabels& labels, const PromptCheckLimits& lim) {
   const double left = hold_share(m, t, 0), right = hold_share(m, t, 1);
   CheckResult c{"hand", false, 0};
-  switch (hand) {
+  const bool pass = std::any_of(labels.steps.begin(), labels.steps.end(),
+                                [](const AskedStep& s) { return s.kind == StepKind::Pass; });
+  if (pass && (labels.hand == HandLabel::Left || labels.hand == HandLabel::Right)) {
+    c.value = first_and_last_holder(m, t)[0] == (labels.hand == HandLabel::Left ? 0 : 1), c.passed = c.value > 0;
+    return c;
+  }
+  switch (labels.hand) {
     case HandLabel::Left: c.value = left, c.passed = left >= lim.hold_share && left > right; break;
     case HandLabel::Right: c.value = right, c.passed = right >= lim.hold_share && right > left; break;
     case HandLabel::Both: c.value = std::min(left, right), c.passed = c.value >= lim.hold_share; break;
@@ -260,7 +268,7 @@ PromptChecks prompt_checks(const MotionView& m, const PromptLabels& labels, cons
   out.checks.push_back(interaction_check(m, lim));
   const Track t = track(m, lim);
   for (const AskedStep& s : labels.steps) out.checks.push_back(step_check(m, t, s, lim));
-  out.checks.push_back(hand_check(m, t, labels.hand, lim));
+  out.checks.push_back(hand_check(m, t, labels, lim));
   double motion = 0;
   CheckResult end{"end", true, 0};
   if (labels.end == EndLabel::Held) end.passed = m.touches(m.frames - 1), end.value = end.passed;

@@ -186,6 +186,9 @@ TEST(Checks, WhichHandHoldsItAndPassingItOver) {
   for (int64_t f = 55; f < 100; ++f) s.frames[f].hand_contact[1] = false;
   EXPECT_TRUE(named(s.check({{StepKind::Pass}}), "pass").passed);
   EXPECT_TRUE(named(s.check({}, eval::HandLabel::Either), "hand").passed);
+  // A pass's named hand is where it starts: from the right to the left, not from the left.
+  EXPECT_TRUE(named(s.check({{StepKind::Pass}}, eval::HandLabel::Right), "hand").passed);
+  EXPECT_FALSE(named(s.check({{StepKind::Pass}}, eval::HandLabel::Left), "hand").passed);
 }
 
 TEST(Checks, InspectMeansTheHeadFacesTheLiftedObject) {

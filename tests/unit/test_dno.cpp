@@ -2,7 +2,8 @@
 // 9.3, the decorrelation regulariser's scale, a task loss that falls, samples independent of their
 // batch, identical reruns, the loss stop and cancellation within one iteration; the pieces of phase 2
 // beside it: reachable template vertices, the hand-shaped contact refit, the object's rest and its
-// setting down before a release, the grasp lent to a plan that moves the object unheld.
+// setting down before a release, the grasp lent to a plan that moves the object unheld, the second
+// hand's mirror grasp.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -20,6 +21,7 @@
 #include "dno/objective.h"
 #include "dno/optimizer.h"
 #include "dno/pipeline.h"
+#include "dno/second_hand.h"
 #include "dno/unheld_grasp.h"
 #include "geometry/mesh_io.h"
 #include "losses/contact.h"
@@ -477,6 +479,74 @@ TEST(Dno, TheObjectIsSetDownBeforeTheRelease) {
   dno::ContactPlan early = before;
   const std::vector<uint8_t> none = dno::settle_object(early, C, C + 8, box, table);
   EXPECT_EQ(*std::max_element(none.begin(), none.end()), 0);
+}
+
+// dno::add_second_hand on a box lifted over frames [20, 50) by three right-hand anchors at its
+// corners (labels until frame 45): Both gives the left hand their mirror images through the plane
+// normal to the person's right (x, then y), snapped to the box's corners; Pass hands it over at 35:
+// the right hand alone before 35 - kPassOverlap, both to 35 + kPassOverlap, then the left alone
+// while the box is off the top (the right's last grasp carried forward to 46..49), nothing after;
+// named to start in the left hand, the roles swap.
+TEST(Dno, TheSecondHandTakesTheMirrorGrasp) {
+  const std::array<int32_t, body::kAnchors> m = dno::mirror_anchors(builtin_body());
+  for (int i = 0; i < body::kAnchors; ++i) {
+    EXPECT_EQ(m[size_t(m[size_t(i)])], i) << "an involution, " << i;
+    EXPECT_NE(i < body::kAnchorsPerHand, m[size_t(i)] < body::kAnchorsPerHand) << "the other hand, " << i;
+  }
+  const geometry::Mesh box = standing_box();
+  const dno::LossScene scene(builtin_body(), box, geometry::Table::canonical(), 1);
+  const int64_t F = 60, C = 5, A = body::kAnchors;
+  const int anchors[3] = {30, 35, 40};
+  const float corners[3][3] = {{0.03f, 0.03f, 0.1f}, {0.03f, -0.03f, 0.1f}, {0.03f, 0.03f, 0.f}};
+  dno::ContactPlan lifted = box_plan(F, 0.f, [](int64_t f) {
+    return std::array<float, 3>{0.1f, 0.5f, 0.75f + (f >= 20 && f < 50 ? 0.05f : 0.f)};
+  });
+  for (int64_t f = 20; f < 46; ++f)
+    for (int k = 0; k < 3; ++k) {
+      lifted.contacts[f * A + anchors[k]] = 1.f;
+      std::copy_n(corners[k], 3, &lifted.local_points[(f * A + anchors[k]) * 3]);
+    }
+  const auto labels = [&](const dno::ContactPlan& p, int64_t f, int hand) {
+    return std::count_if(&p.contacts[f * A + hand * 30], &p.contacts[f * A + hand * 30 + 30], dno::label_on);
+  };
+  const auto mirrored = [&](const dno::ContactPlan& p, int64_t f, int k, int axis) {
+    const float* q = &p.local_points[(f * A + m[size_t(anchors[k])]) * 3];
+    for (int j = 0; j < 3; ++j) EXPECT_EQ(q[j], j == axis ? -corners[k][j] : corners[k][j]) << f << " " << k;
+  };
+  for (int axis : {0, 1}) {
+    dno::ContactPlan both = lifted;
+    dno::SecondHand how{dno::Hands::Both, {axis == 0 ? 1.f : 0.f, axis == 1 ? 1.f : 0.f, 0.f}, -1};
+    EXPECT_EQ(dno::add_second_hand(both, C, how, scene), std::vector<uint8_t>{1});
+    for (int64_t f = 0; f < F; ++f) {
+      EXPECT_EQ(labels(both, f, 0), f >= 20 && f < 46 ? 3 : 0) << f;
+      EXPECT_EQ(labels(both, f, 1), labels(lifted, f, 1)) << f;
+      if (f >= 20 && f < 46)
+        for (int k = 0; k < 3; ++k) mirrored(both, f, k, axis);
+    }
+  }
+  // A pass from the plan's hand (first -1: the right) or from the named left hand (first 0): that
+  // hand alone before the overlap, both over it, the other after; the left's points are the right's
+  // mirrored, the right's its own.
+  for (int first : {-1, 0}) {
+    dno::ContactPlan pass = lifted;
+    EXPECT_EQ(dno::add_second_hand(pass, C, {dno::Hands::Pass, {1.f, 0.f, 0.f}, 35, first}, scene),
+              std::vector<uint8_t>{1});
+    const int from = first < 0 ? 1 : first;
+    for (int64_t f = 0; f < F; ++f) {
+      const bool held = f >= 20 && f < 50;
+      const bool before = held && f < 35 + dno::kPassOverlap, after = held && f >= 35 - dno::kPassOverlap;
+      EXPECT_EQ(labels(pass, f, from), before ? 3 : 0) << first << " " << f;
+      EXPECT_EQ(labels(pass, f, 1 - from), after ? 3 : 0) << first << " " << f;
+      if (from == 0 ? before : after)
+        for (int k = 0; k < 3; ++k) mirrored(pass, f, k, 0);
+      if (from == 1 ? before : after)
+        for (int k = 0; k < 3; ++k) EXPECT_EQ(pass.local_points[(f * A + anchors[k]) * 3], corners[k][0]) << f;
+    }
+  }
+  dno::ContactPlan none = box_plan(F, 0.f, [](int64_t) { return std::array<float, 3>{0.1f, 0.5f, 0.75f}; });
+  EXPECT_EQ(dno::add_second_hand(none, C, {dno::Hands::Both, {1.f, 0.f, 0.f}, -1}, scene), std::vector<uint8_t>{0})
+      << "no label: no grasp to lend";
+  EXPECT_THROW(dno::add_second_hand(none, C, {dno::Hands::Pass, {1.f, 0.f, 0.f}, F}, scene), Error);
 }
 
 }  // namespace

@@ -162,12 +162,56 @@ TEST(PromptGoals, ALookHoldsItUpBeforeTheEyes) {
   EXPECT_EQ(g.release_from, -1);
 }
 
-TEST(PromptGoals, NoGoalsForActionsWithoutThemOrAWindowTooShort) {
-  EXPECT_TRUE(goals("lift the mug").goals.empty());
-  EXPECT_TRUE(goals("pass the mug to the left hand").goals.empty());
+// A pass is handed over before the chest on the midline around its frame, where the second hand
+// takes it; both hands, or a carry, ask for the second hand without a goal; the right axis turns
+// with the person.
+TEST(PromptGoals, APassIsHandedOverBeforeTheChestAndBothHandsHold) {
+  const double yaw = 0.5;
+  const diffusion::SceneSpec s = scene(yaw);
+  const api::PromptGoals g = goals("switch the mug to the other hand", s);
+  ASSERT_EQ(g.goals.size(), 2u);
+  EXPECT_EQ(g.second_hand.hands, dno::Hands::Pass);
+  EXPECT_EQ(g.goals[0].frame, g.second_hand.pass_at - dno::kPassOverlap);
+  EXPECT_EQ(g.goals[1].frame, g.second_hand.pass_at + dno::kPassOverlap);
+  EXPECT_EQ(g.second_hand.pass_at, api::kStillFrames + 43) << "half-way through the action's frames";
+  EXPECT_EQ(g.second_hand.first, -1) << "no hand named: the plan's";
+  EXPECT_EQ(goals("pass the mug from your left hand to your right").second_hand.first, 0);
+  const Vec3d right{std::cos(yaw), std::sin(yaw), 0}, forward{-std::sin(yaw), std::cos(yaw), 0};
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(g.second_hand.right[k], right[k], 1e-6);
+  const body::WorldPose w = body::world_pose(builtin_body(), diffusion::standing_pose(builtin_body(), s.start));
+  const Vec3d pelvis = w.joint(0), mouth = standing_mouth(s);
+  for (const dno::GoalTarget& t : g.goals) {
+    EXPECT_FALSE(t.rotation.has_value()) << "location only";
+    const Vec3d c = body::ObjectPose{s.object->rotation, t.translation}.to_world(geometry::bounds(mug()).center());
+    const Vec3d d{c[0] - pelvis[0], c[1] - pelvis[1], c[2] - mouth[2]};
+    EXPECT_NEAR(geometry::dot(d, forward), 0.35, 1e-6) << "ahead of the pelvis";
+    EXPECT_NEAR(geometry::dot(d, right), 0, 1e-6) << "on the midline";
+    EXPECT_NEAR(d[2], -0.35, 1e-6) << "below the mouth";
+  }
+  for (const char* both : {"lift the mug with both hands", "carry the mug across the table"})
+    EXPECT_EQ(goals(both).second_hand.hands, dno::Hands::Both) << both;
+  EXPECT_EQ(goals("lift the mug with the left hand").second_hand.hands, dno::Hands::AsPlanned);
+}
+
+// A lift asked for alone goes straight up; a lift with another step leaves the goals to it.
+TEST(PromptGoals, ALiftAloneRisesStraightUp) {
+  const diffusion::SceneSpec s = scene();
+  const api::PromptGoals g = goals("raise the cup a little");
+  ASSERT_EQ(g.goals.size(), 2u);
+  for (const dno::GoalTarget& t : g.goals) {
+    EXPECT_FALSE(t.rotation.has_value());
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(t.translation[k] - s.object->translation[k], k == 2 ? 0.2 : 0, 1e-9);
+  }
+  EXPECT_LT(g.goals[0].frame, g.goals[1].frame);
+  EXPECT_EQ(goals("lift the mug and put it down").goals.size(), 3u) << "the put-down's goals alone";
+  EXPECT_EQ(goals("pick up the mug and drink from it").goals.size(), 2u) << "the drink's goals alone";
+}
+
+TEST(PromptGoals, NoGoalsInAWindowTooShortAndNoReleaseWhenHeld) {
   EXPECT_TRUE(goals("move the mug to the left", scene(), 30).goals.empty());
   EXPECT_EQ(goals("lift the mug and put it down").goals.size(), 3u);
   EXPECT_EQ(goals("lift the mug").release_from, -1) << "held at the end: no release";
+  EXPECT_TRUE(goals("lift the mug", scene(), 30).goals.empty());
 }
 
 }  // namespace
