@@ -117,6 +117,8 @@ GenerationResult Generator::run(const GenerationRequest& request, const JobHooks
     const bool own = request.threads > 0 && request.threads <= limits_.max_threads;
     const ThreadScope threads(own ? request.threads : omp_get_max_threads());
     const PreparedJob job = prepare_job(request, *model_, body_, objects_, limits_);
+    if (hooks.warning)
+      for (const std::string& w : job.warnings) hooks.warning(w);
     return run_job(request, job, *model_, body_, hooks, t_start);
   } catch (const JobError&) {
     throw;

@@ -40,6 +40,9 @@ struct JobProgress {
 
 struct JobHooks {
   std::function<void(const JobProgress&)> progress;  // on the job's thread
+  // Each of the job's warnings (GenerationResult::warnings), once it is prepared, before its first
+  // step; on the job's thread.
+  std::function<void(const std::string&)> warning;
   const CancelToken* cancel = nullptr;                // checked before every step
 };
 

@@ -456,6 +456,7 @@ paths:
         |---|---|---|
         | `state` | Job | the job was accepted (id 1) or changed state (QUEUED -> RUNNING -> CANCELLING) |
         | `progress` | JobProgress | while RUNNING, at most about 5 per second, and on every phase change and the last step |
+        | `log` | JobLog | as the job starts running, one per warning of its result, before its first `progress` |
         | `completed` | Job (done: true) | once, on entering SUCCEEDED, FAILED or CANCELLED; the stream then ends |
         | `error` | `{"code": 14, "status": "UNAVAILABLE", "message": "Server shutting down"}` | the server drains; the stream then ends (no `id:` line) |
 
@@ -1288,6 +1289,18 @@ components:
         loss:
           type: [number, "null"]
           description: The mean over samples of the step's task loss; null in plain sampling.
+    JobLog:
+      description: |
+        The data of a `log` event: one of the job's warnings (JobResult.warnings: how the prompt was
+        read, unknown words, the goals the prompt gave, options the mode ignores), sent as it starts.
+      type: object
+      additionalProperties: false
+      required: [name, seq, severity, message]
+      properties:
+        name: {type: string, pattern: "^jobs/[a-z0-9][a-z0-9-]{1,63}$"}
+        seq: {type: integer, minimum: 1, description: "The event's id."}
+        severity: {type: string, enum: [INFO, WARNING]}
+        message: {type: string}
     JobResult:
       description: The result summary of a SUCCEEDED job (server/worker.cpp result_summary); the files hold the rest.
       type: object

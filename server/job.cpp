@@ -112,10 +112,16 @@ std::string Job::event_data_locked(const std::string& type) const {
 }
 
 void Job::push_event_locked(const std::string& type) {
-  JobEvent e;
-  e.seq = ++last_seq;
-  e.type = type;
-  e.data = event_data_locked(type);
+  push_locked({++last_seq, type, event_data_locked(type)});
+}
+
+void Job::push_log_locked(const std::string& severity, const std::string& message) {
+  const int64_t seq = ++last_seq;
+  const json data = {{"name", "jobs/" + id}, {"seq", seq}, {"severity", severity}, {"message", message}};
+  push_locked({seq, "log", data.dump(-1, ' ', false, json::error_handler_t::replace)});
+}
+
+void Job::push_locked(JobEvent e) {
   events.push_back(std::move(e));
   while (events.size() > kEventRing) events.pop_front();
   changed.notify_all();

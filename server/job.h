@@ -50,7 +50,7 @@ struct JobProgressView {
   std::optional<double> loss;  // the mean over samples of the step's task loss (none in plain sampling)
 };
 
-// An event of the job's stream: `type` is state, progress or completed; `data` its JSON text.
+// An event of the job's stream: `type` is state, progress, log or completed; `data` its JSON text.
 struct JobEvent {
   int64_t seq = 0;
   std::string type, data;
@@ -97,8 +97,14 @@ struct Job {
   std::string event_data_locked(const std::string& type) const;
   // Appends an event with event_data_locked(type) (caller holds `mutex`) and notifies the streams.
   void push_event_locked(const std::string& type);
+  // Appends a `log` event ({name, seq, severity, message}; caller holds `mutex`): the job's warnings
+  // as it starts.
+  void push_log_locked(const std::string& severity, const std::string& message);
   // The progress event's data (caller holds `mutex`).
   nlohmann::json progress_json_locked() const;
+
+ private:
+  void push_locked(JobEvent e);  // into the ring, and notifies the streams
 };
 
 // RFC 3339 UTC with milliseconds ("2026-12-23T18:00:00.123Z").

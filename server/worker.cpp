@@ -89,6 +89,10 @@ api::JobHooks JobQueue::hooks(Job& j, bool& timed_out) {
   };
   api::JobHooks h;
   h.cancel = &j.cancel;
+  h.warning = [&j](const std::string& message) {
+    std::lock_guard lock(j.mutex);
+    j.push_log_locked("WARNING", message);
+  };
   h.progress = [this, &j, &timed_out, r = std::make_shared<Relay>()](const api::JobProgress& p) {
     metrics_.dno_steps(1, since(r->last_step));
     r->last_step = std::chrono::steady_clock::now();

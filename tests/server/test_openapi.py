@@ -9,7 +9,7 @@ import helpers
 from helpers import busy_job, quick_job
 
 SPEC = helpers.REPO / "api/openapi.yaml"
-SSE_SCHEMAS = {"state": "Job", "completed": "Job", "progress": "JobProgress"}
+SSE_SCHEMAS = {"state": "Job", "completed": "Job", "progress": "JobProgress", "log": "JobLog"}
 
 
 def load_spec():
@@ -71,10 +71,11 @@ def scenario(server):
     """A tour of the routes, so that every schema sees an answer even when this file runs alone."""
     s = server("--workers", "1", "--queue-capacity", "1")
     s.get("/healthz"), s.get("/readyz"), s.get("/v1/info"), s.get("/v1/objects")
-    job = s.wait(s.create(quick_job(requestId="openapi-1"))["id"])
+    first = quick_job(requestId="openapi-1", prompt="pick up the zorblax mug")  # a warning: a log event
+    job = s.wait(s.create(first)["id"])
     s.get(f"/v1/jobs/{job['id']}")
-    s.create(quick_job(requestId="openapi-1"))
-    s.post("/v1/jobs", json=quick_job(requestId="openapi-1", frames=41))  # 409
+    s.create(first)
+    s.post("/v1/jobs", json=dict(first, frames=41))  # 409
     s.post("/v1/jobs", json=quick_job(frames=0, seed="x"))  # 400 with violations
     s.post("/v1/jobs", data=b"{", headers={"Content-Type": "application/json"})
     s.get("/v1/jobs", params={"pageSize": 1})

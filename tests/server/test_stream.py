@@ -22,7 +22,7 @@ def test_stream_events_in_order(server):
     assert st.headers["cache-control"] == "no-cache"
     kinds = [e["event"] for e in events]
     assert kinds[0] == "state" and kinds[-1] == "completed" and kinds.count("completed") == 1
-    assert set(kinds) <= {"state", "progress", "completed"}
+    assert set(kinds) <= {"state", "progress", "log", "completed"}
     assert "progress" in kinds
     ids = [e["id"] for e in events]
     assert all(b > a for a, b in zip(ids, ids[1:])), ids
@@ -34,6 +34,23 @@ def test_stream_events_in_order(server):
             assert p["name"] == "jobs/" + job_id and p["state"] in ("RUNNING", "CANCELLING")
             assert 0 <= p["done"] <= p["total"] and 0 <= p["fraction"] <= 1
             assert p["phase"] in ("phase0", "phase1", "phase2", "phase3", "single", "guidance")
+
+
+def test_warnings_are_logged_as_the_job_starts(server):
+    """Each of the result's warnings is a log event (WARNING) after RUNNING and before the first progress."""
+    s = server("--workers", "1")
+    job_id = s.create(dno_job(prompt="please lift the zorblax mug"))["id"]
+    _, events = read_all(s, job_id, last_event_id=0)
+    kinds = [e["event"] for e in events]
+    logs = [e for e in events if e["event"] == "log"]
+    running = next(i for i, e in enumerate(events) if e["event"] == "state" and e["json"]["state"] == "RUNNING")
+    assert logs and running < kinds.index("log") < kinds.index("progress"), kinds
+    for e in logs:
+        assert e["json"]["name"] == "jobs/" + job_id and e["json"]["seq"] == e["id"]
+        assert e["json"]["severity"] == "WARNING"
+    warnings = events[-1]["json"]["result"]["warnings"]
+    assert [e["json"]["message"] for e in logs] == warnings
+    assert any("zorblax" in w for w in warnings), warnings
 
 
 def test_full_history_and_replay(server):
