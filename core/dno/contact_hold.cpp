@@ -25,7 +25,7 @@ int64_t hold_lifted_frames(ContactPlan& plan, int64_t first_frame, const geometr
     for (int64_t f = first_frame; f < F; ++f) {
       const int64_t row = row0 + f;
       if (std::binary_search(held.begin(), held.end(), f)) continue;
-      if (!plan.release.empty() && plan.release[size_t(row)]) continue;  // the hands let go there
+      if (!plan.release.empty() && plan.release[size_t(row)] == losses::kReleaseBoth) continue;  // let go there
       if (table.at_table_height(object, plan.object_rot.data() + 9 * row, plan.object_trans.data() + 3 * row))
         continue;
       // The nearest held frame: the last one before f when there is no later one or it is as near.

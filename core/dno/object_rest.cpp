@@ -99,7 +99,7 @@ int64_t first_grasp(const SamplePlan& p, int64_t C, int64_t F, const std::functi
   int64_t label = first;
   while (label < F && !labelled(p, label)) ++label;
   for (int64_t f = first; f < label && label < F; ++f) {
-    if (p.release && p.release[f]) break;
+    if (p.release && p.release[f] == losses::kReleaseBoth) break;
     std::copy_n(p.contacts + label * body::kAnchors, body::kAnchors, p.contacts + f * body::kAnchors);
     std::copy_n(p.local_points + label * body::kAnchors * 3, body::kAnchors * 3, p.local_points + f * body::kAnchors * 3);
   }
@@ -111,7 +111,7 @@ void rest_sample(SamplePlan p, int64_t C, int64_t F, const geometry::Mesh& m, co
   // Moved by the hand: lifted off the top, or with a contact on (a slide along the top); never
   // where the plan releases it.
   const std::function<bool(int64_t)> moved = [&](int64_t f) {
-    if (p.release && p.release[f]) return false;
+    if (p.release && p.release[f] == losses::kReleaseBoth) return false;
     return labelled(p, f) || !table.at_table_height(m, p.rot + 9 * f, p.trans + 3 * f);
   };
   const int64_t first = first_grasp(p, C, F, moved);
@@ -137,7 +137,7 @@ void rest_sample(SamplePlan p, int64_t C, int64_t F, const geometry::Mesh& m, co
   const int64_t landed = last + 1;
   if (landed >= F) return;
   const double above = clearance(m, p, landed, table);
-  if (above < 0 || (p.release && p.release[landed] && above > 0))
+  if (above < 0 || (p.release && p.release[landed] == losses::kReleaseBoth && above > 0))
     p.trans[3 * landed + 2] -= float(above / table.normal()[2]), changed[landed] = 1;
   hold_pose(p, landed + 1, F, p.rot + 9 * landed, p.trans + 3 * landed, changed);
 }

@@ -94,10 +94,10 @@ std::array<double, kTerms> LossWeights::by_term() const {
 
 void release_hands(ContactPlan& plan, int64_t from) {
   const int64_t B = plan.batch, F = plan.frames, A = kAnchors;
-  plan.release.assign(size_t(B * F), 0);
+  if (plan.release.empty()) plan.release.assign(size_t(B * F), 0);  // a hand-over may have released one
   for (int64_t b = 0; b < B; ++b)
     for (int64_t f = std::max<int64_t>(0, from); f < F; ++f) {
-      plan.release[size_t(b * F + f)] = 1;
+      plan.release[size_t(b * F + f)] = losses::kReleaseBoth;
       std::fill_n(plan.contacts.begin() + (b * F + f) * A, A, 0.0f);
     }
 }

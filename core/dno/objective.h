@@ -28,6 +28,7 @@
 #include "losses/body_vertices.h"
 #include "losses/object_losses.h"
 #include "losses/penetration.h"
+#include "losses/release.h"
 #include "nn/arena.h"
 #include "repr/normalizer.h"
 
@@ -102,7 +103,8 @@ struct ContactPlan {
   std::vector<float> object_trans;  // [B, frames, 3]
   std::vector<float> contacts;      // [B, frames, 60]
   std::vector<float> local_points;  // [B, frames, 60, 3] object rest frame
-  // [B, frames]: 1 where the hands are to have let go of the object (release_hands); empty: nowhere.
+  // [B, frames]: the hands that are to have let go of the object (losses::kRelease*: both after
+  // release_hands, the first hand after a hand-over, second_hand.h); empty: nowhere.
   std::vector<uint8_t> release;
 };
 

@@ -62,8 +62,9 @@ class Mirror {
 };
 
 struct Rows {
-  float* contacts;  // [F, kAnchors]
-  float* points;    // [F, kAnchors, 3]
+  float* contacts;           // [F, kAnchors]
+  float* points;             // [F, kAnchors, 3]
+  uint8_t* release = nullptr;  // [F] (ContactPlan::release), or null
   float* c(int64_t f) const { return contacts + f * kAnchors; }
   float* p(int64_t f) const { return points + f * kAnchors * 3; }
 };
@@ -76,7 +77,8 @@ void set_hand(const Rows& r, int64_t f, int h, const float* contacts, const floa
 
 // The hand-over: hand `from` holds until the overlap, both over it, then the other. Hand A holds
 // with its latest grasp (carried forward where the plan left it out), B with its mirror image; the
-// plan's own frames stay before the overlap when A is `from`.
+// plan's own frames stay before the overlap when A is `from`. A hand that does not hold a frame is
+// released there (the release term keeps it clear of the object).
 bool pass_over(const Rows& r, const Mirror& mirror, int a, int from, int64_t first, int64_t frames,
                int64_t pass_at, const std::vector<uint8_t>& off_table) {
   const int b = 1 - a;
@@ -94,8 +96,10 @@ bool pass_over(const Rows& r, const Mirror& mirror, int a, int from, int64_t fir
       mirror.copy(contacts.data(), points.data(), a, r.c(f), r.p(f));
     } else {
       set_hand(r, f, b, none.data(), none.data());
+      r.release[f] |= losses::release_bit(b * kAnchorsPerHand);
     }
     set_hand(r, f, a, a_holds ? contacts.data() : none.data(), a_holds ? points.data() : none.data());
+    if (!a_holds) r.release[f] |= losses::release_bit(a * kAnchorsPerHand);
     changed = true;
   }
   return changed;
@@ -147,11 +151,13 @@ std::vector<uint8_t> add_second_hand(ContactPlan& plan, int64_t prefix_frames, c
       }
       continue;
     }
+    if (plan.release.empty()) plan.release.assign(size_t(B * F), 0);
+    const Rows rr{r.contacts, r.points, plan.release.data() + b * F};
     std::vector<uint8_t> off_table(size_t(F), 0);
     for (int64_t f = 0; f < F; ++f)
       off_table[size_t(f)] = !scene.table.at_table_height(scene.object_template, plan.object_rot.data() + (b * F + f) * 9,
                                                           plan.object_trans.data() + (b * F + f) * 3);
-    out[size_t(b)] = pass_over(r, mirror, a, how.first < 0 ? a : how.first, first, F, how.pass_at, off_table);
+    out[size_t(b)] = pass_over(rr, mirror, a, how.first < 0 ? a : how.first, first, F, how.pass_at, off_table);
   }
   return out;
 }

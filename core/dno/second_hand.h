@@ -12,7 +12,9 @@
 //                 frames around it, then B alone (A's labels cleared, its latest grasp mirrored) on
 //                 every later frame in which the plan holds the object (a label on, or the object
 //                 off the table top). When the prompt names the hand it starts in (`first`) and that
-//                 is B, the roles swap: B holds A's mirrored grasp until the overlap, A after it.
+//                 is B, the roles swap: B holds A's mirrored grasp until the overlap, A after it. A
+//                 hand that lets go is released in those frames (ContactPlan::release's bit: the
+//                 release term keeps it clear; object rest reads only a release of both hands).
 #pragma once
 
 #include <array>

@@ -25,10 +25,12 @@ std::vector<ReleasePoint> release_select(CView<T> verts, const BodyLossVertices&
   std::vector<ReleasePoint> out;
   for (int64_t b = 0; b < bf.batch; ++b)
     for (int64_t f = 0; f < bf.frames; ++f) {
-      if (!mask[size_t(b * bf.frames + f)]) continue;
+      const uint8_t hands = mask[size_t(b * bf.frames + f)];
+      if (!hands) continue;
       const T* r = rot.data + (b * bf.frames + f) * 9;
       const T* t = trans.data + (b * bf.frames + f) * 3;
       for (int a = 0; a < kAnchors; ++a) {
+        if (!(hands & release_bit(a))) continue;
         const T* v = verts.data + ((b * bf.frames + f) * n + layout.anchors[a]) * 3;
         const geometry::Vec3f rest = geometry::to_f(geometry::rest_point(r, t, v));
         const float sd = object.signed_distance(rest);
@@ -48,7 +50,10 @@ void release_loss(View<T> loss, View<T> d_verts, CView<T> verts, const BodyLossV
   HOI_CHECK(int64_t(mask.size()) == B * F, "release: the mask has ", mask.size(), " entries, not B x F = ", B * F);
   std::vector<double> count(size_t(B), 0.0), sum(size_t(B), 0.0);
   for (int64_t b = 0; b < B; ++b)
-    for (int64_t f = 0; f < F; ++f) count[size_t(b)] += mask[size_t(b * F + f)] ? kAnchors : 0;
+    for (int64_t f = 0; f < F; ++f) {
+      const uint8_t hands = mask[size_t(b * F + f)];
+      count[size_t(b)] += ((hands & kReleaseLeft) ? kAnchors / 2 : 0) + ((hands & kReleaseRight) ? kAnchors / 2 : 0);
+    }
   // The distance and offset of each selected anchor, once for the value and once for the gradient.
   const auto offset = [&](const ReleasePoint& p, double e[3]) {
     const int64_t at = ((p.batch * F + p.frame) * n + layout.anchors[p.anchor]) * 3;

@@ -256,12 +256,29 @@ TEST(GradLosses, ReleaseFrozenSelection) {
       const geometry::Vec3d w = geometry::posed_point(rot.data.data() + 9 * bf, trans.data.data() + 3 * bf, p);
       for (int c = 0; c < 3; ++c) v.data[(bf * 70 + layout.anchors[a]) * 3 + c] = w[c];
     }
-  const std::vector<uint8_t> mask = {0, 1, 1, 1, 1, 0, 1, 0};
+  const uint8_t both = kReleaseBoth;
+  const std::vector<uint8_t> mask = {0, both, both, both, both, 0, both, 0};
   const std::vector<ReleasePoint> points =
       release_select<double>(v.cview(), layout, rot.cview(), trans.cview(), object, mask, kReleaseClearance);
   // 48 of 60 anchors outside, in 5 masked frames.
   EXPECT_EQ(points.size(), 5u * 48);
   for (const ReleasePoint& p : points) EXPECT_TRUE(mask[size_t(p.batch * F + p.frame)]);
+  // One hand masked: only its anchors (24 of its 30 outside), over 30 anchors per frame.
+  const std::vector<uint8_t> one = {0, kReleaseLeft, 0, 0, kReleaseRight, 0, 0, 0};
+  const std::vector<ReleasePoint> hand =
+      release_select<double>(v.cview(), layout, rot.cview(), trans.cview(), object, one, kReleaseClearance);
+  EXPECT_EQ(hand.size(), 2u * 24);
+  for (const ReleasePoint& p : hand) EXPECT_EQ(p.anchor < 30, p.batch * F + p.frame == 1) << p.anchor;
+  Buf per_hand({B});
+  release_loss<double>(per_hand.view(), {}, v.cview(), layout, hand, one, kReleaseClearance, kW);
+  double sum = 0;  // frame 1's left hand, as the loss of sample 0 over its 30 masked anchors
+  for (const ReleasePoint& p : hand) {
+    if (p.batch != 0) continue;
+    const double* x = v.data.data() + ((p.batch * F + p.frame) * 70 + layout.anchors[p.anchor]) * 3;
+    const double d = std::hypot(x[0] - p.surface[0], x[1] - p.surface[1], x[2] - p.surface[2]);
+    sum += std::pow(std::max(0.0, kReleaseClearance - d), 2);
+  }
+  EXPECT_NEAR(per_hand.data[0], std::sqrt(sum / 30), 1e-12);
   Grad g(v.shape, rng);
   Buf loss({B});
   release_loss<double>(loss.view(), g.buf.view(), v.cview(), layout, points, mask, kReleaseClearance, kW);

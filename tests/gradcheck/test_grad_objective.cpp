@@ -155,7 +155,7 @@ TEST(GradObjective, AReleasedPlanDropsItsContactsAndKeepsTheGradient) {
   dno::release_hands(plan, C + 2);
   ASSERT_EQ(plan.release.size(), size_t(C + P));
   for (int64_t f = 0; f < C + P; ++f) {
-    EXPECT_EQ(plan.release[size_t(f)], f >= C + 2) << f;
+    EXPECT_EQ(plan.release[size_t(f)], f >= C + 2 ? losses::kReleaseBoth : 0) << f;
     const float* c = plan.contacts.data() + f * A;
     if (f >= C + 2) {
       EXPECT_EQ(*std::max_element(c, c + A), 0.0f) << f;

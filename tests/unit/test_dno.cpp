@@ -541,6 +541,12 @@ TEST(Dno, TheSecondHandTakesTheMirrorGrasp) {
         for (int k = 0; k < 3; ++k) mirrored(pass, f, k, 0);
       if (from == 1 ? before : after)
         for (int k = 0; k < 3; ++k) EXPECT_EQ(pass.local_points[(f * A + anchors[k]) * 3], corners[k][0]) << f;
+      // The first hand is released once the other holds alone; the plan's right hand where the named
+      // left holds alone; the plan's own frames before the overlap, and both hands, nowhere.
+      const uint8_t released = held && !before   ? losses::release_bit(from * 30)
+                               : first == 0 && held && !after ? losses::kReleaseRight
+                                                              : 0;
+      EXPECT_EQ(pass.release[size_t(f)], released) << first << " " << f;
     }
   }
   dno::ContactPlan none = box_plan(F, 0.f, [](int64_t) { return std::array<float, 3>{0.1f, 0.5f, 0.75f}; });
