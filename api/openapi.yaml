@@ -485,7 +485,10 @@ paths:
             text/event-stream:
               schema:
                 type: string
-                description: "Events: `id: N`, `event: state|progress|completed|error`, `data: <one line of JSON>`, a blank line."
+                description: "Events: `id: N`, `event: state|progress|log|completed|error`, `data: <one line of JSON>`, a blank line."
+                contentSchema:
+                  description: "An event's `data` line: a Job (state, completed), a JobProgress (progress) or a JobLog (log)."
+                  oneOf: [{$ref: "#/components/schemas/Job"}, {$ref: "#/components/schemas/JobProgress"}, {$ref: "#/components/schemas/JobLog"}]
               example: |
                 retry: 3000
 

@@ -1,5 +1,5 @@
 #!/bin/sh
-# Follows a job's event stream and prints one line per state change and progress event; exits 0
+# Follows a job's event stream and prints one line per state change, warning and progress event; exits 0
 # when the job SUCCEEDED, 1 when it FAILED or was CANCELLED (or the stream could not be followed).
 #   watch.sh JOB_ID
 # $HOIDINI_URL (default http://127.0.0.1:8080), $HOIDINI_API_KEY when the server needs a key.
@@ -30,6 +30,7 @@ follow() {
               "$(awk -v f="${fraction:-0}" 'BEGIN { printf "%d", f * 100 }')"
             ;;
           state) json_string state "$data" ;;
+          log) printf '%s: %s\n' "$(json_string severity "$data")" "$(json_string message "$data")" ;;
           completed) json_string state "$data" > "$marks/end"; return 0 ;;
           error) printf '%s: the server says: %s\n' "${0##*/}" "$(json_string message "$data")" >&2 ;;
         esac

@@ -77,6 +77,16 @@ bool all_known(const std::string& words, const WordTokenizer& v) {
 
 bool known(const std::string& piece, const WordTokenizer& v) { return v.encode(piece, 3)[1] != v.unk_id(); }
 
+// Whether pieces[i] is "hand" used as a verb ("hand it to your right", "hand the bottle over"): an
+// object or "over" follows, and no word before it makes it the noun ("the left hand", "other hand").
+bool hands_over(const std::vector<std::string>& pieces, size_t i) {
+  static const std::set<std::string> after = {"it", "over", "the", "this", "that", "them"};
+  static const std::set<std::string> noun = {"left", "right", "other", "one", "the", "a", "each", "either", "same",
+                                             "free", "both", "your", "my", "that", "this"};
+  return pieces[i] == "hand" && i + 1 < pieces.size() && after.count(pieces[i + 1]) &&
+         (i == 0 || !noun.count(pieces[i - 1]));
+}
+
 // The reading's action, object and hand from the words it gives the model.
 void understand(PromptReading& r) {
   static const std::map<std::string, std::string> actions = {
@@ -87,7 +97,10 @@ void understand(PromptReading& r) {
   static const std::set<std::string> objects = {"mug",   "bottle", "box",  "ball",  "bowl",  "can",
                                                 "phone", "camera", "hammer", "glass", "cup"};
   bool putting = false;  // a put / set / place verb since the last end word
-  for (const std::string& p : WordTokenizer::split(r.text)) {
+  const std::vector<std::string> pieces = WordTokenizer::split(r.text);
+  for (size_t i = 0; i < pieces.size(); ++i) {
+    const std::string& p = pieces[i];
+    if (hands_over(pieces, i) && !r.asks("pass")) r.actions.push_back("pass");
     if (p == "put" || p == "set" || p == "place") putting = true;
     if (putting && (p == "back" || p == "down")) r.end = p == "back" ? "at_start" : "on_table", putting = false;
     if (actions.count(p) && !r.asks(actions.at(p))) r.actions.push_back(actions.at(p));

@@ -73,6 +73,22 @@ def test_cancel_and_watch_fail(server, tmp_path):
     assert w.returncode == 1 and w.stdout.splitlines()[-1] == "CANCELLED", (w.stdout, w.stderr)
 
 
+def test_watch_prints_the_warnings(server):
+    """A job queued behind a busy one, watched from the start: its warnings are printed as it starts."""
+    s = server("--workers", "1")
+    busy = s.create(busy_job())["id"]
+    s.wait_state(busy, "RUNNING")
+    job_id = s.create(quick_job(prompt="pick up the zorblax mug"))["id"]
+    watch = subprocess.Popen(["/bin/sh", str(CLIENT / "watch.sh"), job_id], stdout=subprocess.PIPE, text=True,
+                             env={k: v for k, v in dict(os.environ, HOIDINI_URL=s.base).items() if k != "HOIDINI_API_KEY"})
+    assert watch.stdout.readline().strip() == "QUEUED"
+    s.cancel(busy)
+    out, _ = watch.communicate(timeout=120)
+    lines = out.splitlines()
+    assert watch.returncode == 0 and lines[-1] == "SUCCEEDED", lines
+    assert any(line.startswith("WARNING: ") and "zorblax" in line for line in lines), lines
+
+
 def test_scripts_report_errors(server, tmp_path):
     """A wrong key, an unknown job and bad arguments exit non-zero with a message."""
     s = server("--api-key", KEY)

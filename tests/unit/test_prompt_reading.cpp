@@ -83,6 +83,18 @@ TEST(PromptReading, ThePromptSetLeavesNoUnknownContentWord) {
 }
 
 // Where a move goes, from the user's words (prompts of this test's own, none of the prompt set's).
+// "hand" as a verb asks for a pass; as the noun it names a hand.
+TEST(PromptReading, HandingItOverIsAPass) {
+  for (const char* p : {"pick up the camera in your left hand, hand it to your right, and keep holding it",
+                        "Hand the slim bottle from your right hand over to your left",
+                        "grab the cup, hand it over to your other hand"})
+    EXPECT_TRUE(nn::read_prompt(p, vocabulary()).asks("pass")) << p;
+  for (const char* p : {"lift the mug with your left hand", "take the box in one hand and shake it",
+                        "hold the can in your right hand, then put it down"})
+    EXPECT_FALSE(nn::read_prompt(p, vocabulary()).asks("pass")) << p;
+  EXPECT_EQ(nn::read_prompt("hand the mug over to your left", vocabulary()).actions, std::vector<std::string>{"pass"});
+}
+
 TEST(PromptReading, AMovesDirectionAndDistanceInThePersonsWords) {
   struct Case {
     const char* prompt;
