@@ -82,8 +82,7 @@ double clearance(const geometry::Mesh& m, const SamplePlan& p, int64_t f, const 
 }
 
 bool labelled(const SamplePlan& p, int64_t f) {
-  const float* c = p.contacts + f * body::kAnchors;
-  return std::any_of(c, c + body::kAnchors, label_on);
+  return labels_on(p.contacts + f * body::kAnchors, body::kAnchors) > 0;
 }
 
 // Where the hand first takes the object, from `moved` (its first frame, -1: never): never in the

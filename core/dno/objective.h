@@ -15,6 +15,7 @@
 //           the sample's own contact pairs and object pose, held constant (spec 10.4).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <string>
@@ -112,6 +113,8 @@ struct ContactPlan {
 // for deciding which frames hold the object (the contact term weighs anchors above
 // losses::kContactThreshold, 0.4).
 inline bool label_on(float contact) { return contact > 0.5f; }
+// The labels on among the n contact values from c (a plan row: kAnchors; a hand's: kAnchorsPerHand).
+inline int64_t labels_on(const float* c, int64_t n) { return std::count_if(c, c + n, label_on); }
 
 // From output frame `from` on, the plan releases the object: no contact labels, and the release term
 // (losses/release.h) keeps the hands clear of it. For prompts that leave the object resting at the

@@ -369,12 +369,14 @@ PipelineResult run_pipeline(diffusion::CphoiSegmentModel<float>& model, const di
   const ContactPlan decoded = *result.plan;  // what the merged result's contact features decode to
   if (options.mode == Mode::NnContacts)
     nearest_neighbour_contacts(*result.plan, phase1, tfm, normalizer, scene);
-  // A plan that moves the object with no hand on it gets one (before the rest reads its labels).
-  if (options.rests_object())
+  // A plan that moves the object with no hand on it gets one, and a second hand where the prompt asks
+  // for it (before the release and the rest read its labels).
+  if (options.rests_object()) {
     grasp_unheld(*result.plan, prefix.shape[1],
                  plan_from_features(CView<float>(result.phase0.features.data(), {B, n_frames, D}), tfm, normalizer),
                  scene);
-  if (options.rests_object()) add_second_hand(*result.plan, prefix.shape[1], options.second_hand, scene);
+    add_second_hand(*result.plan, prefix.shape[1], options.second_hand, scene);
+  }
   // The object's edited frames: set down before a release, at rest where nothing moves it.
   std::vector<uint8_t> rested;
   if (options.release_from >= 0) {

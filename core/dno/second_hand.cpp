@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "geometry/mesh.h"
+#include "losses/contact.h"
 #include "nn/check.h"
 
 namespace hoidini::dno {
@@ -15,16 +16,14 @@ using body::kAnchors;
 using body::kAnchorsPerHand;
 
 // Labels of hand h (0 left, 1 right) in a row of the plan's contacts.
-int64_t hand_labels(const float* contacts, int h) {
-  return std::count_if(contacts + h * kAnchorsPerHand, contacts + (h + 1) * kAnchorsPerHand, label_on);
-}
+int64_t hand_labels(const float* contacts, int h) { return labels_on(contacts + h * kAnchorsPerHand, kAnchorsPerHand); }
 
 // The mirror image of hand A's grasp in the object's rest frame, snapped to the reachable vertices.
 class Mirror {
  public:
   Mirror(const LossScene& scene, const std::array<int32_t, kAnchors>& anchor_of, const float* ref_rot,
          const std::array<float, 3>& right)
-      : vertices_(scene.contact_vertices), anchor_of_(anchor_of) {
+      : vertices_(scene.contact_view()), anchor_of_(anchor_of) {
     const geometry::Bounds box = geometry::bounds(scene.object_template);
     double len = 0;
     for (int j = 0; j < 3; ++j) {
@@ -49,14 +48,10 @@ class Mirror {
     double d = 0, q[3];
     for (int j = 0; j < 3; ++j) d += (p[j] - centre_[j]) * normal_[j];
     for (int j = 0; j < 3; ++j) q[j] = p[j] - 2 * d * normal_[j];
-    double best = std::numeric_limits<double>::infinity();
-    for (size_t v = 0; v + 2 < vertices_.size(); v += 3) {
-      const double dx = vertices_[v] - q[0], dy = vertices_[v + 1] - q[1], dz = vertices_[v + 2] - q[2];
-      if (const double e = dx * dx + dy * dy + dz * dz; e < best) best = e, std::copy_n(&vertices_[v], 3, out);
-    }
+    std::copy_n(vertices_.data + 3 * losses::nearest_vertex(q, vertices_), 3, out);
   }
 
-  const std::vector<float>& vertices_;
+  const nn::CView<float> vertices_;
   const std::array<int32_t, kAnchors>& anchor_of_;
   double centre_[3], normal_[3];
 };
@@ -83,10 +78,11 @@ bool pass_over(const Rows& r, const Mirror& mirror, int a, int from, int64_t fir
                int64_t pass_at, const std::vector<uint8_t>& off_table) {
   const int b = 1 - a;
   std::vector<float> contacts(kAnchors, 0.f), points(kAnchors * 3, 0.f);  // A's latest grasp, in A's rows
+  const Rows latest{contacts.data(), points.data()};  // one row
   const std::vector<float> none(kAnchors * 3, 0.f);
   bool changed = false;
   for (int64_t f = first; f < frames; ++f) {
-    if (hand_labels(r.c(f), a) > 0) set_hand({contacts.data(), points.data()}, 0, a, r.c(f), r.p(f));
+    if (hand_labels(r.c(f), a) > 0) set_hand(latest, 0, a, r.c(f), r.p(f));
     const bool before = f < pass_at - kPassOverlap, after = f >= pass_at + kPassOverlap;
     if (before && from == a) continue;
     if (!off_table[size_t(f)] && hand_labels(r.c(f), a) + hand_labels(r.c(f), b) == 0) continue;
@@ -96,10 +92,10 @@ bool pass_over(const Rows& r, const Mirror& mirror, int a, int from, int64_t fir
       mirror.copy(contacts.data(), points.data(), a, r.c(f), r.p(f));
     } else {
       set_hand(r, f, b, none.data(), none.data());
-      r.release[f] |= losses::release_bit(b * kAnchorsPerHand);
+      r.release[f] |= losses::release_hand(b);
     }
     set_hand(r, f, a, a_holds ? contacts.data() : none.data(), a_holds ? points.data() : none.data());
-    if (!a_holds) r.release[f] |= losses::release_bit(a * kAnchorsPerHand);
+    if (!a_holds) r.release[f] |= losses::release_hand(a);
     changed = true;
   }
   return changed;

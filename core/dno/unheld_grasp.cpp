@@ -11,10 +11,7 @@ namespace {
 
 using body::kAnchors;
 
-int64_t labels(const ContactPlan& plan, int64_t row) {
-  const auto c = plan.contacts.begin() + row * kAnchors;
-  return std::count_if(c, c + kAnchors, label_on);
-}
+int64_t labels(const ContactPlan& plan, int64_t row) { return labels_on(plan.contacts.data() + row * kAnchors, kAnchors); }
 
 }  // namespace
 

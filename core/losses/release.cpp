@@ -52,7 +52,7 @@ void release_loss(View<T> loss, View<T> d_verts, CView<T> verts, const BodyLossV
   for (int64_t b = 0; b < B; ++b)
     for (int64_t f = 0; f < F; ++f) {
       const uint8_t hands = mask[size_t(b * F + f)];
-      count[size_t(b)] += ((hands & kReleaseLeft) ? kAnchors / 2 : 0) + ((hands & kReleaseRight) ? kAnchors / 2 : 0);
+      count[size_t(b)] += ((hands & kReleaseLeft) ? body::kAnchorsPerHand : 0) + ((hands & kReleaseRight) ? body::kAnchorsPerHand : 0);
     }
   // The distance and offset of each selected anchor, once for the value and once for the gradient.
   const auto offset = [&](const ReleasePoint& p, double e[3]) {

@@ -20,6 +20,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "body/skeleton.h"
 #include "geometry/scene.h"
 #include "losses/body_vertices.h"
 #include "losses/common.h"
@@ -31,7 +32,8 @@ inline constexpr double kReleaseClearance = 0.02;  // m
 // A release mask's value per frame: which hands are to be clear (bit 0 the left hand's 30 anchors,
 // bit 1 the right's; 0 neither).
 inline constexpr uint8_t kReleaseLeft = 1, kReleaseRight = 2, kReleaseBoth = 3;
-inline uint8_t release_bit(int anchor) { return anchor < 30 ? kReleaseLeft : kReleaseRight; }
+inline uint8_t release_hand(int hand) { return hand == 0 ? kReleaseLeft : kReleaseRight; }  // 0 left, 1 right
+inline uint8_t release_bit(int anchor) { return release_hand(anchor / body::kAnchorsPerHand); }
 
 struct ReleasePoint {
   int64_t batch = 0, frame = 0;

@@ -539,11 +539,12 @@ TEST(Dno, TheSecondHandTakesTheMirrorGrasp) {
       EXPECT_EQ(labels(pass, f, 1 - from), after ? 3 : 0) << first << " " << f;
       if (from == 0 ? before : after)
         for (int k = 0; k < 3; ++k) mirrored(pass, f, k, 0);
-      if (from == 1 ? before : after)
+      if (from == 1 ? before : after) {
         for (int k = 0; k < 3; ++k) EXPECT_EQ(pass.local_points[(f * A + anchors[k]) * 3], corners[k][0]) << f;
+      }
       // The first hand is released once the other holds alone; the plan's right hand where the named
       // left holds alone; the plan's own frames before the overlap, and both hands, nowhere.
-      const uint8_t released = held && !before   ? losses::release_bit(from * 30)
+      const uint8_t released = held && !before   ? losses::release_hand(from)
                                : first == 0 && held && !after ? losses::kReleaseRight
                                                               : 0;
       EXPECT_EQ(pass.release[size_t(f)], released) << first << " " << f;
