@@ -412,13 +412,15 @@ TEST(DnoModes, EvalOfThePromptSetSavesEveryJobAndResumes) {
   ASSERT_EQ(again.code, 0) << again.out;
   EXPECT_NE(again.out.find("3 of 3 jobs already done"), std::string::npos) << again.out;
   EXPECT_EQ(read_json(out + "/prompts.json")["summary"], summary["summary"]);
-  // Refused in one line: a broken prompt set, an unknown subset, --subset without --prompts.
+  // Refused in one line: a broken prompt set, an unknown subset or prompt id, --subset without --prompts.
   const std::string broken = fresh_dir("dno_modes", "prompts") + "/broken.json";
   std::ofstream(broken) << R"({"format": "hoidini-prompt-set", "prompts": [{"id": "x-mug-01", "prompt": "p",
       "object": "mug", "steps": [{"action": "juggle"}], "hand": "either", "end": "held"}]})";
   for (const auto& [args, message] : std::vector<std::pair<std::string, std::string>>{
            {"--prompts " + broken + " --out " + out, "x-mug-01: unknown action"},
            {"--prompts " + broken + " --subset nope --out " + out, "unknown action"},
+           {"--prompts " + std::string(HOIDINI_SOURCE_DIR) + "/tests/data/prompt_set.json --subset lift-mug-01,nope --out " + out,
+            "the prompt set has no subset or prompt 'nope'"},
            {"--data " + out + " --subset smoke --out " + out, "--subset goes with --prompts"}}) {
     const CommandResult e = run_command(std::string(HOIDINI_CLI) + " eval " + args);
     EXPECT_NE(e.code, 0) << args;

@@ -60,7 +60,7 @@ Args eval_args(EvalFlags& f) {
       .option("--prompts", f.prompts, "FILE",
               "instead of datasets, a prompt set (tests/data/prompt_set.json): each prompt\nin the canonical "
               "scene with its labels; a rerun resumes (docs/eval.md)")
-      .option("--subset", f.subset, "NAME", "the prompt set's subset: smoke, ab16, full24 (default all)")
+      .option("--subset", f.subset, "NAME", "the prompt set's subset (smoke, ab16, full24), or prompt ids ID1,ID2,...\n(default all)")
       .option("--threads", f.threads, "N", "each job's OpenMP threads (default: every core)");
   add_dno_options(a, f.dno);
   a.option("--model", f.paths.model, "PATH", "model file (default $HOIDINI_MODEL, else the data folder's)")

@@ -22,7 +22,8 @@ struct PromptCase {
 struct PromptSet {
   std::vector<PromptCase> prompts;
   std::map<std::string, std::vector<std::string>> subsets;  // name -> ids
-  // The cases of a subset in its order ("" or "all": every prompt). Throws Error for an unknown name.
+  // The cases of a subset in its order ("" or "all": every prompt), or of a comma-separated list of
+  // prompt ids ("drink-mug-01,pass-box-01"). Throws Error for an unknown name or id.
   std::vector<PromptCase> select(const std::string& subset) const;
 };
 
