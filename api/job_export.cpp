@@ -45,6 +45,8 @@ json dno_json(dno::Mode mode, const dno::PipelineOptions& o, int64_t segments) {
   if (o.release_from >= 0 && runs_phase2(mode)) j["release_from"] = o.release_from;
   if (o.rests_object() && o.second_hand.hands == dno::Hands::Both) j["second_hand"] = "both";
   if (o.rests_object() && o.second_hand.hands == dno::Hands::Pass) j["pass_at"] = o.second_hand.pass_at;
+  if (o.rests_object() && o.second_hand.hands == dno::Hands::Named)
+    j["second_hand"] = o.second_hand.named == 0 ? "left" : "right";
   if (mode != dno::Mode::InferenceOnly) {
     const std::array<double, dno::kTerms> w = o.weights.by_term();
     json weights = json::object();
@@ -116,7 +118,8 @@ json job_provenance(const GenerationRequest& req, const PreparedJob& job, const 
               {"end", job.prompt.end},
               {"relocate", job.prompt.relocate},
               {"direction", job.prompt.direction},
-              {"distance_m", job.prompt.distance_m > 0 ? nlohmann::json(job.prompt.distance_m) : nlohmann::json(nullptr)}}}}},
+              {"distance_m", job.prompt.distance_m > 0 ? nlohmann::json(job.prompt.distance_m) : nlohmann::json(nullptr)},
+              {"degree", job.prompt.degree}}}}},
           {"goals_from_prompt", job.goals_from_prompt},
           {"warnings", job.warnings}};
 }

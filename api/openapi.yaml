@@ -1345,7 +1345,7 @@ components:
                 understood:
                   type: object
                   additionalProperties: false
-                  required: [action, actions, object, hand, end, relocate, direction, distance_m]
+                  required: [action, actions, object, hand, end, relocate, direction, distance_m, degree]
                   properties:
                     action: {type: string, description: "The first action word's action."}
                     actions: {type: array, items: {type: string}, description: "Every action asked for, in order."}
@@ -1356,7 +1356,8 @@ components:
                     direction: {type: string, description: "left, right, away, toward (the person's frame), or empty."}
                     distance_m:
                       type: [number, "null"]
-                      description: "The move's distance the prompt names, in metres."
+                      description: "The distance the prompt names, in metres: a move's, or how high a lift goes."
+                    degree: {type: string, enum: ["", little, high], description: "How much: a little, a bit, slightly; high, overhead."}
             - {type: "null"}
         seed:
           description: The seed used, as a decimal string (proto3 int64), like request.seed.

@@ -28,7 +28,9 @@ constexpr double kRimBand = 0.005, kLipGap = 0.01;  // m: the top's band that is
 constexpr double kPourRise = 0.2;         // m above the start
 constexpr double kShakeAhead = 0.35, kShakeSide = 0.12, kShakeBelowMouth = 0.4, kShakeSwing = 0.05;  // m
 constexpr int kShakeGoals = 6, kShakeEvery = 3;  // frames apart: ~3.3 Hz strokes at 20 fps
-constexpr double kLiftRise = 0.2;         // m above the start, a lift asked for alone
+// m above the start, a lift asked for alone: by default, "a little", "high"; a stated height is
+// kept within [kShortestMove, kHighestLift]
+constexpr double kLiftRise = 0.2, kLittleLift = 0.1, kHighLift = 0.35, kHighestLift = 0.45;
 constexpr double kPassAhead = 0.35, kPassBelowMouth = 0.35;  // m, the hand-over's centre from the pelvis, mouth
 constexpr double kInspectAhead = 0.3, kInspectSide = 0.05, kInspectAboveMouth = 0.02;  // m, the centre from the mouth
 // The end spot is held over the last kRestFrames frames, a goal every kRestEvery: the check of a
@@ -87,11 +89,16 @@ class Builder {
     } else if (r_.hand == "both" || r_.asks("carry")) {
       out_.second_hand.hands = dno::Hands::Both;
       out_.said.push_back("prompt: asks for both hands: the other hand takes the mirror of the plan's grasp");
+    } else if (named_hand() >= 0) {
+      out_.second_hand.hands = dno::Hands::Named;
+      out_.second_hand.named = named_hand();
+      out_.said.push_back("prompt: names the " + r_.hand + " hand: it takes the mirror of any grasp of the other");
     }
     return std::move(out_);
   }
 
  private:
+  int named_hand() const { return r_.hand == "left" ? 0 : r_.hand == "right" ? 1 : -1; }
   int64_t frame(double u) const { return kStillFrames + std::llround(u * double(frames_ - 1 - kStillFrames)); }
 
   void add(int64_t f, const Vec3& t, const Mat3* rot = nullptr) {
@@ -208,13 +215,18 @@ class Builder {
     out_.said.push_back("prompt: asks to shake: goals swinging side to side at frames " + frames_said(from));
   }
 
-  // Straight up from where it stands, when nothing else is asked of it.
+  // Straight up from where it stands, when nothing else is asked of it, as high as the words say.
   void lift() {
-    const Vec3 t = pose_.translation + Vec3{0, 0, kLiftRise};
+    const double rise = r_.distance_m > 0            ? std::clamp(r_.distance_m, kShortestMove, kHighestLift)
+                        : r_.degree == "little" ? kLittleLift
+                        : r_.degree == "high"   ? kHighLift
+                                                : kLiftRise;
+    const Vec3 t = pose_.translation + Vec3{0, 0, rise};
     const size_t from = out_.goals.size();
     add(frame(0.6), t);
     add(frame(0.8), t);
-    out_.said.push_back("prompt: asks to lift it: goals 20 cm above its start at frames " + frames_said(from));
+    out_.said.push_back(detail::concat("prompt: asks to lift it: goals ", std::llround(100 * rise),
+                                       " cm above its start at frames ", frames_said(from)));
   }
 
   // Handed over before the chest on the midline, where both hands reach it; the second hand takes the
@@ -229,7 +241,7 @@ class Builder {
     add(at + dno::kPassOverlap, c - centre);
     out_.second_hand.hands = dno::Hands::Pass;
     out_.second_hand.pass_at = at;
-    out_.second_hand.first = r_.hand == "left" ? 0 : r_.hand == "right" ? 1 : -1;
+    out_.second_hand.named = named_hand();
     out_.said.push_back(detail::concat("prompt: asks to pass it: goals before the chest at frames ", frames_said(from),
                                        ", the other hand takes it at frame ", at));
   }

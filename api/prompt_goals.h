@@ -15,11 +15,12 @@
 //   shake                        at chest height, alternately to either side every few frames;
 //   inspect / look at            held up before the eyes (its centre 30 cm in front of the mouth),
 //                                location only, over two frames mid-motion;
-//   lift, and nothing else       20 cm straight above its start, location only, over two frames
-//                                mid-motion;
+//   lift, and nothing else       straight above its start (20 cm; 10 for "a little", 35 for "high",
+//                                or the height stated), location only, over two frames mid-motion;
 //   pass                         held before the chest on the midline around the hand-over mid-motion,
 //                                and the second hand takes it there (dno::Hands::Pass);
-//   both hands, carry            the second hand holds it too (dno::Hands::Both).
+//   both hands, carry            the second hand holds it too (dno::Hands::Both);
+//   left or right hand           that hand holds it alone (dno::Hands::Named).
 // An object left resting at the end (put back, down, moved) is also let go of: the hands are kept
 // clear of it over the last kReleaseFrames frames (release_from).
 // Frames are output frames ([0, frames)); the first kStillFrames keep the start pose (dno's own

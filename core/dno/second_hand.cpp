@@ -101,6 +101,22 @@ bool pass_over(const Rows& r, const Mirror& mirror, int a, int from, int64_t fir
   return changed;
 }
 
+// The named hand holds alone: where the other hand has labels, the named one takes their mirror image
+// (keeping its own where it has some) and the other is cleared and released.
+bool hold_named(const Rows& r, const Mirror& mirror, int named, int64_t first, int64_t frames) {
+  const int other = 1 - named;
+  const std::vector<float> none(kAnchors * 3, 0.f);
+  bool changed = false;
+  for (int64_t f = first; f < frames; ++f) {
+    if (hand_labels(r.c(f), other) == 0) continue;
+    if (hand_labels(r.c(f), named) == 0) mirror.copy(r.c(f), r.p(f), other, r.c(f), r.p(f));
+    set_hand(r, f, other, none.data(), none.data());
+    r.release[f] |= losses::release_hand(other);
+    changed = true;
+  }
+  return changed;
+}
+
 }  // namespace
 
 std::array<int32_t, kAnchors> mirror_anchors(const body::BodyModel& body) {
@@ -126,6 +142,8 @@ std::vector<uint8_t> add_second_hand(ContactPlan& plan, int64_t prefix_frames, c
   if (how.hands == Hands::AsPlanned) return out;
   HOI_CHECK(how.hands != Hands::Pass || (how.pass_at > prefix_frames && how.pass_at < F),
             "second hand: the hand-over frame ", how.pass_at, " is outside (", prefix_frames, ", ", F, ")");
+  HOI_CHECK(how.hands != Hands::Named || how.named == 0 || how.named == 1, "second hand: no named hand (", how.named,
+            ")");
   const std::array<int32_t, kAnchors> anchor_of = mirror_anchors(scene.body);
   for (int64_t b = 0; b < B; ++b) {
     const Rows r{plan.contacts.data() + b * F * kAnchors, plan.local_points.data() + b * F * kAnchors * 3};
@@ -137,6 +155,7 @@ std::vector<uint8_t> add_second_hand(ContactPlan& plan, int64_t prefix_frames, c
         if (const int64_t n = hand_labels(r.c(f), h); n > 0) count[h] += n, first = first < 0 ? f : first;
     if (first < 0) continue;
     const int a = count[1] > count[0] ? 1 : 0;
+    const int64_t labelled = first;  // the first generated frame with a label of either hand
     for (int64_t f = first; f < F && hand_labels(r.c(f), a) == 0; ++f) first = f + 1;
     const Mirror mirror(scene, anchor_of, plan.object_rot.data() + (b * F + first) * 9, how.right);
     if (how.hands == Hands::Both) {
@@ -147,13 +166,18 @@ std::vector<uint8_t> add_second_hand(ContactPlan& plan, int64_t prefix_frames, c
       }
       continue;
     }
+    if (how.hands == Hands::Named && count[1 - how.named] == 0) continue;  // the named hand alone already
     if (plan.release.empty()) plan.release.assign(size_t(B * F), 0);
     const Rows rr{r.contacts, r.points, plan.release.data() + b * F};
+    if (how.hands == Hands::Named) {
+      out[size_t(b)] = hold_named(rr, mirror, how.named, labelled, F);
+      continue;
+    }
     std::vector<uint8_t> off_table(size_t(F), 0);
     for (int64_t f = 0; f < F; ++f)
       off_table[size_t(f)] = !scene.table.at_table_height(scene.object_template, plan.object_rot.data() + (b * F + f) * 9,
                                                           plan.object_trans.data() + (b * F + f) * 3);
-    out[size_t(b)] = pass_over(rr, mirror, a, how.first < 0 ? a : how.first, first, F, how.pass_at, off_table);
+    out[size_t(b)] = pass_over(rr, mirror, a, how.named < 0 ? a : how.named, first, F, how.pass_at, off_table);
   }
   return out;
 }

@@ -87,6 +87,21 @@ bool hands_over(const std::vector<std::string>& pieces, size_t i) {
          (i == 0 || !noun.count(pieces[i - 1]));
 }
 
+// The words after "left" / "right" that make it a hand ("left hand", "the right one").
+const std::set<std::string>& limb_words() {
+  static const std::set<std::string> limb = {"hand", "hands", "one", "arm", "palm"};
+  return limb;
+}
+
+// Whether pieces[i], "left" or "right", names a hand: a limb word follows, a possessive comes before
+// ("to your left"), or the prompt passes it ("pass bowl left to right"); otherwise it is a direction
+// ("15 cm to the left", understand_placement).
+bool names_hand(const std::vector<std::string>& pieces, size_t i, bool passing) {
+  static const std::set<std::string> whose = {"your", "my", "his", "her", "their"};
+  if (pieces[i] != "left" && pieces[i] != "right") return false;
+  return passing || (i + 1 < pieces.size() && limb_words().count(pieces[i + 1])) || (i > 0 && whose.count(pieces[i - 1]));
+}
+
 // The reading's action, object and hand from the words it gives the model.
 void understand(PromptReading& r) {
   static const std::map<std::string, std::string> actions = {
@@ -106,9 +121,10 @@ void understand(PromptReading& r) {
     if (actions.count(p) && !r.asks(actions.at(p))) r.actions.push_back(actions.at(p));
     if (r.action.empty() && actions.count(p)) r.action = actions.at(p);
     if (r.object.empty() && objects.count(p)) r.object = p == "glass" ? "wine_glass" : p;
-    if (r.hand.empty() && (p == "left" || p == "right")) r.hand = p;
     if (p == "both" || p == "two") r.hand = "both";
   }
+  for (size_t i = 0; i < pieces.size() && r.hand.empty(); ++i)
+    if (names_hand(pieces, i, r.asks("pass"))) r.hand = pieces[i];
 }
 
 // A number written as digits ("20", "0.3") or as a word up to fifty; nullopt otherwise.
@@ -144,21 +160,24 @@ void understand_placement(const std::vector<std::string>& pieces, PromptReading&
                                                "nudge",  "carry",  "carries", "relocate", "reposition", "drag",
                                                "transport", "haul", "bring",  "shove"};
   static const std::set<std::string> putting = {"put", "set", "place", "lay", "stand"};
-  static const std::set<std::string> limb = {"hand", "hands", "one", "arm", "palm"};
   static const std::map<std::string, std::string> directions = {
       {"away", "away"},     {"further", "away"},  {"farther", "away"}, {"forward", "away"},  {"forwards", "away"},
       {"front", "away"},    {"across", "away"},   {"toward", "toward"}, {"towards", "toward"}, {"closer", "toward"},
       {"nearer", "toward"}, {"near", "toward"}};
+  static const std::map<std::string, std::string> degrees = {
+      {"little", "little"}, {"bit", "little"}, {"slightly", "little"}, {"barely", "little"},
+      {"high", "high"},     {"higher", "high"}, {"overhead", "high"}};
   bool verb = false, put = false, elsewhere = false;
   for (size_t i = 0; i < pieces.size(); ++i) {
     const std::string& p = pieces[i];
     const std::string next = i + 1 < pieces.size() ? pieces[i + 1] : "";
+    if (const auto it = degrees.find(p); it != degrees.end() && r.degree.empty()) r.degree = it->second;
     verb = verb || moving.count(p) > 0;
     put = put || putting.count(p) > 0;
     elsewhere = elsewhere || p == "elsewhere" || (p == "else" && i > 0 && pieces[i - 1] == "somewhere") ||
                 ((p == "other" || p == "opposite") && next == "side");
     std::string d;
-    if ((p == "left" || p == "right") && !limb.count(next)) d = p;
+    if ((p == "left" || p == "right") && !limb_words().count(next)) d = p;
     if (const auto it = directions.find(p); it != directions.end()) d = it->second;
     if ((p == "other" || p == "opposite") && next == "side") d = "away";
     if (r.direction.empty()) r.direction = d;
@@ -177,7 +196,7 @@ void understand_placement(const std::vector<std::string>& pieces, PromptReading&
     }
   }
   r.relocate = verb || elsewhere || (put && !r.direction.empty());
-  if (!r.relocate) r.direction.clear(), r.distance_m = 0;
+  if (!r.relocate) r.direction.clear();
 }
 
 }  // namespace

@@ -34,10 +34,14 @@ struct PromptReading {
   // From the user's own words (not the model's): whether the prompt asks to move the object to
   // another spot on the table (a move / shift / carry verb, "elsewhere", or a put / set / place verb
   // with a direction), the direction in the person's frame ("left", "right", "away", "toward"; ""
-  // for none) and the distance ("20 cm", "ten centimetres", "0.3 m"; 0 for none, in metres).
+  // for none; a move's only) and the distance stated ("20 cm", "ten centimetres", "0.3 m"; 0 for
+  // none, in metres: a move's, or how high a lift goes).
   bool relocate = false;
   std::string direction;
   double distance_m = 0;
+  // How much, in the user's words: "little" ("a little", "a bit", "slightly", "barely"), "high"
+  // ("high", "higher", "overhead"), "" otherwise (the first such word).
+  std::string degree;
   bool changed() const { return !replaced.empty() || !dropped.empty(); }
 };
 

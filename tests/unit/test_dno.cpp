@@ -486,7 +486,8 @@ TEST(Dno, TheObjectIsSetDownBeforeTheRelease) {
 // normal to the person's right (x, then y), snapped to the box's corners; Pass hands it over at 35:
 // the right hand alone before 35 - kPassOverlap, both to 35 + kPassOverlap, then the left alone
 // while the box is off the top (the right's last grasp carried forward to 46..49), nothing after;
-// named to start in the left hand, the roles swap.
+// named to start in the left hand, the roles swap; Named left moves the right's grasp to the left
+// (its mirror image) and releases the right, Named right leaves the plan as it is.
 TEST(Dno, TheSecondHandTakesTheMirrorGrasp) {
   const std::array<int32_t, body::kAnchors> m = dno::mirror_anchors(builtin_body());
   for (int i = 0; i < body::kAnchors; ++i) {
@@ -524,19 +525,19 @@ TEST(Dno, TheSecondHandTakesTheMirrorGrasp) {
         for (int k = 0; k < 3; ++k) mirrored(both, f, k, axis);
     }
   }
-  // A pass from the plan's hand (first -1: the right) or from the named left hand (first 0): that
+  // A pass from the plan's hand (named -1: the right) or from the named left hand (named 0): that
   // hand alone before the overlap, both over it, the other after; the left's points are the right's
   // mirrored, the right's its own.
-  for (int first : {-1, 0}) {
+  for (int named : {-1, 0}) {
     dno::ContactPlan pass = lifted;
-    EXPECT_EQ(dno::add_second_hand(pass, C, {dno::Hands::Pass, {1.f, 0.f, 0.f}, 35, first}, scene),
+    EXPECT_EQ(dno::add_second_hand(pass, C, {dno::Hands::Pass, {1.f, 0.f, 0.f}, 35, named}, scene),
               std::vector<uint8_t>{1});
-    const int from = first < 0 ? 1 : first;
+    const int from = named < 0 ? 1 : named;
     for (int64_t f = 0; f < F; ++f) {
       const bool held = f >= 20 && f < 50;
       const bool before = held && f < 35 + dno::kPassOverlap, after = held && f >= 35 - dno::kPassOverlap;
-      EXPECT_EQ(labels(pass, f, from), before ? 3 : 0) << first << " " << f;
-      EXPECT_EQ(labels(pass, f, 1 - from), after ? 3 : 0) << first << " " << f;
+      EXPECT_EQ(labels(pass, f, from), before ? 3 : 0) << named << " " << f;
+      EXPECT_EQ(labels(pass, f, 1 - from), after ? 3 : 0) << named << " " << f;
       if (from == 0 ? before : after)
         for (int k = 0; k < 3; ++k) mirrored(pass, f, k, 0);
       if (from == 1 ? before : after) {
@@ -545,15 +546,30 @@ TEST(Dno, TheSecondHandTakesTheMirrorGrasp) {
       // The first hand is released once the other holds alone; the plan's right hand where the named
       // left holds alone; the plan's own frames before the overlap, and both hands, nowhere.
       const uint8_t released = held && !before   ? losses::release_hand(from)
-                               : first == 0 && held && !after ? losses::kReleaseRight
+                               : named == 0 && held && !after ? losses::kReleaseRight
                                                               : 0;
-      EXPECT_EQ(pass.release[size_t(f)], released) << first << " " << f;
+      EXPECT_EQ(pass.release[size_t(f)], released) << named << " " << f;
     }
   }
+  dno::ContactPlan left = lifted;
+  EXPECT_EQ(dno::add_second_hand(left, C, {dno::Hands::Named, {1.f, 0.f, 0.f}, -1, 0}, scene), std::vector<uint8_t>{1});
+  for (int64_t f = 0; f < F; ++f) {
+    const bool held = f >= 20 && f < 46;
+    EXPECT_EQ(labels(left, f, 0), held ? 3 : 0) << f;
+    EXPECT_EQ(labels(left, f, 1), 0) << f;
+    if (held)
+      for (int k = 0; k < 3; ++k) mirrored(left, f, k, 0);
+    EXPECT_EQ(left.release[size_t(f)], held ? losses::kReleaseRight : 0) << f;
+  }
+  dno::ContactPlan right = lifted;
+  EXPECT_EQ(dno::add_second_hand(right, C, {dno::Hands::Named, {1.f, 0.f, 0.f}, -1, 1}, scene), std::vector<uint8_t>{0});
+  EXPECT_EQ(right.contacts, lifted.contacts);
+  EXPECT_TRUE(right.release.empty()) << "the named hand holds alone already";
   dno::ContactPlan none = box_plan(F, 0.f, [](int64_t) { return std::array<float, 3>{0.1f, 0.5f, 0.75f}; });
   EXPECT_EQ(dno::add_second_hand(none, C, {dno::Hands::Both, {1.f, 0.f, 0.f}, -1}, scene), std::vector<uint8_t>{0})
       << "no label: no grasp to lend";
   EXPECT_THROW(dno::add_second_hand(none, C, {dno::Hands::Pass, {1.f, 0.f, 0.f}, F}, scene), Error);
+  EXPECT_THROW(dno::add_second_hand(none, C, {dno::Hands::Named, {1.f, 0.f, 0.f}, -1, -1}, scene), Error);
 }
 
 }  // namespace

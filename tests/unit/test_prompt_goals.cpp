@@ -164,7 +164,7 @@ TEST(PromptGoals, ALookHoldsItUpBeforeTheEyes) {
 
 // A pass is handed over before the chest on the midline around its frame, where the second hand
 // takes it; both hands, or a carry, ask for the second hand without a goal; the right axis turns
-// with the person.
+// with the person; a named hand asks that hand to hold.
 TEST(PromptGoals, APassIsHandedOverBeforeTheChestAndBothHandsHold) {
   const double yaw = 0.5;
   const diffusion::SceneSpec s = scene(yaw);
@@ -174,8 +174,8 @@ TEST(PromptGoals, APassIsHandedOverBeforeTheChestAndBothHandsHold) {
   EXPECT_EQ(g.goals[0].frame, g.second_hand.pass_at - dno::kPassOverlap);
   EXPECT_EQ(g.goals[1].frame, g.second_hand.pass_at + dno::kPassOverlap);
   EXPECT_EQ(g.second_hand.pass_at, api::kStillFrames + 43) << "half-way through the action's frames";
-  EXPECT_EQ(g.second_hand.first, -1) << "no hand named: the plan's";
-  EXPECT_EQ(goals("pass the mug from your left hand to your right").second_hand.first, 0);
+  EXPECT_EQ(g.second_hand.named, -1) << "no hand named: the plan's";
+  EXPECT_EQ(goals("pass the mug from your left hand to your right").second_hand.named, 0);
   const Vec3d right{std::cos(yaw), std::sin(yaw), 0}, forward{-std::sin(yaw), std::cos(yaw), 0};
   for (int k = 0; k < 3; ++k) EXPECT_NEAR(g.second_hand.right[k], right[k], 1e-6);
   const body::WorldPose w = body::world_pose(builtin_body(), diffusion::standing_pose(builtin_body(), s.start));
@@ -190,19 +190,31 @@ TEST(PromptGoals, APassIsHandedOverBeforeTheChestAndBothHandsHold) {
   }
   for (const char* both : {"lift the mug with both hands", "carry the mug across the table"})
     EXPECT_EQ(goals(both).second_hand.hands, dno::Hands::Both) << both;
-  EXPECT_EQ(goals("lift the mug with the left hand").second_hand.hands, dno::Hands::AsPlanned);
+  const api::PromptGoals left = goals("lift the mug with the left hand");
+  EXPECT_EQ(left.second_hand.hands, dno::Hands::Named);
+  EXPECT_EQ(left.second_hand.named, 0);
+  EXPECT_EQ(goals("raise the mug, right hand").second_hand.named, 1);
+  EXPECT_EQ(goals("lift the mug").second_hand.hands, dno::Hands::AsPlanned) << "no hand named";
 }
 
-// A lift asked for alone goes straight up; a lift with another step leaves the goals to it.
+// A lift asked for alone goes straight up, as high as the words say; a lift with another step
+// leaves the goals to it.
 TEST(PromptGoals, ALiftAloneRisesStraightUp) {
   const diffusion::SceneSpec s = scene();
-  const api::PromptGoals g = goals("raise the cup a little");
-  ASSERT_EQ(g.goals.size(), 2u);
-  for (const dno::GoalTarget& t : g.goals) {
-    EXPECT_FALSE(t.rotation.has_value());
-    for (int k = 0; k < 3; ++k) EXPECT_NEAR(t.translation[k] - s.object->translation[k], k == 2 ? 0.2 : 0, 1e-9);
+  for (const auto& [prompt, rise] : std::vector<std::pair<const char*, double>>{{"lift the cup", 0.2},
+                                                                                {"raise the cup a little", 0.1},
+                                                                                {"lift the mug up high", 0.35},
+                                                                                {"raise the cup by 12 cm", 0.12},
+                                                                                {"lift the mug 2 m", 0.45}}) {
+    const api::PromptGoals g = goals(prompt);
+    ASSERT_EQ(g.goals.size(), 2u) << prompt;
+    for (const dno::GoalTarget& t : g.goals) {
+      EXPECT_FALSE(t.rotation.has_value());
+      for (int k = 0; k < 3; ++k)
+        EXPECT_NEAR(t.translation[k] - s.object->translation[k], k == 2 ? rise : 0, 1e-9) << prompt;
+    }
+    EXPECT_LT(g.goals[0].frame, g.goals[1].frame);
   }
-  EXPECT_LT(g.goals[0].frame, g.goals[1].frame);
   EXPECT_EQ(goals("lift the mug and put it down").goals.size(), 3u) << "the put-down's goals alone";
   EXPECT_EQ(goals("pick up the mug and drink from it").goals.size(), 2u) << "the drink's goals alone";
 }

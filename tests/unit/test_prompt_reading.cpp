@@ -95,32 +95,38 @@ TEST(PromptReading, HandingItOverIsAPass) {
   EXPECT_EQ(nn::read_prompt("hand the mug over to your left", vocabulary()).actions, std::vector<std::string>{"pass"});
 }
 
+// A direction is not a hand: "left" / "right" names a hand only with a limb word, a possessive or a pass.
 TEST(PromptReading, AMovesDirectionAndDistanceInThePersonsWords) {
   struct Case {
     const char* prompt;
     bool relocate;
     const char* direction;
     double distance_m;
+    const char* hand;
   };
   for (const Case& c : std::vector<Case>{
-           {"slide the bowl 12 cm to the right", true, "right", 0.12},
-           {"bring the mug closer to me", true, "toward", 0},
-           {"Could you push the box forward by fifteen centimetres?", true, "away", 0.15},
-           {"move it 0.3 m left", true, "left", 0.3},
-           {"shift the box twenty five centimeters to the right", true, "right", 0.25},
-           {"place the camera 8cm to the left", true, "left", 0.08},
-           {"set the can down on the opposite side of the table", true, "away", 0},
-           {"put the mug somewhere else", true, "", 0},
-           {"shift the phone", true, "", 0},
-           {"put the phone down", false, "", 0},
-           {"pick up the mug and put it back", false, "", 0},
-           {"lift the can with your left hand", false, "", 0},
-           {"pass the ball to your left", false, "", 0},
-           {"hold the box up in front of you", false, "", 0}}) {
+           {"slide the bowl 12 cm to the right", true, "right", 0.12, ""},
+           {"bring the mug closer to me", true, "toward", 0, ""},
+           {"Could you push the box forward by fifteen centimetres?", true, "away", 0.15, ""},
+           {"move it 0.3 m left", true, "left", 0.3, ""},
+           {"shift the box twenty five centimeters to the right", true, "right", 0.25, ""},
+           {"place the camera 8cm to the left", true, "left", 0.08, ""},
+           {"set the can down on the opposite side of the table", true, "away", 0, ""},
+           {"put the mug somewhere else", true, "", 0, ""},
+           {"shift the phone", true, "", 0, ""},
+           {"Using your left hand, set the phone down 15 cm to the right", true, "right", 0.15, "left"},
+           {"move the cup to the left with the right one", true, "left", 0, "right"},
+           {"put the phone down", false, "", 0, ""},
+           {"pick up the mug and put it back", false, "", 0, ""},
+           {"lift the can with your left hand", false, "", 0, "left"},
+           {"pass the ball to your left", false, "", 0, "left"},
+           {"pass bowl left to right", false, "", 0, "left"},
+           {"hold the box up in front of you", false, "", 0, ""}}) {
     const nn::PromptReading r = nn::read_prompt(c.prompt, vocabulary());
     EXPECT_EQ(r.relocate, c.relocate) << c.prompt;
     EXPECT_EQ(r.direction, c.direction) << c.prompt;
     EXPECT_NEAR(r.distance_m, c.distance_m, 1e-12) << c.prompt;
+    EXPECT_EQ(r.hand, c.hand) << c.prompt;
   }
 }
 
