@@ -154,7 +154,7 @@ double unit_of(const std::string& w) {
   return it != units.end() ? it->second : 0;
 }
 
-// relocate, direction and distance_m from the user's pieces (PromptReading).
+// relocate, direction, distance_m and degree from the user's pieces (PromptReading).
 void understand_placement(const std::vector<std::string>& pieces, PromptReading& r) {
   static const std::set<std::string> moving = {"move",   "moving", "moves",   "shift",     "slide",     "push",
                                                "nudge",  "carry",  "carries", "relocate", "reposition", "drag",

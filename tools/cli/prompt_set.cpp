@@ -4,6 +4,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "args.h"
 #include "nn/check.h"
 
 namespace hoidini::cli {
@@ -43,21 +44,13 @@ PromptCase read_case(const json& p, const std::string& where) {
 
 std::vector<PromptCase> PromptSet::select(const std::string& subset) const {
   if (subset.empty() || subset == "all") return prompts;
-  std::vector<std::string> ids;
-  if (const auto it = subsets.find(subset); it != subsets.end()) {
-    ids = it->second;
-  } else {
-    for (size_t a = 0; a <= subset.size();) {
-      const size_t b = std::min(subset.find(',', a), subset.size());
-      ids.push_back(subset.substr(a, b - a));
-      a = b + 1;
-    }
-  }
+  const auto it = subsets.find(subset);
+  const bool named = it != subsets.end();
   std::vector<PromptCase> out;
-  for (const std::string& id : ids) {
+  for (const std::string& id : named ? it->second : split_list(subset)) {
     const auto p = std::find_if(prompts.begin(), prompts.end(), [&](const PromptCase& c) { return c.id == id; });
-    HOI_CHECK(p != prompts.end(), subsets.count(subset) ? "subset '" + subset + "' names an unknown prompt '" + id + "'"
-                                                        : "the prompt set has no subset or prompt '" + id + "'");
+    HOI_CHECK(p != prompts.end(), named ? "subset '" + subset + "' names an unknown prompt '" + id + "'"
+                                        : "the prompt set has no subset or prompt '" + id + "'");
     out.push_back(*p);
   }
   return out;
