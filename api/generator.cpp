@@ -32,13 +32,20 @@ class ThreadScope {
   int saved_;
 };
 
-// The pipeline's hooks: the job's step count, cancellation, and progress in the job's terms.
-dno::PipelineHooks pipeline_hooks(const JobHooks& hooks, int64_t total, int64_t& done) {
+// The pipeline's hooks: cancellation, and progress in the job's terms: its steps and work so far
+// (`count`, which the hooks update) of its steps and work in all (`size`).
+struct JobCount {
+  int64_t steps = 0;
+  double work = 0;
+};
+dno::PipelineHooks pipeline_hooks(const JobHooks& hooks, JobCount size, JobCount& count) {
   dno::PipelineHooks h;
   if (hooks.cancel) h.cancelled = [token = hooks.cancel] { return token->cancelled(); };
   if (hooks.progress)
-    h.progress = [&hooks, total, &done](const dno::PipelineProgress& p) {
-      hooks.progress({p.phase, p.segment, p.segments, p.step, p.steps, ++done, total, p.lr, p.loss, p.terms});
+    h.progress = [&hooks, size, &count](const dno::PipelineProgress& p) {
+      ++count.steps, count.work += dno::step_cost(p.phase);
+      hooks.progress({p.phase, p.segment, p.segments, p.step, p.steps, count.steps, size.steps,
+                      std::min(count.work, size.work), size.work, p.lr, p.loss, p.terms});
     };
   return h;
 }
@@ -57,8 +64,11 @@ GenerationResult run_job(const GenerationRequest& req, const PreparedJob& job, c
   const Clock::time_point t_samp = Clock::now();
   const diffusion::Schedule schedule = diffusion::Schedule::cosine(T);
   const dno::LossScene loss_scene(body, *job.mesh, job.scene.table, loss_points_seed(job.seed));
-  int64_t done = 0;
-  const dno::PipelineHooks ph = pipeline_hooks(hooks, dno::pipeline_steps(job.options, job.segments, T), done);
+  JobCount count;
+  const dno::PipelineHooks ph = pipeline_hooks(
+      hooks,
+      {dno::pipeline_steps(job.options, job.segments, T), dno::pipeline_work(job.options, job.segments, T)},
+      count);
   dno::PipelineResult out;
   try {
     out = dno::run_pipeline(condition.segment_model(), schedule, model.normalizer, loss_scene,

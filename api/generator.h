@@ -27,13 +27,15 @@
 namespace hoidini::api {
 
 // After every step of a job: the phase's step (1-based) of its segment (0-based), and the job's
-// steps so far and in all (dno::pipeline_steps: done runs 1 .. total), with the step's learning
+// steps so far and in all (dno::pipeline_steps: done runs 1 .. total) and its work so far and in all
+// (the steps weighted by dno::step_cost: the share done and the estimates), with the step's learning
 // rate and per-sample loss and unweighted terms ([samples], [samples * dno::kTerms]; empty in
 // plain sampling, whose denoiser steps count too).
 struct JobProgress {
   dno::Phase phase = dno::Phase::Sampling;
   int64_t segment = 0, segments = 0, step = 0, steps = 0;
   int64_t done = 0, total = 0;
+  double work = 0, work_total = 0;
   double lr = 0;
   std::vector<double> loss, terms;
 };

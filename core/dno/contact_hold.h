@@ -6,8 +6,12 @@
 // floating is spent almost entirely in such frames (docs/results.md). The hold gives every
 // generated frame whose planned object is lifted (geometry::Table::at_table_height false) and which
 // has no active anchor the contact values and local points of the nearest frame that has one
-// (earlier on ties): the grasp, in the object's own frame, carries over the gap. Frames the plan
-// releases (ContactPlan::release) are left as they are.
+// (earlier on ties): the grasp, in the object's own frame, carries over the gap. Then, per hand, in
+// each run of lifted frames that the hand holds, a frame with fewer than half the active anchors of
+// the run's fullest grasp takes the hand's grasp from the nearest frame of the run that has at least
+// half: the labels often thin out to two or three palm anchors as they fade (a hammer's last six
+// frames), and phase 3 then lets the object slip from a hand that is still meant to hold it.
+// Frames the plan releases (ContactPlan::release, per hand for the second rule) are left as they are.
 #pragma once
 
 #include <cstdint>
@@ -19,8 +23,8 @@
 namespace hoidini::dno {
 
 // Fills frames [first_frame, plan.frames) of every sample of `plan` as above; `object` is the mesh in
-// its rest frame. Source frames may lie anywhere in the plan (the prefix too). Returns the frames
-// filled, over all samples.
+// its rest frame. Source frames may lie anywhere in the plan (the prefix too). Returns the fills over
+// all samples: a gap's frame counts once, a thin grasp once per hand.
 int64_t hold_lifted_frames(ContactPlan& plan, int64_t first_frame, const geometry::Mesh& object,
                            const geometry::Table& table);
 

@@ -247,14 +247,41 @@ uint64_t candidate_seed(uint64_t seed, int64_t candidate) {
   return candidate == 0 ? seed : nn::splitmix64(seed ^ nn::splitmix64(0x63616e64ull + uint64_t(candidate)));
 }
 
-int64_t pipeline_steps(const PipelineOptions& o, int64_t segments, int64_t denoiser_steps) {
-  const int64_t T = denoiser_steps;
+namespace {
+// A job's steps by kind: plain sampling, DNO or guidance (cost 1), phase 3.
+struct StepCounts {
+  int64_t sampling = 0, optimising = 0, refining = 0;
+};
+StepCounts step_counts(const PipelineOptions& o, int64_t segments, int64_t T) {
   // Classifier guidance logs the unguided reference, then its T guided steps.
   const int64_t per_segment =
       o.mode == Mode::ClassifierGuidance
           ? T + 1
           : (runs_phase1(o.mode) ? o.phase1.steps : 0) + (runs_phase2(o.mode) ? o.phase2.steps : 0);
-  return segments * (T + per_segment) + o.phase3_steps();
+  return {segments * T, segments * per_segment, o.phase3_steps()};
+}
+}  // namespace
+
+int64_t pipeline_steps(const PipelineOptions& o, int64_t segments, int64_t denoiser_steps) {
+  const StepCounts c = step_counts(o, segments, denoiser_steps);
+  return c.sampling + c.optimising + c.refining;
+}
+
+double step_cost(Phase phase) {
+  switch (phase) {
+    case Phase::Sampling:
+      return 1.0 / 16;
+    case Phase::GraspRefine:
+      return 1.0 / 8;
+    default:
+      return 1;
+  }
+}
+
+double pipeline_work(const PipelineOptions& o, int64_t segments, int64_t denoiser_steps) {
+  const StepCounts c = step_counts(o, segments, denoiser_steps);
+  return double(c.sampling) * step_cost(Phase::Sampling) + double(c.optimising) +
+         double(c.refining) * step_cost(Phase::GraspRefine);
 }
 
 const char* mode_name(Mode mode) {

@@ -61,9 +61,9 @@ inline constexpr double kEmbeddedPenetrationWeight = 0.5;
 // The embedded profile refits its blurred contact points to the hand's shape every 50 phase-2 steps
 // (PipelineOptions::contact_refit_every; docs/dno.md); the paper profile keeps the fixed points.
 inline constexpr int64_t kEmbeddedContactRefitEvery = 50;
-// The embedded profile's phase-3 steps (grasp_refine.h; about 8 s for a 115-frame job on 2 cores,
-// docs/dno.md); the paper profile runs no phase 3.
-inline constexpr int64_t kEmbeddedGraspRefineSteps = 300;
+// The embedded profile's phase-3 steps (grasp_refine.h; about 12 s for a 115-frame job on 2 cores;
+// why 900, docs/decisions.md "Grasp refinement"); the paper profile runs no phase 3.
+inline constexpr int64_t kEmbeddedGraspRefineSteps = 900;
 // The embedded profile draws up to this many noise candidates per sample by plain sampling and keeps
 // the first whose sample plans a contact (PipelineOptions::contact_candidates; docs/dno.md); the
 // paper profile samples once, as the reference does.
@@ -151,6 +151,14 @@ struct PipelineProgress {
 // The steps a job of `segments` segments reports through PipelineHooks::progress: per segment the
 // model's `denoiser_steps` of plain sampling, then its DNO or guidance steps; then phase 3's.
 int64_t pipeline_steps(const PipelineOptions& options, int64_t segments, int64_t denoiser_steps);
+// A step's cost relative to a DNO step (1): a plain DDIM step (one guided denoiser call, no
+// backward) about 1/16, a phase-3 step (the losses alone, no denoiser) about 1/8; measured on the
+// default job on 2 cores (docs/decisions.md "Progress weighs the steps"). For the share of a job done
+// and its estimates: with 900 phase-3 steps, step counts alone put 69 % of the default job in the
+// 22 % of its time that phase 3 takes.
+double step_cost(Phase phase);
+// pipeline_steps' steps, each weighted by step_cost.
+double pipeline_work(const PipelineOptions& options, int64_t segments, int64_t denoiser_steps);
 
 struct PipelineHooks {
   std::function<void(const PipelineProgress&)> progress;  // after every step pipeline_steps counts

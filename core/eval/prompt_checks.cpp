@@ -45,12 +45,12 @@ const char* name_of(const std::pair<E, const char*> (&table)[N], E e) {
 }
 
 // What every check reads, computed once: per frame the object's lowest height, its posed
-// bounding-box centre and its up axis's tilt, and which frames are lifted.
+// bounding-box centre and its up axis's tilt, which frames are lifted, and which are handled (lifted,
+// or the centre moving at slide_speed or more: a slide along the top is handled too).
 struct Track {
   std::vector<double> low, tilt_deg;
   std::vector<V3> centre;
-  std::vector<bool> lifted;
-  int64_t lifted_frames = 0;
+  std::vector<bool> lifted, handled;
 };
 
 Track track(const MotionView& m, const PromptCheckLimits& lim) {
@@ -63,20 +63,28 @@ Track track(const MotionView& m, const PromptCheckLimits& lim) {
     t.centre.push_back(m.object_point(f, cf));
     t.tilt_deg.push_back(std::acos(std::clamp(double(m.object_rot[9 * f + 8]), -1.0, 1.0)) * kDeg);
   }
+  // The speed over the two frames around f (one at either end), so one frame's jitter is not a slide.
+  const auto speed = [&](int64_t f) {
+    const int64_t a = std::max<int64_t>(f - 1, 0), b = std::min<int64_t>(f + 1, m.frames - 1);
+    return b > a ? length(sub(t.centre[b], t.centre[a])) * m.fps / double(b - a) : 0.0;
+  };
   for (int64_t f = 0; f < m.frames; ++f) {
     t.lifted.push_back(t.low[f] >= t.low[0] + lim.lift_height / 2);
-    t.lifted_frames += t.lifted.back();
+    t.handled.push_back(t.lifted.back() || speed(f) >= lim.slide_speed);
   }
   return t;
 }
 
-// The share of lifted frames in which hand h touches (both hands at once for h = 2).
-double hold_share(const MotionView& m, const Track& t, int h) {
-  if (t.lifted_frames == 0) return 0;
-  int64_t n = 0;
-  for (int64_t f = 0; f < m.frames; ++f)
-    if (t.lifted[f]) n += h == 2 ? m.touches(f, 0) && m.touches(f, 1) : m.touches(f, h);
-  return double(n) / double(t.lifted_frames);
+// The share of the frames `over` (lifted or handled) in which hand h touches (both hands at once for
+// h = 2).
+double hold_share(const MotionView& m, const std::vector<bool>& over, int h) {
+  int64_t n = 0, of = 0;
+  for (int64_t f = 0; f < m.frames; ++f) {
+    if (!over[f]) continue;
+    ++of;
+    n += h == 2 ? m.touches(f, 0) && m.touches(f, 1) : m.touches(f, h);
+  }
+  return of ? double(n) / double(of) : 0;
 }
 
 double drink_distance(const MotionView& m, const PromptCheckLimits& lim) {
@@ -208,7 +216,7 @@ CheckResult step_check(const MotionView& m, const Track& t, const AskedStep& s, 
       bool ok = rests && total >= lim.place_distance && c.value >= lim.place_distance;
       if (s.direction != Direction::None) ok = ok && c.value >= lim.direction_share * total;
       if (s.distance_m) ok = ok && std::abs(c.value - *s.distance_m) <= std::max(0.05, lim.distance_tolerance * *s.distance_m);
-      if (s.kind == StepKind::Carry) ok = ok && hold_share(m, t, 2) >= lim.carry_share;
+      if (s.kind == StepKind::Carry) ok = ok && hold_share(m, t.lifted, 2) >= lim.carry_share;
       c.passed = ok;
       break;
     }
@@ -224,9 +232,9 @@ CheckResult step_check(const MotionView& m, const Track& t, const AskedStep& s, 
 }
 
 // A pass's named hand is the one it starts in ("from your left hand to your right"): the first
-// holder; otherwise the hand's share of the lifted frames.
+// holder; otherwise the hand's share of the handled frames (lifted or sliding).
 CheckResult hand_check(const MotionView& m, const Track& t, const PromptLabels& labels, const PromptCheckLimits& lim) {
-  const double left = hold_share(m, t, 0), right = hold_share(m, t, 1);
+  const double left = hold_share(m, t.handled, 0), right = hold_share(m, t.handled, 1);
   CheckResult c{"hand", false, 0};
   const bool pass = std::any_of(labels.steps.begin(), labels.steps.end(),
                                 [](const AskedStep& s) { return s.kind == StepKind::Pass; });

@@ -22,8 +22,9 @@
 //                 that holds it last, and the last one holds it without the first;
 //   carry         both hands touch in carry_share of the lifted frames, and it ends moved
 //                 place_distance or more;
-//   hand          the named hand touches in hold_share of the lifted frames and more than the
-//                 other; both: each does; either: one does;
+//   hand          the named hand touches in hold_share of the handled frames (lifted, or the object's
+//                 centre moving at slide_speed or more: a slide is handled) and more than the other;
+//                 both: each does; either: one does;
 //   end           held: a hand touches at the last frame; on_table / at_start: put_down / put_back.
 #pragma once
 
@@ -80,6 +81,7 @@ struct PromptCheckLimits {
   double still_seconds = 0.5;
   double back_distance = 0.05;     // m
   double carry_share = 0.5, hold_share = 0.5;
+  double slide_speed = 0.05;  // m/s of the object's centre: a handled frame on the table
 };
 
 struct CheckResult {

@@ -77,10 +77,17 @@ TEST(Generator, RunsAJobInMemory) {
   // Per segment 8 denoiser steps, 2 + 3 DNO steps; then 2 of phase 3.
   const int64_t total = 2 * (8 + 2 + 3) + 2;
   ASSERT_EQ(int64_t(steps.size()), total);
+  // The work weighs a denoiser step 1/16 and a phase-3 step 1/8 of a DNO step (dno::step_cost).
+  const double work = 2 * (8.0 / 16 + 2 + 3) + 2.0 / 8;
   for (size_t i = 0; i < steps.size(); ++i) {
     EXPECT_EQ(steps[i].done, int64_t(i) + 1);
     EXPECT_EQ(steps[i].total, total);
+    EXPECT_NEAR(steps[i].work_total, work, 1e-12);
+    const double before = i ? steps[i - 1].work : 0;
+    EXPECT_NEAR(steps[i].work - before, dno::step_cost(steps[i].phase), 1e-12) << "step " << i;
   }
+  EXPECT_NEAR(steps.back().work, work, 1e-12);
+  EXPECT_NEAR(steps[7].work, 8.0 / 16, 1e-12) << "the first segment's plain sampling";
   EXPECT_EQ(steps[0].phase, dno::Phase::Sampling);
   EXPECT_EQ(steps[7].step, 8);
   EXPECT_EQ(steps[8].segment, 1) << "phase 0 of the second segment";

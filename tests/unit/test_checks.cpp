@@ -191,6 +191,25 @@ TEST(Checks, WhichHandHoldsItAndPassingItOver) {
   EXPECT_FALSE(named(s.check({{StepKind::Pass}}, eval::HandLabel::Left), "hand").passed);
 }
 
+TEST(Checks, TheHandThatSlidesTheObjectAlongTheTopHoldsIt) {
+  // The box slides 15 cm to the right over frames [30, 60) and is never lifted.
+  Scenario s(90);
+  for (int64_t f = 30; f < 90; ++f)
+    s.object(f)[0] = float(0.17 + 0.15 * std::min<int64_t>(f - 30, 30) / 30.0);
+  s.touch(25, 65, 0);  // the left hand pushes it
+  EXPECT_TRUE(named(s.check({}, eval::HandLabel::Left), "hand").passed) << "a slide is handled";
+  EXPECT_FALSE(named(s.check({}, eval::HandLabel::Right), "hand").passed);
+  EXPECT_FALSE(named(s.check({{StepKind::Lift}}), "lift").passed) << "but not lifted";
+  // The same slide with the left hand touching only before it starts: nobody moves it.
+  for (int64_t f = 30; f < 65; ++f) s.frames[f].hand_contact[0] = false;
+  EXPECT_FALSE(named(s.check({}, eval::HandLabel::Either), "hand").passed);
+  // A millimetre of jitter at rest is no slide: the left hand only touching it then does not hold it.
+  Scenario r(60);
+  for (int64_t f = 0; f < 60; f += 2) r.object(f)[0] += 0.001f;
+  r.touch(0, 60, 0);
+  EXPECT_FALSE(named(r.check({}, eval::HandLabel::Left), "hand").passed);
+}
+
 TEST(Checks, InspectMeansTheHeadFacesTheLiftedObject) {
   Scenario s(60);
   s.lift(20, 40, 0.4, 1);

@@ -278,6 +278,48 @@ TEST(Dno, ContactHoldGivesLiftedFramesTheNearestGrasp) {
   EXPECT_THROW(dno::hold_lifted_frames(plan, F + 1, box, table), Error);
 }
 
+// The hold's second rule: in a run of lifted frames a hand holds, a frame with fewer than half of the
+// run's fullest grasp takes that hand's grasp from the nearest frame with at least half; the other
+// hand, frames with half or more, frames before `first` and frames the plan releases for that hand
+// stay.
+TEST(Dno, ContactHoldKeepsTheFullGraspWhereTheLabelsThinOut) {
+  const geometry::Mesh box = cube_mesh(0.03f);
+  const geometry::Table table = geometry::Table::canonical();
+  const int64_t F = 14, A = body::kAnchors, first = 2;
+  dno::ContactPlan plan;
+  plan.batch = 1, plan.frames = F;
+  plan.contacts.assign(F * A, 0.f);
+  plan.object_rot.resize(F * 9);
+  plan.object_trans.resize(F * 3);
+  plan.local_points.resize(F * A * 3);
+  for (int64_t f = 0; f < F; ++f) {
+    std::copy_n(std::array<float, 9>{1, 0, 0, 0, 1, 0, 0, 0, 1}.data(), 9, plan.object_rot.begin() + 9 * f);
+    std::copy_n(std::array<float, 3>{0.f, 0.65f, 0.78f + 0.1f}.data(), 3, plan.object_trans.begin() + 3 * f);
+    for (int64_t i = 0; i < A * 3; ++i) plan.local_points[f * A * 3 + i] = float(f) + 1e-3f * float(i);
+  }
+  // The right hand: 2 anchors at frames 0..2, 8 at 3..6, 4 at 7, 2 at 8..13; the left hand 1 at 5..13.
+  const auto right = [&](int64_t f, int n) {
+    for (int k = 0; k < n; ++k) plan.contacts[f * A + 30 + k] = 0.9f;
+  };
+  for (int64_t f = 0; f < F; ++f) right(f, f < 3 ? 2 : f < 7 ? 8 : f == 7 ? 4 : 2);
+  for (int64_t f = 5; f < F; ++f) plan.contacts[f * A + 3] = 0.9f;
+  plan.release.assign(F, 0);
+  plan.release[13] = losses::kReleaseRight;  // the right hand lets go at the last frame
+  const dno::ContactPlan before = plan;
+  EXPECT_EQ(dno::hold_lifted_frames(plan, first, box, table), 1 + 5);  // frame 2; frames 8..12
+  // Frame 2 takes frame 3's right-hand grasp; frames 8..12 frame 7's (half the fullest is firm).
+  const std::map<int64_t, int64_t> source = {{2, 3}, {8, 7}, {9, 7}, {10, 7}, {11, 7}, {12, 7}};
+  for (int64_t f = 0; f < F; ++f) {
+    const auto it = source.find(f);
+    for (int64_t a = 0; a < A; ++a) {
+      const int64_t from = a >= 30 && it != source.end() ? it->second : f;
+      EXPECT_EQ(plan.contacts[f * A + a], before.contacts[from * A + a]) << "frame " << f << " anchor " << a;
+      for (int i = 0; i < 3; ++i)
+        ASSERT_EQ(plan.local_points[(f * A + a) * 3 + i], before.local_points[(from * A + a) * 3 + i])
+            << "frame " << f << " anchor " << a;
+    }
+  }
+}
 TEST(Dno, ModesParseByName) {
   for (dno::Mode m : dno::kModes) EXPECT_EQ(dno::find_mode(dno::mode_name(m)), m);
   EXPECT_FALSE(dno::find_mode("fast").has_value());

@@ -26,9 +26,11 @@ ProgressBar::ProgressBar(std::string label, int64_t total, std::string unit, std
       out_(out),
       tty_(isatty(fileno(out)) != 0) {}
 
-void ProgressBar::update(int64_t done, double seconds_per_item, const std::string& note) {
+void ProgressBar::update(int64_t done, double seconds_per_item, const std::string& note,
+                         std::optional<double> eta_s) {
   done_ = done;
   per_item_ = seconds_per_item;
+  eta_s_ = eta_s;
   note_ = note;
   const auto now = std::chrono::steady_clock::now();
   const double since = std::chrono::duration<double>(now - last_).count();
@@ -60,7 +62,8 @@ void ProgressBar::draw() {
   char line[256];
   std::snprintf(line, sizeof line, "%s [%s] %lld/%lld %3.0f%% %.2f s/%s ETA %s", label_.c_str(), bar.c_str(),
                 static_cast<long long>(done_), static_cast<long long>(total_), 100 * frac, per_item_,
-                unit_.c_str(), format_duration(per_item_ * static_cast<double>(total_ - done_)).c_str());
+                unit_.c_str(),
+                format_duration(eta_s_.value_or(per_item_ * static_cast<double>(total_ - done_))).c_str());
   std::fprintf(out_, tty_ ? "\r\033[K%s %s" : "%s %s\n", line, note_.c_str());
   std::fflush(out_);
   drawn_ = true;
@@ -84,7 +87,10 @@ std::string progress_note(const api::JobProgress& p) {
 void JobProgressBar::operator()(const api::JobProgress& p) {
   if (!bar_) bar_ = std::make_unique<ProgressBar>(label_, p.total, "step");
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-  bar_->update(p.done, p.done > 0 ? seconds / double(p.done) : 0, progress_note(p));
+  // The ETA from the work left (the steps weighted by their cost), not the steps: phase 3's are cheap.
+  const std::optional<double> eta =
+      p.work > 0 ? std::optional<double>(seconds * (p.work_total - p.work) / p.work) : std::nullopt;
+  bar_->update(p.done, p.done > 0 ? seconds / double(p.done) : 0, progress_note(p), eta);
   if (p.done == p.total) bar_->finish();
 }
 

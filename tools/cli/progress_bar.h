@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "generator.h"
@@ -18,8 +19,10 @@ class ProgressBar {
  public:
   // unit names one item in the rate ("s/step").
   ProgressBar(std::string label, int64_t total, std::string unit = "item", std::FILE* out = stderr);
-  // done of total finished; seconds_per_item estimates the ETA; note is shown after the figures.
-  void update(int64_t done, double seconds_per_item, const std::string& note = "");
+  // done of total finished; seconds_per_item estimates the ETA unless eta_s gives it; note is shown
+  // after the figures.
+  void update(int64_t done, double seconds_per_item, const std::string& note = "",
+              std::optional<double> eta_s = std::nullopt);
   // A notice on its own line (the bar is redrawn below it by the next update).
   void print(const std::string& line);
   // Ends the bar's line, drawing the last state if it was not shown yet.
@@ -31,6 +34,7 @@ class ProgressBar {
   std::string label_, unit_, note_;
   int64_t total_, done_ = 0;
   double per_item_ = 0;
+  std::optional<double> eta_s_;
   std::FILE* out_;
   bool tty_;
   std::chrono::steady_clock::time_point last_{};
