@@ -1223,7 +1223,7 @@ components:
       type: object
       additionalProperties: false
       required: [name, id, state, done, createTime, startTime, updateTime, endTime, expireTime, requestId,
-                 notify, attempts, request, queuePosition, progress, error, result]
+                 notify, attempts, request, queuePosition, startEstimateSeconds, progress, error, result]
       properties:
         name: {type: string, pattern: "^jobs/[a-z0-9][a-z0-9-]{1,63}$"}
         id: {$ref: "#/components/schemas/ResourceId"}
@@ -1251,6 +1251,14 @@ components:
         queuePosition:
           type: [integer, "null"]
           description: While QUEUED, 0 for the next job to start; null otherwise. (The `state` event written at acceptance, id 1, shows -1.)
+        startEstimateSeconds:
+          type: [number, "null"]
+          minimum: 0
+          description: |
+            While QUEUED, the seconds until it should start, as estimated at the last change of the
+            queue (a job accepted, started, finished or cancelled): the running jobs end when their own
+            progress says (a job not yet stepping, the mean recent job less its time so far) and each job
+            ahead takes the first free worker for the mean recent job. Null otherwise.
         progress:
           description: While RUNNING or CANCELLING; null otherwise.
           anyOf: [{$ref: "#/components/schemas/JobProgress"}, {type: "null"}]
@@ -1274,6 +1282,7 @@ components:
         name: {type: string, pattern: "^jobs/[a-z0-9][a-z0-9-]{1,63}$"}
         state: {$ref: "#/components/schemas/JobState"}
         queuePosition: {type: integer, description: "Only in state QUEUED."}
+        startEstimateSeconds: {type: number, minimum: 0, description: "Only in state QUEUED: as the Job's."}
         phase:
           type: string
           enum: [phase0, phase1, phase2, single, guidance, phase3]
@@ -1284,7 +1293,7 @@ components:
         steps: {type: integer, minimum: 0}
         done: {type: integer, minimum: 0, description: "Steps done over every phase."}
         total: {type: integer, minimum: 0}
-        fraction: {type: number, minimum: 0, maximum: 1, description: "done / total."}
+        fraction: {type: number, minimum: 0, maximum: 1, description: "The share of the job's work done: its steps weighted by their cost (a plain-sampling step 1/16 of a DNO step, a phase-3 step 1/8); done / total for a job of one kind of step."}
         elapsedSeconds: {type: number, minimum: 0, description: "Since this attempt started."}
         etaSeconds:
           type: [number, "null"]

@@ -1,5 +1,6 @@
 #include "job.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
@@ -61,20 +62,42 @@ std::optional<Clock::time_point> parse_rfc3339(const std::string& s) {
   return Clock::time_point(std::chrono::seconds(t)) + std::chrono::milliseconds(ms);
 }
 
+namespace {
+double elapsed_s(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+// The share of the job's work done (its steps weighted by their cost, dno::step_cost).
+double fraction_of(const JobProgressView& v) {
+  return v.work_total > 0 ? v.work / v.work_total : 0.0;
+}
+// A queued job's seconds to its estimated start (null otherwise).
+json start_estimate_json(const Job& j) {
+  if (j.state != JobState::Queued) return nullptr;
+  return std::max(0.0, -elapsed_s(j.start_estimate));
+}
+}  // namespace
+
+std::optional<double> Job::eta_s_locked() const {
+  if (!progress || fraction_of(*progress) <= 0) return std::nullopt;
+  const double elapsed = elapsed_s(run_started);
+  return elapsed / fraction_of(*progress) - elapsed;
+}
+
 json Job::progress_json_locked() const {
   json p = {{"name", "jobs/" + id}, {"state", state_name(state)}};
-  if (state == JobState::Queued) p["queuePosition"] = queue_position;
+  if (state == JobState::Queued)
+    p["queuePosition"] = queue_position, p["startEstimateSeconds"] = start_estimate_json(*this);
   if (!progress) return p;
   const JobProgressView& v = *progress;
-  const double fraction = v.total > 0 ? double(v.done) / double(v.total) : 0.0;
-  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - run_started).count();
+  const double fraction = fraction_of(v);
+  const double elapsed = elapsed_s(run_started);
   p["phase"] = v.phase;
   p["segment"] = v.segment, p["segments"] = v.segments, p["step"] = v.step, p["steps"] = v.steps;
   p["done"] = v.done, p["total"] = v.total;
   p["fraction"] = fraction;
   p["elapsedSeconds"] = elapsed;
-  // The A1111 estimate: the elapsed time scaled by the part left (steps of every phase cost about the same).
-  p["etaSeconds"] = fraction > 0 ? json(elapsed / fraction - elapsed) : json(nullptr);
+  const std::optional<double> eta = eta_s_locked();
+  p["etaSeconds"] = eta ? json(*eta) : json(nullptr);
   p["loss"] = v.loss && std::isfinite(*v.loss) ? json(*v.loss) : json(nullptr);
   return p;
 }
@@ -94,8 +117,9 @@ json Job::to_json_locked() const {
             {"attempts", attempts},
             {"request", request_echo},
             {"queuePosition", state == JobState::Queued ? json(queue_position) : json(nullptr)},
+            {"startEstimateSeconds", start_estimate_json(*this)},
             {"progress", state == JobState::Running || state == JobState::Cancelling ? progress_json_locked()
-                                                                                    : json(nullptr)},
+                                                                                     : json(nullptr)},
             {"error", nullptr},
             {"result", result}};
   if (error)

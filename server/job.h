@@ -42,11 +42,12 @@ struct JobError {
   nlohmann::json violations = nlohmann::json::array();  // [{field, description}] for InvalidArgument
 };
 
-// Where a running job is: the step counts of dno::pipeline_steps (api::JobProgress) and when they
-// were seen, for the fraction and the estimate of the time left.
+// Where a running job is: the step counts of dno::pipeline_steps and its work (the steps weighted by
+// their cost, api::JobProgress), for the fraction and the estimate of the time left.
 struct JobProgressView {
   std::string phase;  // dno::phase_name
   int64_t segment = 0, segments = 0, step = 0, steps = 0, done = 0, total = 0;
+  double work = 0, work_total = 0;
   std::optional<double> loss;  // the mean over samples of the step's task loss (none in plain sampling)
 };
 
@@ -81,6 +82,7 @@ struct Job {
   bool expired = false;          // retention removed it: GET answers JOB_EXPIRED
   api::CancelToken cancel;
   int64_t queue_position = -1;   // while QUEUED, written by the queue under its lock, read here
+  std::chrono::steady_clock::time_point start_estimate;  // while QUEUED: when it should start (the same)
 
   // Events for the streams (the last kEventRing), numbered from 1.
   static constexpr size_t kEventRing = 1024;
@@ -102,6 +104,10 @@ struct Job {
   void push_log_locked(const std::string& severity, const std::string& message);
   // The progress event's data (caller holds `mutex`).
   nlohmann::json progress_json_locked() const;
+  // Seconds this attempt has left, the elapsed time scaled by the part of its work left (the A1111
+  // estimate, on the steps weighted by their cost); nullopt before its first step (caller holds
+  // `mutex`).
+  std::optional<double> eta_s_locked() const;
 
  private:
   void push_locked(JobEvent e);  // into the ring, and notifies the streams

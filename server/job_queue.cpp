@@ -4,7 +4,10 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <fstream>
+#include <functional>
+#include <queue>
 #include <random>
 
 #include "log.h"
@@ -136,10 +139,24 @@ void JobQueue::transition_locked(Job& job, JobState to) {
 }
 
 void JobQueue::update_positions_locked() {
+  const auto now = std::chrono::steady_clock::now();
+  std::priority_queue<double, std::vector<double>, std::greater<double>> free_in;  // s, per worker
+  for (const std::shared_ptr<Job>& j : active_) {
+    std::lock_guard lock(j->mutex);
+    const double ran =
+        j->state == JobState::Queued ? 0 : std::chrono::duration<double>(now - j->run_started).count();
+    free_in.push(j->eta_s_locked().value_or(std::max(0.0, mean_job_s_ - ran)));
+  }
+  for (size_t w = active_.size(); w < size_t(std::max(1, config_.workers)); ++w) free_in.push(0);
   int64_t k = 0;
   for (const std::shared_ptr<Job>& j : queue_) {
+    const double start = free_in.top();
+    free_in.pop();
+    free_in.push(start + mean_job_s_);
     std::lock_guard lock(j->mutex);
     j->queue_position = k++;
+    j->start_estimate = now + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                  std::chrono::duration<double>(start));
   }
 }
 
@@ -320,6 +337,7 @@ void JobQueue::worker_loop() {
       if (stopping_) return;
       job = queue_.front();
       queue_.pop_front();
+      active_.push_back(job);
       update_positions_locked();
       metrics_.queue(int64_t(queue_.size()), config_.capacity);
     }
@@ -327,6 +345,11 @@ void JobQueue::worker_loop() {
     metrics_.workers(config_.workers, busy);
     const auto t0 = std::chrono::steady_clock::now();
     run(job);
+    {
+      std::lock_guard lock(mutex_);  // the mean job is updated by now: the estimates follow it
+      active_.erase(std::find(active_.begin(), active_.end(), job));
+      update_positions_locked();
+    }
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     metrics_.worker_busy_seconds(s);
     metrics_.workers(config_.workers, --busy_);

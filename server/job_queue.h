@@ -101,7 +101,7 @@ class JobQueue {
   int64_t busy() const { return busy_.load(); }
   const QueueConfig& config() const { return config_; }
   // Estimated seconds until a job queued now would start: the mean duration of recent jobs times
-  // the jobs ahead, over the workers.
+  // the jobs ahead, over the workers (the Retry-After of QUEUE_FULL).
   double wait_estimate_s() const;
 
  private:
@@ -120,6 +120,9 @@ class JobQueue {
   void persist_locked(const Job& job);
   // A job that turned terminal at its update_time: its end, its results' expiry, its webhook pending.
   void ended_locked(Job& job) const;
+  // Each queued job's position and estimated start (caller holds mutex_): the workers' jobs end when
+  // their own progress says (a job not yet stepping: the mean job less its time so far), an idle
+  // worker is free now, and each queued job in order takes the first free worker for the mean job.
   void update_positions_locked();
   void forget_tombstones(Clock::time_point now);
   // The notifier ended the job's webhook delivery: no longer pending.
@@ -137,6 +140,7 @@ class JobQueue {
   std::map<std::string, std::shared_ptr<Job>> jobs_;
   std::map<std::string, std::string> by_request_;  // requestId -> job id
   std::deque<std::shared_ptr<Job>> queue_;
+  std::vector<std::shared_ptr<Job>> active_;  // taken by a worker, not yet finished
   int64_t next_sequence_ = 1;
   bool stopping_ = false;
   std::atomic<int64_t> busy_{0};

@@ -211,7 +211,10 @@ const SETTLED_LINES = {
   CANCELLED: () => 'cancelled',
   FAILED: () => 'failed',
   SUCCEEDED: (job) => `done in ${formatSeconds(job.result?.timings?.total_s)}`,
-  QUEUED: (job) => `queued, ${job.queuePosition ?? 0} ahead`,
+  QUEUED: (job) =>
+    [`queued, ${job.queuePosition ?? 0} ahead`, job.startEstimateSeconds == null ? null : `starts in about ${formatSeconds(job.startEstimateSeconds)}`]
+      .filter(Boolean)
+      .join(' · '),
 };
 
 /** The line under the bar: the phase, segment, step, share and ETA while running. */

@@ -185,9 +185,9 @@ class ServerProcess:
 
     def wait_exit(self, timeout):
         try:
-            return self.proc.wait(timeout)
+            return self.proc.wait(timeout * TIME_SCALE)
         except subprocess.TimeoutExpired:
-            self.fail(f"did not exit within {timeout} s")
+            self.fail(f"did not exit within {timeout * TIME_SCALE} s")
 
     def stop(self):
         """SIGTERM, wait(10), SIGKILL; returns the exit code."""

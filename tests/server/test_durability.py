@@ -12,14 +12,14 @@ from helpers import assert_error, busy_job, dno_job, quick_job
 
 def test_sigterm_drains_then_exits_0(server):
     """SIGTERM with a running job: /readyz 503 DRAINING, submissions 503, the job finishes, exit 0."""
-    s = server("--workers", "1", "--shutdown-grace", "60")
+    s = server("--workers", "1", "--shutdown-grace", str(60 * helpers.TIME_SCALE))
     job_id = s.create(dno_job(steps=(6, 6)))["id"]
     queued = s.create(quick_job())["id"]
     s.wait_state(job_id, "RUNNING")
     stream = s.stream(queued)
     assert stream.status == 200
     s.signal(signal.SIGTERM)
-    deadline = time.monotonic() + 10
+    deadline = time.monotonic() + 10 * helpers.TIME_SCALE
     while True:
         r = s.get("/readyz")
         if r.status_code == 503:

@@ -176,7 +176,7 @@ def test_cancel_running_job(server):
     job_id = s.create(busy_job())["id"]
     s.wait_state(job_id, "RUNNING")
     # Let it get into the DNO steps (the slow part) before cancelling.
-    deadline = time.monotonic() + 30
+    deadline = time.monotonic() + 30 * helpers.TIME_SCALE
     while (s.job(job_id).get("progress") or {}).get("phase") in (None, "phase0"):
         assert time.monotonic() < deadline, "no DNO progress in 30 s"
         time.sleep(0.05)
@@ -189,7 +189,7 @@ def test_cancel_running_job(server):
     assert done["state"] == "CANCELLED" and done["done"] is True
     assert done["error"]["code"] == 1 and done["error"]["status"] == "CANCELLED"
     assert done["result"] is None and done["attempts"] == 1
-    assert latency < 10, latency
+    assert latency < 10 * helpers.TIME_SCALE, latency
     assert s.cancel(job_id)["state"] == "CANCELLED"
 
 

@@ -1,6 +1,7 @@
 """GET /v1/jobs/{id}:streamEvents: Server-Sent Events, replay, the end, the rate, the stream cap."""
 import time
 
+import helpers
 from helpers import assert_error, busy_job, dno_job, quick_job
 
 
@@ -34,6 +35,13 @@ def test_stream_events_in_order(server):
             assert p["name"] == "jobs/" + job_id and p["state"] in ("RUNNING", "CANCELLING")
             assert 0 <= p["done"] <= p["total"] and 0 <= p["fraction"] <= 1
             assert p["phase"] in ("phase0", "phase1", "phase2", "phase3", "single", "guidance")
+    _, replay = read_all(s, job_id, last_event_id=0)  # every event from the first
+    progress = [e["json"] for e in replay if e["event"] == "progress"]
+    fractions = [p["fraction"] for p in progress]
+    assert fractions == sorted(fractions) and abs(fractions[-1] - 1) < 1e-9, fractions
+    # The work weighs the steps: the 8 plain-sampling steps of phase 0 are less than their share of steps.
+    first_dno = next(p for p in progress if p["phase"] != "phase0" and p["done"] < p["total"])
+    assert first_dno["fraction"] < first_dno["done"] / first_dno["total"], first_dno
 
 
 def test_warnings_are_logged_as_the_job_starts(server):
@@ -102,7 +110,8 @@ def test_progress_at_most_five_per_second(server):
     progress = [e["json"] for e in events if e["event"] == "progress"]
     total = progress[-1]["total"]
     assert progress[-1]["done"] == total
-    assert len(progress) < total, (len(progress), total)  # phase 0's quick steps were thinned out
+    if helpers.TIME_SCALE == 1:  # phase 0's quick steps were thinned out (under TSan no step is that quick)
+        assert len(progress) < total, (len(progress), total)
     for a, b in zip(progress, progress[1:]):
         if a["phase"] == b["phase"] and b["done"] != b["total"]:
             gap = b["elapsedSeconds"] - a["elapsedSeconds"]

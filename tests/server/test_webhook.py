@@ -182,3 +182,27 @@ def test_cancelling_a_queued_job_moves_the_next_one_up(server):
     assert s.job(second["id"])["queuePosition"] == 0
     s.cancel(second["id"])
     s.cancel(busy["id"])
+
+
+def test_a_queued_job_says_when_it_should_start(server):
+    """startEstimateSeconds: behind a running job its end by the job's own progress, behind another
+    queued one a mean job later; null once it runs or ends."""
+    s = server("--workers", "1")
+    busy = s.create(helpers.busy_job())
+    deadline = time.monotonic() + 60 * helpers.TIME_SCALE
+    while (s.job(busy["id"])["progress"] or {}).get("etaSeconds") is None:  # stepping, with an estimate
+        assert time.monotonic() < deadline, "the busy job never reported an estimate"
+        time.sleep(0.2)
+    first = s.create(quick_job(seed="21"))
+    eta = s.job(busy["id"])["progress"]["etaSeconds"]
+    second = s.create(quick_job(seed="22"))
+    a, b = first["startEstimateSeconds"], second["startEstimateSeconds"]
+    print(f"\nstart estimates behind a running job (ETA {eta:.1f} s): {a:.1f} s and {b:.1f} s")
+    assert 0 < a and abs(a - eta) <= max(5.0, 0.5 * eta), (a, eta)
+    assert b > a, (a, b)  # a whole job later (the mean job, 90 s before any has finished)
+    assert s.job(busy["id"])["startEstimateSeconds"] is None  # running
+    s.cancel(first["id"])
+    assert s.job(second["id"])["startEstimateSeconds"] < b  # it moved up
+    s.cancel(second["id"])
+    s.cancel(busy["id"])
+    assert s.job(second["id"])["startEstimateSeconds"] is None  # cancelled
