@@ -1297,7 +1297,7 @@ components:
         elapsedSeconds: {type: number, minimum: 0, description: "Since this attempt started."}
         etaSeconds:
           type: [number, "null"]
-          description: elapsed / fraction - elapsed; null before the first step.
+          description: The time since the attempt's first step per work done since then, times the work left; null before the second step.
         loss:
           type: [number, "null"]
           description: The mean over samples of the step's task loss; null in plain sampling.

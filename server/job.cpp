@@ -78,9 +78,9 @@ json start_estimate_json(const Job& j) {
 }  // namespace
 
 std::optional<double> Job::eta_s_locked() const {
-  if (!progress || fraction_of(*progress) <= 0) return std::nullopt;
-  const double elapsed = elapsed_s(run_started);
-  return elapsed / fraction_of(*progress) - elapsed;
+  if (!progress || progress->work <= progress->first_work) return std::nullopt;
+  const JobProgressView& v = *progress;
+  return elapsed_s(v.first_at) * (v.work_total - v.work) / (v.work - v.first_work);
 }
 
 json Job::progress_json_locked() const {

@@ -49,6 +49,8 @@ struct JobProgressView {
   int64_t segment = 0, segments = 0, step = 0, steps = 0, done = 0, total = 0;
   double work = 0, work_total = 0;
   std::optional<double> loss;  // the mean over samples of the step's task loss (none in plain sampling)
+  double first_work = 0;       // the work and the time at this attempt's first step
+  std::chrono::steady_clock::time_point first_at;
 };
 
 // An event of the job's stream: `type` is state, progress, log or completed; `data` its JSON text.
@@ -104,8 +106,8 @@ struct Job {
   void push_log_locked(const std::string& severity, const std::string& message);
   // The progress event's data (caller holds `mutex`).
   nlohmann::json progress_json_locked() const;
-  // Seconds this attempt has left, the elapsed time scaled by the part of its work left (the A1111
-  // estimate, on the steps weighted by their cost); nullopt before its first step (caller holds
+  // Seconds this attempt has left: the time since its first step per work done since then, times the
+  // work left (the steps weighted by their cost); nullopt before its second step (caller holds
   // `mutex`).
   std::optional<double> eta_s_locked() const;
 

@@ -98,16 +98,11 @@ api::JobHooks JobQueue::hooks(Job& j, bool& timed_out) {
     r->last_step = std::chrono::steady_clock::now();
     if (since(j.run_started) > config_.job_timeout_s) timed_out = true, j.cancel.cancel();
     std::lock_guard lock(j.mutex);
-    JobProgressView v{dno::phase_name(p.phase),
-                      p.segment,
-                      p.segments,
-                      p.step,
-                      p.steps,
-                      p.done,
-                      p.total,
-                      p.work,
-                      p.work_total,
-                      std::nullopt};
+    JobProgressView v{dno::phase_name(p.phase), p.segment, p.segments, p.step, p.steps, p.done, p.total};
+    v.work = p.work, v.work_total = p.work_total;
+    // The estimates run from this attempt's first step (the time before it is no step's).
+    v.first_work = j.progress ? j.progress->first_work : p.work;
+    v.first_at = j.progress ? j.progress->first_at : std::chrono::steady_clock::now();
     if (!p.loss.empty()) v.loss = std::accumulate(p.loss.begin(), p.loss.end(), 0.0) / double(p.loss.size());
     j.progress = v;
     const bool due = since(r->last_event) >= config_.progress_interval_s || v.phase != r->last_phase || p.done == p.total;

@@ -25,11 +25,11 @@ int64_t nearest(const std::vector<int64_t>& of, int64_t f) {
   return earlier ? *(next - 1) : *next;
 }
 
-// Hand h's labels and points (h = 2: both hands') at row `to` become those of row `from`.
+// Hand h's labels and points at row `to` become those of row `from`.
 void copy_grasp(ContactPlan& plan, int64_t from, int64_t to, int h) {
-  const int64_t a0 = h == 2 ? 0 : h * H, n = h == 2 ? A : H;
-  std::copy_n(plan.contacts.begin() + from * A + a0, n, plan.contacts.begin() + to * A + a0);
-  std::copy_n(plan.local_points.begin() + (from * A + a0) * 3, n * 3,
+  const int64_t a0 = h * H;
+  std::copy_n(plan.contacts.begin() + from * A + a0, H, plan.contacts.begin() + to * A + a0);
+  std::copy_n(plan.local_points.begin() + (from * A + a0) * 3, H * 3,
               plan.local_points.begin() + (to * A + a0) * 3);
 }
 
@@ -37,7 +37,8 @@ bool released(const ContactPlan& plan, int64_t row, uint8_t bits) {
   return !plan.release.empty() && (plan.release[size_t(row)] & bits) == bits;
 }
 
-// Lifted frames of sample b without an active anchor take the nearest held frame's grasp.
+// Lifted frames of sample b without an active anchor take the nearest held frame's grasp, for each
+// hand the plan does not release there.
 int64_t fill_gaps(ContactPlan& plan, int64_t b, int64_t first_frame, const std::vector<bool>& lifted) {
   const int64_t F = plan.frames, row0 = b * F;
   std::vector<int64_t> held;  // frames with an active anchor, ascending
@@ -49,7 +50,8 @@ int64_t fill_gaps(ContactPlan& plan, int64_t b, int64_t first_frame, const std::
     const int64_t row = row0 + f;
     if (!lifted[size_t(row)] || std::binary_search(held.begin(), held.end(), f)) continue;
     if (released(plan, row, losses::kReleaseBoth)) continue;  // let go there
-    copy_grasp(plan, row0 + nearest(held, f), row, 2);
+    for (int h = 0; h < 2; ++h)
+      if (!released(plan, row, losses::release_hand(h))) copy_grasp(plan, row0 + nearest(held, f), row, h);
     ++filled;
   }
   return filled;

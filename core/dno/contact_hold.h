@@ -11,7 +11,7 @@
 // the run's fullest grasp takes the hand's grasp from the nearest frame of the run that has at least
 // half: the labels often thin out to two or three palm anchors as they fade (a hammer's last six
 // frames), and phase 3 then lets the object slip from a hand that is still meant to hold it.
-// Frames the plan releases (ContactPlan::release, per hand for the second rule) are left as they are.
+// A hand the plan releases in a frame (ContactPlan::release) is left as it is there.
 #pragma once
 
 #include <cstdint>

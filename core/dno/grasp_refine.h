@@ -48,7 +48,7 @@ struct GraspRefineHooks {
 };
 
 struct GraspRefineReport {
-  int64_t held_frames = 0;  // lifted frames given a grasp (contact_hold.h), over all samples
+  int64_t held_frames = 0;  // hold_lifted_frames' fills (contact_hold.h), over all samples
   int64_t refits = 0;
 };
 

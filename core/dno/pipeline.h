@@ -61,7 +61,7 @@ inline constexpr double kEmbeddedPenetrationWeight = 0.5;
 // The embedded profile refits its blurred contact points to the hand's shape every 50 phase-2 steps
 // (PipelineOptions::contact_refit_every; docs/dno.md); the paper profile keeps the fixed points.
 inline constexpr int64_t kEmbeddedContactRefitEvery = 50;
-// The embedded profile's phase-3 steps (grasp_refine.h; about 12 s for a 115-frame job on 2 cores;
+// The embedded profile's phase-3 steps (grasp_refine.h; about 22 s for the default job on 2 cores;
 // why 900, docs/decisions.md "Grasp refinement"); the paper profile runs no phase 3.
 inline constexpr int64_t kEmbeddedGraspRefineSteps = 900;
 // The embedded profile draws up to this many noise candidates per sample by plain sampling and keeps

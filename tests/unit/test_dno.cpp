@@ -278,6 +278,31 @@ TEST(Dno, ContactHoldGivesLiftedFramesTheNearestGrasp) {
   EXPECT_THROW(dno::hold_lifted_frames(plan, F + 1, box, table), Error);
 }
 
+// A gap in a hand-over: a lifted frame without contact takes the nearest grasp for the hand that still
+// holds, not for the one the plan has released there.
+TEST(Dno, ContactHoldLeavesAReleasedHandClear) {
+  const geometry::Mesh box = cube_mesh(0.03f);
+  const geometry::Table table = geometry::Table::canonical();
+  const int64_t F = 4, A = body::kAnchors;
+  dno::ContactPlan plan;
+  plan.batch = 1, plan.frames = F;
+  plan.contacts.assign(F * A, 0.f);
+  plan.object_rot.resize(F * 9);
+  plan.object_trans.resize(F * 3);
+  plan.local_points.assign(F * A * 3, 0.f);
+  for (int64_t f = 0; f < F; ++f) {
+    std::copy_n(std::array<float, 9>{1, 0, 0, 0, 1, 0, 0, 0, 1}.data(), 9, plan.object_rot.begin() + 9 * f);
+    std::copy_n(std::array<float, 3>{0.f, 0.65f, 0.88f}.data(), 3, plan.object_trans.begin() + 3 * f);
+  }
+  plan.contacts[1 * A + 2] = plan.contacts[1 * A + 32] = 0.9f;  // frame 1: both hands hold
+  plan.release.assign(F, 0);
+  plan.release[2] = losses::kReleaseRight;                     // frame 2: no label, the right hand let go
+  EXPECT_EQ(dno::hold_lifted_frames(plan, 1, box, table), 2);  // frames 2 and 3
+  EXPECT_EQ(plan.contacts[2 * A + 2], 0.9f) << "the left hand holds on";
+  EXPECT_EQ(plan.contacts[2 * A + 32], 0.f) << "the released right hand stays clear";
+  EXPECT_EQ(plan.contacts[3 * A + 32], 0.9f) << "frame 3 releases nothing";
+}
+
 // The hold's second rule: in a run of lifted frames a hand holds, a frame with fewer than half of the
 // run's fullest grasp takes that hand's grasp from the nearest frame with at least half; the other
 // hand, frames with half or more, frames before `first` and frames the plan releases for that hand

@@ -13,6 +13,10 @@
 #include "data_paths.h"
 #include "generation_request.h"
 #include "json_fields.h"
+#include "progress_bar.h"
+
+#include <cmath>
+#include <cstdio>
 #include "request_flags.h"
 #include "scene_request.h"
 #include "support/meshes.h"
@@ -432,6 +436,29 @@ TEST(CommandLine, ViolationsInTheCommandLinesWords) {
   EXPECT_NE(cli::parse_goal("40:0,0", g), "");
   EXPECT_NE(cli::parse_goal("40:0,0,0:1,2,3", g), "");
   EXPECT_NE(cli::parse_goal("40", g), "");
+}
+
+// What the job's bar prints: the share of the work, not of the steps, and no ETA before a rate since
+// the first step exists.
+TEST(CommandLine, TheJobBarShowsTheShareOfTheWork) {
+  const auto line = [](int64_t done, const std::string& note, std::optional<cli::ProgressBar::Work> work) {
+    std::FILE* f = std::tmpfile();
+    {
+      cli::ProgressBar bar("generate", 100, "step", f);
+      bar.update(done, 0.5, note, work);
+    }
+    std::rewind(f);
+    std::string out(4096, '\0');
+    out.resize(std::fread(out.data(), 1, out.size(), f));
+    std::fclose(f);
+    return out;
+  };
+  const std::string first = line(10, "phase0", cli::ProgressBar::Work{0.01, std::nan("")});
+  EXPECT_NE(first.find("10/100   1% 0.50 s/step ETA - phase0"), std::string::npos) << first;
+  const std::string late = line(60, "phase3", cli::ProgressBar::Work{0.9, 12});
+  EXPECT_NE(late.find("60/100  90% 0.50 s/step ETA 0:12 phase3"), std::string::npos) << late;
+  const std::string steps = line(60, "rate", std::nullopt);  // no work: the steps and the rate
+  EXPECT_NE(steps.find("60/100  60% 0.50 s/step ETA 0:20 rate"), std::string::npos) << steps;
 }
 
 }  // namespace

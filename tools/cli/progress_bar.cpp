@@ -27,10 +27,10 @@ ProgressBar::ProgressBar(std::string label, int64_t total, std::string unit, std
       tty_(isatty(fileno(out)) != 0) {}
 
 void ProgressBar::update(int64_t done, double seconds_per_item, const std::string& note,
-                         std::optional<double> eta_s) {
+                         std::optional<Work> work) {
   done_ = done;
   per_item_ = seconds_per_item;
-  eta_s_ = eta_s;
+  work_ = work;
   note_ = note;
   const auto now = std::chrono::steady_clock::now();
   const double since = std::chrono::duration<double>(now - last_).count();
@@ -56,14 +56,15 @@ void ProgressBar::finish() {
 
 void ProgressBar::draw() {
   constexpr int kWidth = 30;
-  const double frac = std::clamp(static_cast<double>(done_) / static_cast<double>(total_), 0.0, 1.0);
+  const double frac = std::clamp(
+      work_ ? work_->fraction : static_cast<double>(done_) / static_cast<double>(total_), 0.0, 1.0);
   const int filled = static_cast<int>(frac * kWidth);
   const std::string bar = std::string(filled, '#') + std::string(kWidth - filled, '.');
+  const double eta = work_ ? work_->eta_s : per_item_ * static_cast<double>(total_ - done_);
   char line[256];
   std::snprintf(line, sizeof line, "%s [%s] %lld/%lld %3.0f%% %.2f s/%s ETA %s", label_.c_str(), bar.c_str(),
                 static_cast<long long>(done_), static_cast<long long>(total_), 100 * frac, per_item_,
-                unit_.c_str(),
-                format_duration(eta_s_.value_or(per_item_ * static_cast<double>(total_ - done_))).c_str());
+                unit_.c_str(), std::isfinite(eta) ? format_duration(eta).c_str() : "-");
   std::fprintf(out_, tty_ ? "\r\033[K%s %s" : "%s %s\n", line, note_.c_str());
   std::fflush(out_);
   drawn_ = true;
@@ -87,10 +88,15 @@ std::string progress_note(const api::JobProgress& p) {
 void JobProgressBar::operator()(const api::JobProgress& p) {
   if (!bar_) bar_ = std::make_unique<ProgressBar>(label_, p.total, "step");
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-  // The ETA from the work left (the steps weighted by their cost), not the steps: phase 3's are cheap.
-  const std::optional<double> eta =
-      p.work > 0 ? std::optional<double>(seconds * (p.work_total - p.work) / p.work) : std::nullopt;
-  bar_->update(p.done, p.done > 0 ? seconds / double(p.done) : 0, progress_note(p), eta);
+  // The share and the ETA from the work (the steps weighted by their cost, not the steps: phase 3's
+  // are cheap), the ETA at the rate since the first step (the time before it, preparing the job, is
+  // no step's).
+  if (!first_) first_ = {std::chrono::steady_clock::now(), p.work};
+  const double since =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - first_->first).count();
+  ProgressBar::Work work{p.work_total > 0 ? p.work / p.work_total : 0, std::nan("")};
+  if (p.work > first_->second) work.eta_s = since * (p.work_total - p.work) / (p.work - first_->second);
+  bar_->update(p.done, p.done > 0 ? seconds / double(p.done) : 0, progress_note(p), work);
   if (p.done == p.total) bar_->finish();
 }
 

@@ -10,6 +10,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 
 #include "generator.h"
 
@@ -19,10 +20,15 @@ class ProgressBar {
  public:
   // unit names one item in the rate ("s/step").
   ProgressBar(std::string label, int64_t total, std::string unit = "item", std::FILE* out = stderr);
-  // done of total finished; seconds_per_item estimates the ETA unless eta_s gives it; note is shown
+  // Where the items cost unequally: the share of the work done and the seconds left (NaN: not known
+  // yet), shown instead of done / total and the rate's ETA.
+  struct Work {
+    double fraction = 0, eta_s = 0;
+  };
+  // done of total finished; seconds_per_item estimates the ETA unless `work` is given; note is shown
   // after the figures.
   void update(int64_t done, double seconds_per_item, const std::string& note = "",
-              std::optional<double> eta_s = std::nullopt);
+              std::optional<Work> work = std::nullopt);
   // A notice on its own line (the bar is redrawn below it by the next update).
   void print(const std::string& line);
   // Ends the bar's line, drawing the last state if it was not shown yet.
@@ -34,7 +40,7 @@ class ProgressBar {
   std::string label_, unit_, note_;
   int64_t total_, done_ = 0;
   double per_item_ = 0;
-  std::optional<double> eta_s_;
+  std::optional<Work> work_;
   std::FILE* out_;
   bool tty_;
   std::chrono::steady_clock::time_point last_{};
@@ -54,6 +60,7 @@ class JobProgressBar {
   std::string label_;
   std::unique_ptr<ProgressBar> bar_;
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+  std::optional<std::pair<std::chrono::steady_clock::time_point, double>> first_;  // time, work at step 1
 };
 
 // The note of one step, as the bar shows it.
