@@ -62,10 +62,11 @@ std::optional<Clock::time_point> parse_rfc3339(const std::string& s) {
   return Clock::time_point(std::chrono::seconds(t)) + std::chrono::milliseconds(ms);
 }
 
-namespace {
-double elapsed_s(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+double seconds_since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
+
+namespace {
 // The share of the job's work done (its steps weighted by their cost, dno::step_cost).
 double fraction_of(const JobProgressView& v) {
   return v.work_total > 0 ? v.work / v.work_total : 0.0;
@@ -73,14 +74,14 @@ double fraction_of(const JobProgressView& v) {
 // A queued job's seconds to its estimated start (null otherwise).
 json start_estimate_json(const Job& j) {
   if (j.state != JobState::Queued) return nullptr;
-  return std::max(0.0, -elapsed_s(j.start_estimate));
+  return std::max(0.0, -seconds_since(j.start_estimate));
 }
 }  // namespace
 
 std::optional<double> Job::eta_s_locked() const {
   if (!progress || progress->work <= progress->first_work) return std::nullopt;
   const JobProgressView& v = *progress;
-  return elapsed_s(v.first_at) * (v.work_total - v.work) / (v.work - v.first_work);
+  return seconds_since(v.first_at) * (v.work_total - v.work) / (v.work - v.first_work);
 }
 
 json Job::progress_json_locked() const {
@@ -90,7 +91,7 @@ json Job::progress_json_locked() const {
   if (!progress) return p;
   const JobProgressView& v = *progress;
   const double fraction = fraction_of(v);
-  const double elapsed = elapsed_s(run_started);
+  const double elapsed = seconds_since(run_started);
   p["phase"] = v.phase;
   p["segment"] = v.segment, p["segments"] = v.segments, p["step"] = v.step, p["steps"] = v.steps;
   p["done"] = v.done, p["total"] = v.total;

@@ -115,6 +115,9 @@ struct Job {
   void push_locked(JobEvent e);  // into the ring, and notifies the streams
 };
 
+// Seconds from t to now.
+double seconds_since(std::chrono::steady_clock::time_point t);
+
 // RFC 3339 UTC with milliseconds ("2026-12-23T18:00:00.123Z").
 std::string rfc3339(Clock::time_point t);
 std::optional<Clock::time_point> parse_rfc3339(const std::string& s);

@@ -350,7 +350,7 @@ void JobQueue::worker_loop() {
       active_.erase(std::find(active_.begin(), active_.end(), job));
       update_positions_locked();
     }
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double s = seconds_since(t0);
     metrics_.worker_busy_seconds(s);
     metrics_.workers(config_.workers, --busy_);
     expire();

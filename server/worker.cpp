@@ -16,10 +16,6 @@ using detail::concat;
 
 namespace {
 
-double since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
-
 // The job's result as its record and GET show it: per sample its files and quality, the warnings,
 // how the prompt was read, the timings (the files hold everything else).
 json result_summary(const std::string& id, const api::GenerationResult& result, int64_t bytes) {
@@ -94,18 +90,27 @@ api::JobHooks JobQueue::hooks(Job& j, bool& timed_out) {
     j.push_log_locked("WARNING", message);
   };
   h.progress = [this, &j, &timed_out, r = std::make_shared<Relay>()](const api::JobProgress& p) {
-    metrics_.dno_steps(1, since(r->last_step));
+    metrics_.dno_steps(1, seconds_since(r->last_step));
     r->last_step = std::chrono::steady_clock::now();
-    if (since(j.run_started) > config_.job_timeout_s) timed_out = true, j.cancel.cancel();
+    if (seconds_since(j.run_started) > config_.job_timeout_s) timed_out = true, j.cancel.cancel();
     std::lock_guard lock(j.mutex);
-    JobProgressView v{dno::phase_name(p.phase), p.segment, p.segments, p.step, p.steps, p.done, p.total};
-    v.work = p.work, v.work_total = p.work_total;
     // The estimates run from this attempt's first step (the time before it is no step's).
-    v.first_work = j.progress ? j.progress->first_work : p.work;
-    v.first_at = j.progress ? j.progress->first_at : std::chrono::steady_clock::now();
+    JobProgressView v{dno::phase_name(p.phase),
+                      p.segment,
+                      p.segments,
+                      p.step,
+                      p.steps,
+                      p.done,
+                      p.total,
+                      p.work,
+                      p.work_total,
+                      std::nullopt,
+                      j.progress ? j.progress->first_work : p.work,
+                      j.progress ? j.progress->first_at : std::chrono::steady_clock::now()};
     if (!p.loss.empty()) v.loss = std::accumulate(p.loss.begin(), p.loss.end(), 0.0) / double(p.loss.size());
     j.progress = v;
-    const bool due = since(r->last_event) >= config_.progress_interval_s || v.phase != r->last_phase || p.done == p.total;
+    const bool due = seconds_since(r->last_event) >= config_.progress_interval_s ||
+                     v.phase != r->last_phase || p.done == p.total;
     if (!due) return;
     r->last_event = std::chrono::steady_clock::now();
     r->last_phase = v.phase;
@@ -164,7 +169,7 @@ void JobQueue::finish(Job& j, const std::optional<JobError>& error, json summary
     log_event("info", {{"event", "job_interrupted"}, {"job", j.id}});
     return;
   }
-  const double seconds = since(j.run_started);
+  const double seconds = seconds_since(j.run_started);
   if (!error) {
     j.result = std::move(summary);
     j.error.reset();

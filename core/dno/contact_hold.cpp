@@ -62,26 +62,21 @@ int64_t fill_gaps(ContactPlan& plan, int64_t b, int64_t first_frame, const std::
 int64_t fill_thin_grasps(ContactPlan& plan, int64_t b, int h, int64_t first_frame,
                          const std::vector<bool>& lifted) {
   const int64_t F = plan.frames, row0 = b * F;
-  const auto holds = [&](int64_t f) {
-    return lifted[size_t(row0 + f)] && !released(plan, row0 + f, losses::release_hand(h)) &&
-           hand_anchors(plan, row0 + f, h) > 0;
-  };
+  std::vector<int64_t> n(size_t(F), 0);  // hand h's anchors where it holds the lifted object, else 0
+  for (int64_t f = 0; f < F; ++f)
+    if (lifted[size_t(row0 + f)] && !released(plan, row0 + f, losses::release_hand(h)))
+      n[size_t(f)] = hand_anchors(plan, row0 + f, h);
   int64_t filled = 0;
-  for (int64_t f = 0; f < F;) {
-    if (!holds(f)) {
-      ++f;
-      continue;
+  for (int64_t f = 0, e = 0; f < F; f = std::max(e, f + 1)) {
+    for (e = f; e < F && n[size_t(e)] > 0; ++e) {
     }
-    std::vector<int64_t> count;  // over the run [f, e)
-    int64_t e = f;
-    for (; e < F && holds(e); ++e) count.push_back(hand_anchors(plan, row0 + e, h));
-    const int64_t full = *std::max_element(count.begin(), count.end());
+    if (e == f) continue;  // [f, e) is a run
+    const int64_t full = *std::max_element(n.begin() + f, n.begin() + e);
     std::vector<int64_t> firm;
     for (int64_t g = f; g < e; ++g)
-      if (2 * count[size_t(g - f)] >= full) firm.push_back(g);
+      if (2 * n[size_t(g)] >= full) firm.push_back(g);
     for (int64_t g = std::max(f, first_frame); g < e; ++g)
-      if (2 * count[size_t(g - f)] < full) copy_grasp(plan, row0 + nearest(firm, g), row0 + g, h), ++filled;
-    f = e;
+      if (2 * n[size_t(g)] < full) copy_grasp(plan, row0 + nearest(firm, g), row0 + g, h), ++filled;
   }
   return filled;
 }
