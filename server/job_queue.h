@@ -41,7 +41,7 @@ struct QueueConfig {
   double progress_interval_s = 0.2;            // progress events at most 5 per second
   // The workers' nice value (their OpenMP threads inherit it): the HTTP threads, at 0, get the cores
   // first when a request arrives during a job (docs/decisions.md "The service").
-  int worker_nice = 5;
+  int worker_nice = 10;
   api::JsonRequestLimits request_limits;       // what a job's body may ask (shown in /v1/info)
 };
 

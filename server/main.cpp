@@ -62,6 +62,8 @@ cli::Args declare(Flags& f) {
       .option("--workers", q.workers, "N", "jobs run at once (default 1)")
       .option("--threads-per-job", f.threads, "T", "OpenMP threads of each job (default: the cores over the workers)")
       .option("--queue-capacity", q.capacity, "Q", "queued jobs before submissions get 429 (default 16)")
+      .option("--worker-nice", q.worker_nice, "N",
+              "the workers' nice value, 0-19: HTTP threads get a busy core first (default 10)")
       .option("--job-timeout", q.job_timeout_s, "S", "seconds a job may run before it fails DEADLINE_EXCEEDED (default 3600)")
       .option("--retention", q.retention_s, "S", "seconds a finished job's results are kept (default 86400)")
       .option("--retention-jobs", q.retention_jobs, "N", "finished jobs whose results are kept (default 256)")
@@ -115,6 +117,7 @@ std::string check(Flags& f) {
                   " threads exceed this machine's ", n, " cores (oversubscribed OpenMP is many times slower)");
   q.threads_per_job = f.threads;
   if (q.capacity < 0) return "--queue-capacity must be >= 0";
+  if (q.worker_nice < 0 || q.worker_nice > 19) return "--worker-nice must be in [0, 19]";
   if (f.config.max_streams < 1 || f.config.http_threads < f.config.max_streams + 4)
     return "--http-threads must exceed --max-streams by at least 4 (health, metrics and submissions need threads)";
   if (f.config.port < 0 || f.config.port > 65535) return "--port must be in [0, 65535]";

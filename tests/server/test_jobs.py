@@ -245,9 +245,33 @@ def test_oversubscribed_flags_exit_2():
 def test_bad_flags_exit_2():
     """Unknown flags and refused combinations exit 2 with one line on stderr."""
     for argv in (["--no-such-flag"], ["--max-streams", "8", "--http-threads", "8"], ["--workers", "0"],
-                 ["--log-level", "loud"], ["--mesh-retention", "0"], ["--tombstone-retention", "-1"]):
+                 ["--log-level", "loud"], ["--mesh-retention", "0"], ["--tombstone-retention", "-1"],
+                 ["--worker-nice", "20"], ["--worker-nice", "-1"]):
         p = subprocess.run([helpers.SERVER, "--port", "0", *argv], capture_output=True, text=True, timeout=30)
         assert p.returncode == 2 and p.stderr.startswith("hoidini-server: "), (argv, p.returncode, p.stderr)
+
+
+def thread_nices(pid):
+    """The nice value of each thread of a process (field 19 of /proc/PID/task/TID/stat)."""
+    nices = []
+    for tid in os.listdir(f"/proc/{pid}/task"):
+        try:
+            with open(f"/proc/{pid}/task/{tid}/stat") as f:
+                nices.append(int(f.read().rsplit(")", 1)[1].split()[16]))
+        except FileNotFoundError:  # a thread that ended meanwhile
+            pass
+    return nices
+
+
+def test_workers_run_at_their_nice(server):
+    """--worker-nice N: the worker and the OpenMP threads of its job run at nice N, the rest at 0."""
+    s = server("--worker-nice", "7", "--threads-per-job", "2", "--allow-oversubscribe")
+    job = s.create(busy_job())["id"]
+    s.wait_state(job, "RUNNING")
+    time.sleep(0.5 * helpers.TIME_SCALE)  # the job's parallel regions have started their OpenMP thread
+    nices = thread_nices(s.proc.pid)
+    s.cancel(job)
+    assert nices.count(7) >= 2 and nices.count(0) >= 1 and set(nices) <= {0, 7}, nices
 
 
 def test_bytes_equal_the_command_line(server, cli, tmp_path):
