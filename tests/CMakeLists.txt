@@ -191,6 +191,11 @@ add_test(NAME web_client COMMAND node --test ${CMAKE_CURRENT_SOURCE_DIR}/web/cli
 set_tests_properties(web_client PROPERTIES
   ENVIRONMENT "HOIDINI_SERVER=$<TARGET_FILE:hoidini-server>"
   LABELS integration PROCESSORS 2 RESOURCE_LOCK cores TIMEOUT 300)
+# scripts/render-glb's views (front, side, hand) on a demo animation's GLB, in Debian's Chromium.
+add_test(NAME render_glb_views COMMAND node --test ${CMAKE_CURRENT_SOURCE_DIR}/js/render_glb.test.mjs)
+set_tests_properties(render_glb_views PROPERTIES
+  ENVIRONMENT "HOIDINI_CLI=$<TARGET_FILE:hoidini>"
+  LABELS integration TIMEOUT 300)
 add_test(NAME web_page COMMAND node --test ${CMAKE_CURRENT_SOURCE_DIR}/web/page.test.mjs)
 set_tests_properties(web_page PROPERTIES
   ENVIRONMENT "HOIDINI_SERVER=$<TARGET_FILE:hoidini-server>"

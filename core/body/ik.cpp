@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "body/skeleton.h"
+#include "nn/check.h"
 
 namespace hoidini::body {
 
@@ -146,6 +147,42 @@ void hinge_hips(const BodyModel& model, Pose& pose, double angle) {
   }
   // The hips differ only along the pelvis' own x axis, which the hinge keeps: both stay in place.
   pose.root = av(ev(pose.root) + (old_root - new_root) * mid_offset);
+}
+
+void crouch(const BodyModel& model, Pose& pose, double drop, double back) {
+  const WorldPose w = world_pose(model, pose);
+  const M3 pelvis = em(w.rotation(0));
+  Vector3d ahead(pelvis(0, 1), pelvis(1, 1), 0);
+  ahead.normalize();
+  const Vector3d shift = -back * ahead - drop * Vector3d::UnitZ();
+  pose.root = av(ev(pose.root) + shift);
+  for (int s : {0, 1}) {  // left, right: the hip, knee and ankle joints are 1 + s, 4 + s, 7 + s
+    const int hip = 1 + s, knee = 4 + s, ankle = 7 + s;
+    const Vector3d hip_at = ev(w.joint(hip)) + shift, knee_was = ev(w.joint(knee)),
+                   ankle_at = ev(w.joint(ankle));
+    const double thigh = (ev(rest_joint(model, knee)) - ev(rest_joint(model, hip))).norm();
+    const double shin = (ev(rest_joint(model, ankle)) - ev(rest_joint(model, knee))).norm();
+    const double d = (ankle_at - hip_at).norm();
+    HOI_CHECK(d < thigh + shin && d > std::abs(thigh - shin), "crouch: a drop of ", drop, " m and ", back,
+              " m back put a hip out of its leg's reach");
+    // The knee where the thigh and the shin meet, forward of the hip-ankle line (law of cosines).
+    const Vector3d down = (ankle_at - hip_at) / d;
+    const Vector3d forward = perpendicular(down, ahead, Vector3d::UnitY());
+    const double cos_hip = std::clamp((thigh * thigh + d * d - shin * shin) / (2 * thigh * d), -1.0, 1.0);
+    const Vector3d knee_at = hip_at + thigh * (cos_hip * down + std::sqrt(1 - cos_hip * cos_hip) * forward);
+    // Each bone turned by the least rotation onto its new direction; the foot keeps its world rotation.
+    const M3 hip_was = em(w.rotation(hip)), knee_rot_was = em(w.rotation(knee));
+    const M3 hip_now =
+        Quaterniond::FromTwoVectors(knee_was - (hip_at - shift), knee_at - hip_at).toRotationMatrix() *
+        hip_was;
+    const M3 knee_carried = hip_now * hip_was.transpose() * knee_rot_was;
+    const Vector3d shin_carried = knee_carried * (ev(rest_joint(model, ankle)) - ev(rest_joint(model, knee)));
+    const M3 knee_now =
+        Quaterniond::FromTwoVectors(shin_carried, ankle_at - knee_at).toRotationMatrix() * knee_carried;
+    pose.set_rotation(hip, am(pelvis.transpose() * hip_now));
+    pose.set_rotation(knee, am(hip_now.transpose() * knee_now));
+    pose.set_rotation(ankle, am(knee_now.transpose() * em(w.rotation(ankle))));
+  }
 }
 
 void bend_spine(Pose& pose, const Vec3& rotation) {

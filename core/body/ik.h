@@ -1,6 +1,6 @@
 // Inverse kinematics on a Pose (pose.h): a two-bone arm with elbow swivel, a forward hinge at the
-// hips that keeps the feet planted, a spine lean and a head look-at. Shared by the demo animation,
-// the synthetic data generator and start poses.
+// hips and a crouch on bent knees that keep the feet planted, a spine lean and a head look-at.
+// Shared by the demo animation, the synthetic data generator and start poses.
 //
 // The body is in its rest frame conventions (body_model.h): standing at the origin facing +y, z up,
 // arms along -x (left) and +x (right) in the rest T-pose, palms down. Angles are radians.
@@ -50,6 +50,13 @@ ArmResult solve_arm(const BodyModel& model, Pose& pose, Side side, const ArmTarg
 // Pitches the pelvis forward by `angle` about its own left-right axis; the hips are counter-rotated
 // and the root moved so that both hip joints, and so the legs and feet, stay exactly where they were.
 void hinge_hips(const BodyModel& model, Pose& pose, double angle);
+
+// Lowers the pelvis by `drop` and moves it back by `back` (metres; back along the pelvis' forward
+// axis seen from above), bending each leg's hip, knee and ankle in the plane of the hip, the ankle and
+// that forward axis so that both ankle joints and the feet's world rotations stay exactly where they
+// were: the knees bend forward, the feet stay planted and flat. The pelvis' rotation is kept. Throws
+// when a hip would move out of its leg's reach (the leg straighter than straight).
+void crouch(const BodyModel& model, Pose& pose, double drop, double back);
 
 // Sets spine1, spine2, spine3 so that together they rotate the chest by `rotation` (axis * angle,
 // in the pelvis frame), shared 30/35/35 % about the same axis.

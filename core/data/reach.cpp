@@ -19,6 +19,10 @@ constexpr double kDeg = M_PI / 180;
 constexpr double kSwivel = 25 * kDeg;
 constexpr double kCollar = 0.3;
 constexpr double kMaxHipHinge = 30 * kDeg, kMaxSpineBend = 22 * kDeg;
+// At full lean and a crouch share of 1 the pelvis drops 15 mm and goes 30 mm back on bent knees (the
+// knee flexion 4 -> 23 degrees on the built-in body; docs/decisions.md "Soft knees"); the share fades
+// out over the last 25 cm below the chest.
+constexpr double kMaxCrouchDrop = 0.015, kMaxHipsBack = 0.03, kCrouchFadeHeight = 0.25;
 constexpr double kComfortableReach = 0.95;  // of the arm's length, between shoulder and wrist
 constexpr double kMaxLook = 35 * kDeg;      // the head turns at most this far toward the object
 constexpr double kFreeArmBack = 30 * kDeg;  // the other arm swings back as the body leans (at full lean)
@@ -146,9 +150,22 @@ ArmTarget Reach::target(const Vec3& wrist, const Mat3& hand) const {
   return t;
 }
 
-Pose Reach::leaning(double lean, const Vec3& look, double time, bool swing_free_arm) const {
+double Reach::crouch_for(const Vec3& wrist) const {
+  const double chest = world_pose(*model, standing).joint(kSpine3)[2];
+  return knees * std::clamp((chest - wrist[2]) / kCrouchFadeHeight, 0.0, 1.0);
+}
+
+Pose Reach::legs(double lean, double crouch_share) const {
   Pose p = standing;
+  if (crouch_share > 0)
+    crouch(*model, p, lean * crouch_share * kMaxCrouchDrop, lean * crouch_share * kMaxHipsBack);
   hinge_hips(*model, p, lean * kMaxHipHinge);
+  return p;
+}
+
+Pose Reach::leaning(double lean, const Vec3& look, double time, bool swing_free_arm,
+                    double crouch_share) const {
+  Pose p = legs(lean, crouch_share);
   lean_spine(*model, p, look, lean * kMaxSpineBend, 0.35);
   if (sway) p.set_rotation(kSpine1, mul(p.rotation(kSpine1), sway(time)));
   if (swing_free_arm) {
@@ -179,18 +196,18 @@ Pose Reach::at(const Vec3& wrist, const Mat3& hand, double lean, const Vec3& loo
 
 double Reach::lean_for(const Vec3& wrist, const Vec3& look) const {
   for (int k = 0; k < 20; ++k) {
-    const Vec3 shoulder = world_pose(*model, leaning(0.05 * k, look)).joint(arm_joints(side).shoulder);
+    const Vec3 shoulder = world_pose(*model, leaning(0.05 * k, look, 0, true, crouch_for(wrist)))
+                              .joint(arm_joints(side).shoulder);
     if (norm(wrist - shoulder) <= kComfortableReach * arm_length) return 0.05 * k;
   }
   return 1.0;
 }
 
-Pose Reach::blend(const Pose& a, const Pose& b, double u, double lean_now) const {
+Pose Reach::blend(const Pose& a, const Pose& b, double u, double lean_now, double crouch_now) const {
   Pose p = interpolate(a, b, u);
-  Pose hips = standing;
-  hinge_hips(*model, hips, lean_now * kMaxHipHinge);
-  for (int j : {0, 1, 2}) p.set_rotation(j, hips.rotation(j));
-  p.root = hips.root;
+  const Pose planted = legs(lean_now, crouch_now);
+  for (int j : {0, 1, 2, 4, 5, 7, 8}) p.set_rotation(j, planted.rotation(j));  // pelvis, hips, knees, ankles
+  p.root = planted.root;
   return p;
 }
 
@@ -245,7 +262,8 @@ GraspPlan plan_grasp(const Reach& reach, const Mesh& object, const Scene& object
   g.wrist_pre = wrist_start + g.pre_offset;
   g.lean = options.lean >= 0 ? options.lean : reach.lean_for(wrist_start, g.look);
   auto posed = [&](const Vec3& wrist, const Pose& fingers_pose) {
-    Pose p = reach.leaning(g.lean, g.look, options.time, options.swing_free_arm);
+    Pose p =
+        reach.leaning(g.lean, g.look, options.time, options.swing_free_arm, reach.crouch_for(wrist_start));
     g.reach_error = reach.place_hand(p, wrist, g.hand, fingers_pose);
     look_at(model, p, g.look, 0.4, kMaxLook);
     return p;

@@ -1,6 +1,6 @@
 // The scripted motions' shared pieces (the demo, data/demo_motion.h, and the synthetic generator,
-// data/synth_motion.h): the standing body, a hand reaching with the hips hinged and the spine leant,
-// and the plan of how an open hand meets an object and closes on it.
+// data/synth_motion.h): the standing body, a hand reaching on soft knees with the hips hinged and the
+// spine leant, and the plan of how an open hand meets an object and closes on it.
 //
 // The body stands at the origin facing +y (body_model.h); a right-hand quantity is mirrored through
 // x = 0 for the left hand.
@@ -46,14 +46,24 @@ struct Reach {
   double arm_length = 0;
   // Applied to the spine after the lean (body sway; identity when null), at the time of the pose.
   std::function<Mat3(double time)> sway;
+  // How far the knees bend as the body leans to a low target: the share of the full crouch (0:
+  // straight legs, the default; data/synth_motion.h SynthOptions::knees).
+  double knees = 0;
 
   Reach(const body::BodyModel& model, Side side, const Pose& standing);
 
   body::ArmTarget target(const Vec3& wrist, const Mat3& hand) const;
-  // Standing with the hips hinged and the spine bent toward `look` by `lean` (0..1 of their maxima)
+  // The share of the full crouch for a hand on `wrist`: `knees` for a target at the table, less as it
+  // rises, none from the chest up (one drinks and looks standing straight).
+  double crouch_for(const Vec3& wrist) const;
+  // Standing on knees bent by crouch x lean of the full crouch, with the hips hinged by `lean` of its
+  // maximum, the feet planted: the pelvis, legs and root of a leaning pose.
+  Pose legs(double lean, double crouch) const;
+  // legs(lean, crouch) with the spine bent toward `look` by `lean` (0..1 of their maxima)
   // and swayed for `time`; when swing_free_arm, the other arm hangs, swung back a little, clear of
   // the table's edge.
-  Pose leaning(double lean, const Vec3& look, double time = 0, bool swing_free_arm = true) const;
+  Pose leaning(double lean, const Vec3& look, double time = 0, bool swing_free_arm = true,
+               double crouch = 0) const;
   // Puts this side's wrist on the target and copies the hand of `fingers`; returns the IK residual (m).
   // The elbow bends at most max_elbow_flexion (ArmTarget's default unless given).
   double place_hand(Pose& p, const Vec3& wrist, const Mat3& hand, const Pose& fingers,
@@ -62,11 +72,12 @@ struct Reach {
   // the residual is folded into *error (max) when given.
   Pose at(const Vec3& wrist, const Mat3& hand, double lean, const Vec3& look, const Pose& fingers,
           double* error, double time = 0) const;
-  // The least lean that brings the shoulder within a comfortable reach of the wrist target.
+  // The least lean that brings the shoulder within a comfortable reach of the wrist target (crouched
+  // by crouch_for(wrist)).
   double lean_for(const Vec3& wrist, const Vec3& look) const;
-  // Joint-wise blend of two poses with the hips hinged by lean_now of the maximum, redone exactly so
-  // the feet stay planted (a blended root would drift by a millimetre).
-  Pose blend(const Pose& a, const Pose& b, double u, double lean_now) const;
+  // Joint-wise blend of two poses with the legs of legs(lean_now, crouch_now), redone exactly so the
+  // feet stay planted (a blended root would drift by a millimetre).
+  Pose blend(const Pose& a, const Pose& b, double u, double lean_now, double crouch_now = 0) const;
 };
 
 // How one hand takes an object at a given pose: from the side, palm toward the object's axis, thumb

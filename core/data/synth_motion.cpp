@@ -120,10 +120,18 @@ struct Generator {
   // The pose of a state at a time: the lean and sway, each active hand on its target, the eyes on the
   // look. The IK residual of hands on a resting object (reaching, closing, letting go) is folded into
   // *error: there it would part hand and object; a held object follows the wrist as posed.
+  // The share of the full crouch in a state: the least its active hands' targets allow.
+  double crouch_of(const State& s) const {
+    double share = reaches[1].knees;
+    for (int h = 0; h < 2; ++h)
+      if (s.hand[h].active) share = std::min(share, reaches[h].crouch_for(s.hand[h].wrist));
+    return share;
+  }
+
   Pose compose(const State& s, double time, double* error) const {
     const bool one_hand = s.hand[0].active != s.hand[1].active;
     const Reach& lead = reaches[s.hand[0].active && one_hand ? 0 : 1];
-    Pose p = lead.leaning(s.lean, s.look, time, one_hand);
+    Pose p = lead.leaning(s.lean, s.look, time, one_hand, crouch_of(s));
     for (int h = 0; h < 2; ++h)
       if (s.hand[h].active) {
         const double e = reaches[h].place_hand(p, s.hand[h].wrist, s.hand[h].rot, s.hand[h].fingers,
@@ -154,8 +162,9 @@ struct Generator {
       const State s = clips[c].state(u);
       Pose p;
       if (clips[c].blend) {
-        const double lean = (1 - u) * clips[c].state(0).lean + u * clips[c].state(1).lean;
-        p = reaches[1].blend(ends[c].first, ends[c].second, u, lean);
+        const State a = clips[c].state(0), b = clips[c].state(1);
+        p = reaches[1].blend(ends[c].first, ends[c].second, u, (1 - u) * a.lean + u * b.lean,
+                             (1 - u) * crouch_of(a) + u * crouch_of(b));
       } else {
         p = compose(s, t, &out.reach_error);
       }
@@ -216,6 +225,8 @@ struct Key {
   double max_elbow_flexion = ArmTarget{}.max_elbow_flexion;
 };
 constexpr double kDrinkElbowFlexion = 2.6;  // 149 degrees
+constexpr uint64_t kKneeStream =
+    0x6b6e656573;  // "knees": the seed of the knee draw is the sequence's xor this
 
 }  // namespace
 
@@ -319,13 +330,21 @@ SynthMotion attempt(const BodyModel& model, const Mesh& mesh, const Scene& objec
   // Body sway: a slow roll and pitch of the chest.
   const double sway_amp = rng.uniform(0.5, 2.0) * kDeg, sway_period = rng.uniform(2.5, 5.0);
   const double sway_phase = rng.uniform(0, 2 * M_PI);
+  // How far this person bends the knees as they lean (of the full crouch, data/reach.cpp), drawn
+  // from a stream of its own so that the rest of the sequence is that of straight legs.
+  const double knees =
+      options.knees > 0
+          ? options.knees * nn::Rng(nn::splitmix64(options.seed ^ kKneeStream)).uniform(0.4, 1.6)
+          : 0;
   Generator g(model, standing_pose(model), bounds(mesh).center());
-  for (Reach& r : g.reaches)
+  for (Reach& r : g.reaches) {
+    r.knees = knees;
     r.sway = [=](double t) {
       const double w = 2 * M_PI * t / sway_period + sway_phase;
       return mul(axis_angle_matrix({0, 1, 0}, sway_amp * std::sin(w)),
                  axis_angle_matrix({1, 0, 0}, 0.5 * sway_amp * std::sin(0.7 * w)));
     };
+  }
   const Vec3 cl = g.centre_local;
 
   // Where the object starts: on the grasping hand's side (centred for the carry).

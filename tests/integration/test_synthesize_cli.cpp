@@ -82,6 +82,7 @@ TEST(SynthesizeCli, BadRequestsFailWithOneLine) {
       {"--out " + dir + "/e --objects phone --actions pour", "no action fits"},
       {"--per-pair 1", "--out DIR is required"},
       {"--out " + dir + "/f --val 0.7 --test 0.5", "fractions"},
+      {"--out " + dir + "/g --knees 2", "--knees must be in [0, 1.5]"},
   };
   for (const auto& [args, message] : cases) {
     const CommandResult r = synthesize(args);
@@ -89,7 +90,8 @@ TEST(SynthesizeCli, BadRequestsFailWithOneLine) {
     EXPECT_TRUE(contains(r.out, message)) << args << " -> " << r.out;
     EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << args << " -> " << r.out;
   }
-  for (const char* sub : {"a", "b", "c", "d", "e", "f"}) EXPECT_FALSE(fs::exists(dir + "/" + sub)) << sub;
+  for (const char* sub : {"a", "b", "c", "d", "e", "f", "g"})
+    EXPECT_FALSE(fs::exists(dir + "/" + sub)) << sub;
 }
 
 }  // namespace

@@ -1,4 +1,4 @@
-// node render_glb.mjs FILE.glb OUT.png [cols rows] -> a contact sheet of the GLB's animation,
+// node render_glb.mjs FILE.glb OUT.png [cols rows [front|side|hand]] -> a contact sheet of the GLB's animation,
 // rendered by three.js in headless Chromium (Debian's /usr/bin/chromium, driven by playwright-core).
 import { createServer } from 'node:http';
 import { readFileSync, existsSync } from 'node:fs';
@@ -7,7 +7,11 @@ import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
 
 const here = dirname(fileURLToPath(import.meta.url));
-const [glb, out, cols = '4', rows = '2'] = process.argv.slice(2);
+const [glb, out, cols = '4', rows = '2', view = 'front'] = process.argv.slice(2);
+if (!['front', 'side', 'hand'].includes(view)) {
+  console.error(`render-glb: view must be front, side or hand, not ${view}`);
+  process.exit(2);
+}
 const types = { '.html': 'text/html', '.js': 'text/javascript', '.glb': 'model/gltf-binary' };
 const server = createServer((req, res) => {
   const url = new URL(req.url, 'http://localhost').pathname;
@@ -30,7 +34,7 @@ try {
   const page = await browser.newPage({ viewport: { width: 1400, height: 800 } });
   const errors = [];
   page.on('pageerror', (e) => errors.push(String(e)));
-  await page.goto(`http://127.0.0.1:${port}/index.html?glb=/file.glb&cols=${cols}&rows=${rows}`);
+  await page.goto(`http://127.0.0.1:${port}/index.html?glb=/file.glb&cols=${cols}&rows=${rows}&view=${encodeURIComponent(view)}`);
   await page.waitForFunction(() => window.ready === true || false, null, { timeout: 60000 }).catch(() => {
     throw new Error(`the page did not finish rendering: ${errors.join('; ')}`);
   });

@@ -1,7 +1,7 @@
 // Inverse kinematics on the built-in body (body/ik.h), checked with the library's forward kinematics:
 // reachable wrist targets are met within 1 mm with the hand turned as asked, the swivel moves the
-// elbow, unreachable targets are reported and reached toward, the hip hinge keeps the feet where
-// they are, the spine leans and the head looks where asked.
+// elbow, unreachable targets are reported and reached toward, the hip hinge and the crouch keep the
+// feet where they are, the spine leans and the head looks where asked.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -180,6 +180,44 @@ TEST(HipHinge, LeansForwardWithTheFeetPlanted) {
   EXPECT_GT(after.joint(kHead)[1], before.joint(kHead)[1] + 0.25) << "the head goes forward";
   EXPECT_LT(after.joint(kHead)[2], before.joint(kHead)[2] - 0.05) << "and down";
   EXPECT_NEAR(rotation_distance(p.rotation(0), kIdentity3), 0.5, 1e-9);
+}
+
+// The angle between the thigh (hip to knee) and the shin (knee to ankle), as eval/plausibility reads it.
+double knee_flexion(const WorldPose& w, int s) {
+  const Vec3 h = w.joint(1 + s), k = w.joint(4 + s), a = w.joint(7 + s);
+  return angle({k[0] - h[0], k[1] - h[1], k[2] - h[2]}, {a[0] - k[0], a[1] - k[1], a[2] - k[2]});
+}
+
+TEST(Crouch, BendsTheKneesForwardWithTheFeetPlantedAndFlat) {
+  const BodyModel& m = builtin();
+  // A pose with the body turned and the legs apart, so that nothing rests on the rest pose's axes.
+  Pose p = rest_pose(m);
+  p.set_rotation(0, axis_angle_matrix({0, 0, 1}, 0.4));
+  p.set_rotation(1, axis_angle_matrix({0, 1, 0}, -0.08));
+  p.set_rotation(2, axis_angle_matrix({0, 1, 0}, 0.08));
+  const WorldPose before = world_pose(m, p);
+  const Vec3 root = p.root;
+  crouch(m, p, 0.04, 0.03);
+  const WorldPose after = world_pose(m, p);
+  for (int j : {7, 8, kLeftFoot, kRightFoot})
+    EXPECT_LT(dist(before.joint(j), after.joint(j)), 1e-7) << kJointNames[j];
+  for (int j : {7, 8, kLeftFoot, kRightFoot})
+    EXPECT_LT(rotation_distance(before.rotation(j), after.rotation(j)), 1e-6)
+        << kJointNames[j] << " stays flat";
+  EXPECT_LT(rotation_distance(before.rotation(0), after.rotation(0)), 1e-6)
+      << "the pelvis keeps its rotation";
+  // The pelvis went down 4 cm and 3 cm back along its own forward axis (rotated 0.4 rad about z).
+  const Vec3 ahead{-std::sin(0.4), std::cos(0.4), 0};
+  EXPECT_NEAR(p.root[2], root[2] - 0.04, 1e-12);
+  EXPECT_NEAR((p.root[0] - root[0]) * ahead[0] + (p.root[1] - root[1]) * ahead[1], -0.03, 1e-12);
+  for (int s : {0, 1}) {
+    const double bend = knee_flexion(after, s) - knee_flexion(before, s);
+    EXPECT_GT(bend, 25 * kDeg) << "the knees bend";
+    const Vec3 k = after.joint(4 + s), a = after.joint(7 + s);
+    EXPECT_GT((k[0] - a[0]) * ahead[0] + (k[1] - a[1]) * ahead[1], 0.05) << "forward, over the feet";
+  }
+  // Bone lengths are the skeleton's: forward kinematics rotates, it never stretches.
+  EXPECT_THROW(crouch(m, p, -0.3, 0), std::exception) << "a hip out of its leg's reach";
 }
 
 TEST(SpineLean, BendsTheChestTowardTheTarget) {

@@ -39,11 +39,13 @@ struct Made {
   data::SynthMotion motion;
   data::Sequence sequence;
 };
-Made make(data::Action action, const std::string& object, uint64_t seed, body::Side side = body::Side::Right) {
+Made make(data::Action action, const std::string& object, uint64_t seed, body::Side side = body::Side::Right,
+          double knees = 0) {
   data::SynthOptions o;
   o.action = action;
   o.seed = seed;
   o.side = side;
+  o.knees = knees;
   Made m;
   m.motion = data::make_synth_motion(model(), mesh(object), object, o);
   const Scene scene(mesh(object));
@@ -61,16 +63,21 @@ double distance(const Vec3& a, const Vec3& b) {
 }
 
 // The invariants every action keeps.
-void check_invariants(const Made& m, const std::string& object) {
+void check_invariants(const Made& m, const std::string& object, double knees) {
   const data::SynthMotion& s = m.motion;
   const int64_t F = s.frames();
   ASSERT_GT(F, 40);
   const body::WorldPose first = body::world_pose(model(), s.poses.front());
   int64_t held = 0, contact_frames = 0;
+  double knee = 0;  // the largest knee flexion (radians), hip-knee against knee-ankle
   for (int64_t f = 0; f < F; ++f) {
     const body::WorldPose w = body::world_pose(model(), s.poses[f]);
     for (int j : {7, 8, body::kLeftFoot, body::kRightFoot})
       ASSERT_LT(distance(w.joint(j), first.joint(j)), 1e-3) << "foot joint " << j << " moved at frame " << f;
+    for (int side : {0, 1}) {
+      const Vec3 thigh = w.joint(4 + side) - w.joint(1 + side), shin = w.joint(7 + side) - w.joint(4 + side);
+      knee = std::max(knee, std::acos(std::clamp(dot(thigh, shin) / (norm(thigh) * norm(shin)), -1.0, 1.0)));
+    }
     const double above = lowest_z(mesh(object), s.object[f]) - s.table.corners()[0][2];  // flat top
     if (!s.held[f]) {
       EXPECT_NEAR(lowest_z(mesh(object), s.object[f]), s.table.corners()[0][2], 1e-4) << "frame " << f;
@@ -91,6 +98,14 @@ void check_invariants(const Made& m, const std::string& object) {
   }
   EXPECT_GT(held, 10);
   EXPECT_GT(contact_frames, held);  // several anchors per held frame
+  // With SynthOptions::knees the knees bend as the body leans to the table (4.3 degrees standing), as
+  // a person's do; without, the legs stay straight.
+  if (knees > 0) {
+    EXPECT_GT(knee * 180 / M_PI, 6.0);
+    EXPECT_LT(knee * 180 / M_PI, 50.0);
+  } else {
+    EXPECT_LT(knee * 180 / M_PI, 4.5);
+  }
   // Local points lie on the surface.
   const Scene scene(mesh(object));
   for (int64_t f = 0; f < F; f += 7)
@@ -116,8 +131,10 @@ void check_invariants(const Made& m, const std::string& object) {
 TEST(Synth, EveryActionKeepsItsInvariants) {
   for (data::Action a : data::kActions) {
     const std::string object = a == data::Action::Carry ? "box" : "mug";
-    SCOPED_TRACE(data::action_name(a));
-    check_invariants(make(a, object, 3), object);
+    for (double knees : {0.0, 1.0}) {
+      SCOPED_TRACE(std::string(data::action_name(a)) + (knees > 0 ? ", knees bent" : ""));
+      check_invariants(make(a, object, 3, body::Side::Right, knees), object, knees);
+    }
   }
 }
 

@@ -25,6 +25,9 @@ int synthesize_command(const Words& words) {
       .option("--val", req.val_fraction, "F", "fraction of sequences in the val split (default 0.08)")
       .option("--test", req.test_fraction, "F", "fraction in the test split (default 0.04)")
       .option("--min-frames", req.min_frames, "N", "frames every sequence has at least (default 115)")
+      .option(
+          "--knees", req.knees, "S",
+          "knees bent as the body leans, a share of the full crouch in [0, 1.5] (default 0: straight legs)")
       .flag("--glb", req.glb, "also a GLB preview per sequence")
       .option("--data-dir", paths.data_dir, "DIR", "the data folder: body, objects (default: the install's)");
   const auto check = [&] {

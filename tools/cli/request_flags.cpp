@@ -3,6 +3,9 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <string>
+
+#include "dno/pipeline.h"
 
 namespace hoidini::cli {
 
@@ -39,19 +42,27 @@ bool goal_field(const std::string& field, size_t& index, std::string& rest) {
 
 void add_dno_options(Args& args, api::DnoRequest& d) {
   args.option("--dno-steps", d.steps, "P1,P2",
-              "DNO steps of phase 1 and phase 2 (default 200,200 for the embedded model,\n350,350 for the paper's)")
+              "DNO steps of phase 1 and phase 2 (default 200,200 for the embedded model,\n350,350 for the "
+              "paper's)")
       .option("--dno-lr", d.lr, "L1,L2",
-              "DNO's peak learning rates of phase 1 and phase 2 (default 0.3,0.3 for the\nembedded model, 0.9,0.9 "
+              "DNO's peak learning rates of phase 1 and phase 2 (default 0.3,0.3 for the\nembedded model, "
+              "0.9,0.9 "
               "for the paper's)")
-      .option("--cg-scale", d.cg_scale, "S", "classifier_guidance: step length of x0_hat per sampling step (default 2)")
+      .option("--cg-scale", d.cg_scale, "S",
+              "classifier_guidance: step length of x0_hat per sampling step (default 2)")
       .option("--contact-refit", d.contact_refit, "N",
-              "phase 2 refits the contact points to the hand's shape every N steps, 0 for\nnever (default 50 for the "
+              "phase 2 refits the contact points to the hand's shape every N steps, 0 for\nnever (default 50 "
+              "for the "
               "embedded model, 0 for the paper's; docs/dno.md)")
       .option("--grasp-refine", d.grasp_refine, "N",
-              "phase 3 (hoidini, phase2_only): N steps of the grasp refinement of the\narms and fingers, 0 for none "
-              "(default 300 for the embedded model, 0 for\nthe paper's; docs/dno.md)")
+              "phase 3 (hoidini, phase2_only): N steps of the grasp refinement of the\narms and fingers, 0 "
+              "for none "
+              "(default " +
+                  std::to_string(dno::kEmbeddedGraspRefineSteps) +
+                  " for the embedded model, 0 for\nthe paper's; docs/dno.md)")
       .option("--contact-candidates", d.contact_candidates, "N",
-              "hoidini, phase2_only: noise candidates per sample; the first whose plain\nsample plans a contact is "
+              "hoidini, phase2_only: noise candidates per sample; the first whose plain\nsample plans a "
+              "contact is "
               "kept (default 8 for the embedded model, 1 for the\npaper's; docs/dno.md)")
       .custom(
           "--object-rest",
@@ -61,7 +72,8 @@ void add_dno_options(Args& args, api::DnoRequest& d) {
             return std::string();
           },
           "on|off",
-          "hoidini, phase2_only: the object rests until the hand moves it and after\nit is released (default on for the "
+          "hoidini, phase2_only: the object rests until the hand moves it and after\nit is released (default "
+          "on for the "
           "embedded model, off for the paper's; docs/dno.md)");
 }
 

@@ -81,6 +81,7 @@ SynthesizeResult run_synthesize(const SynthesizeRequest& req, const body::BodyMo
   HOI_CHECK(req.val_fraction >= 0 && req.test_fraction >= 0 && req.val_fraction + req.test_fraction < 1,
             "--val and --test must be fractions summing to less than 1");
   HOI_CHECK(req.min_frames >= 0 && req.min_frames <= 4000, "--min-frames must be in [0, 4000], got ", req.min_frames);
+  HOI_CHECK(req.knees >= 0 && req.knees <= 1.5, "--knees must be in [0, 1.5], got ", req.knees);
   // The training library by default; held-out objects only when asked for by name.
   std::vector<api::LibraryObject> objects;
   if (req.objects.empty())
@@ -130,6 +131,7 @@ SynthesizeResult run_synthesize(const SynthesizeRequest& req, const body::BodyMo
         options.action = job.action;
         options.seed = job.seed;
         options.min_frames = req.min_frames;
+        options.knees = req.knees;
         const std::string& name = job.object.name;
         const data::SynthMotion m = data::make_synth_motion(body, *meshes.at(name), job.object.kind, options);
         data::SequenceLabels labels;

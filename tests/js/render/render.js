@@ -1,5 +1,7 @@
 // Renders frames of a GLB's first animation into one contact sheet (a grid of cells, each the same
-// camera at another time), then sets window.ready. Query: ?glb=URL&cols=4&rows=2&w=320&h=360.
+// camera at another time), then sets window.ready. Query: ?glb=URL&cols=4&rows=2&w=320&h=360&view=front
+// (view: front, the front-right a little above; side, from the body's right at hip height: the legs;
+// hand, a close-up that follows the object from the front-right: the grasp).
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 
@@ -36,10 +38,26 @@ for (const t of times) {
 }
 const center = box.getCenter(new THREE.Vector3());
 const size = box.getSize(new THREE.Vector3()).length();
-// The body faces +Z in glTF: look from the front-right, a little above.
-const camera = new THREE.PerspectiveCamera(35, cw / ch, 0.05, 50);
-camera.position.copy(center).add(new THREE.Vector3(0.55, 0.35, 1.0).normalize().multiplyScalar(size * 1.45));
-camera.lookAt(center);
+// The body faces +Z in glTF: look from the front-right, a little above, or from its right side.
+const view = q.get('view') ?? 'front';
+if (!['front', 'side', 'hand'].includes(view)) throw new Error(`view must be front, side or hand, not ${view}`);
+const from = (view === 'side' ? new THREE.Vector3(1.0, 0.08, 0.12) : new THREE.Vector3(0.55, 0.35, 1.0)).normalize();
+const camera = new THREE.PerspectiveCamera(35, cw / ch, 0.02, 50);
+// The object: the animated mesh that is not the skinned body (the table is static).
+const animated = new Set(clip.tracks.map((t) => t.name.split('.')[0]));
+const object = gltf.scene.children.find((o) => o.isMesh && !o.isSkinnedMesh && animated.has(o.name));
+if (view === 'hand' && !object) throw new Error('view hand: the GLB has no animated object');
+// Where the camera is at the current time: the whole motion framed once, or close on the object.
+function aim() {
+  let at = center, distance = size * 1.45;
+  if (view === 'hand') {
+    const b = new THREE.Box3().setFromObject(object, true);
+    at = b.getCenter(new THREE.Vector3());
+    distance = Math.max(0.45, 3.5 * b.getSize(new THREE.Vector3()).length());
+  }
+  camera.position.copy(at).addScaledVector(from, distance);
+  camera.lookAt(at);
+}
 
 const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
 renderer.setPixelRatio(1);
@@ -51,6 +69,7 @@ times.forEach((t, i) => {
   const x = (i % cols) * cw, y = Math.floor(i / cols) * ch;
   mixer.setTime(t);
   gltf.scene.updateMatrixWorld(true);
+  aim();
   renderer.setViewport(x, rows * ch - y - ch, cw, ch);
   renderer.setScissor(x, rows * ch - y - ch, cw, ch);
   renderer.render(scene, camera);
