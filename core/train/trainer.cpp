@@ -226,6 +226,7 @@ struct Trainer::State {
   std::string init_model;
   int64_t prior_steps = 0;
   double prior_seconds = 0;
+  int64_t refit_features = 0;  // FineTuneOverrides::refit_unseen's count
   std::vector<double> recent;  // the last kRecentLosses training losses, oldest first
   std::optional<Validation> last_val;
   Batch batch;
@@ -288,6 +289,24 @@ struct Trainer::State {
       for (const Window& w : chunk) stats.add(nn::CView<float>(w.features.data() + C * D, {P, D}));
     }
     norm = stats.finish(repr::NormalizerStats::Constant::Frozen);
+  }
+
+  // FineTuneOverrides::refit_unseen: the loaded normaliser's frozen features that vary in this data
+  // take this data's statistics, and poseEmbedding's columns for them are zeroed (they only ever
+  // saw noise there), before the EMA copies the weights.
+  void refit_unseen_features() {
+    const repr::Normalizer loaded = *norm;
+    fit_normalizer();
+    std::vector<float> mean = loaded.mean(), sd = loaded.stddev();
+    const nn::View<float> w = params.get("input_process.poseEmbedding.weight");  // [d, 721]
+    const auto frozen = [](float s) { return s <= float(repr::kNormalizerEps) * 1.001f; };
+    for (int64_t j = 0; j < cfg.n_feats; ++j) {
+      if (!frozen(loaded.stddev()[j]) || frozen(norm->stddev()[j])) continue;
+      mean[j] = norm->mean()[j], sd[j] = norm->stddev()[j];
+      for (int64_t r = 0; r < w.shape[0]; ++r) w.data[r * cfg.n_feats + j] = 0;
+      ++refit_features;
+    }
+    norm = repr::Normalizer(std::move(mean), std::move(sd));
   }
 
   void prepare_validation() {
@@ -477,6 +496,7 @@ std::unique_ptr<Trainer> Trainer::resume(const std::string& path, TrainingData d
     st->init_model = get("init_model");
     st->prior_steps = std::stoll(get("prior_steps"));
     st->prior_seconds = std::stod(get("prior_seconds"));
+    if (meta.count("refit_features")) st->refit_features = std::stoll(get("refit_features"));
   }
   st->recent = f.values<double>("train.recent_losses");
   if (f.find("train.last_validation")) {
@@ -516,6 +536,7 @@ std::unique_ptr<Trainer> Trainer::fine_tune(const std::string& path, TrainingDat
   } catch (const std::logic_error&) {
     HOI_FAIL(path, ": the model's trained_steps or train_seconds is not a number");
   }
+  if (overrides.refit_unseen) st->refit_unseen_features();
   st->finish_setup();
   return std::unique_ptr<Trainer>(new Trainer(std::move(st)));
 }
@@ -535,6 +556,10 @@ double Trainer::step() {
 int64_t Trainer::steps_done() const {
   return s_->step;
 }
+int64_t Trainer::refit_features() const {
+  return s_->refit_features;
+}
+
 int64_t Trainer::prior_steps() const {
   return s_->prior_steps;
 }
@@ -597,6 +622,7 @@ void Trainer::save_checkpoint(const std::string& path) const {
     w.set_metadata("init_model", s.init_model);
     w.set_metadata("prior_steps", std::to_string(s.prior_steps));
     w.set_metadata("prior_seconds", format_double(s.prior_seconds));
+    if (s.refit_features > 0) w.set_metadata("refit_features", std::to_string(s.refit_features));
   }
   // The RNG state: every stream is a function of (seed, step), both stored above.
   w.set_metadata("rng", "counter-based streams of train_options.seed and step");
@@ -626,6 +652,7 @@ void Trainer::write_model(const std::string& path) const {
   if (!s.init_model.empty()) {
     prov["init_model"] = s.init_model;
     prov["init_trained_steps"] = std::to_string(s.prior_steps);
+    if (s.refit_features > 0) prov["init_refit_features"] = std::to_string(s.refit_features);
   }
   if (!s.val.empty()) prov["val_baseline_repeat_last"] = format_double(s.baseline);
   if (s.last_val) {

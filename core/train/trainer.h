@@ -52,6 +52,10 @@ struct FineTuneOverrides {
   std::optional<int64_t> batch;
   std::optional<uint64_t> seed;
   std::optional<double> lr;
+  // Features the model never saw vary (a frozen std, repr/normalizer.h) but the new data does take
+  // the new data's mean and std, and the input projection's weights from them start at zero, so
+  // the model starts as it was and learns them (docs/training.md "Fine-tuning onto new features").
+  bool refit_unseen = false;
 };
 
 struct Validation {
@@ -91,6 +95,8 @@ class Trainer {
   int64_t steps_done() const;
   // The starting model's steps for a fine-tune (0 for a run from scratch).
   int64_t prior_steps() const;
+  // The features a fine-tune's refit_unseen gave new statistics (0 otherwise).
+  int64_t refit_features() const;
 
   // Validation on the fixed windows (eval mode: no dropout, BatchNorm running statistics; fixed t,
   // noise, point clouds and FPS starts per window, so values are comparable across steps and runs).

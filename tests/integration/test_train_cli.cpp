@@ -53,6 +53,8 @@ TEST(TrainCli, BadArgumentsGiveOneLineAndExitTwo) {
       {"--data " + data + " --out " + out + " --init m.safetensors --steps 2 --preset tiny",
        "--preset does not apply"},
       {"--data " + data + " --out " + out + " --init m.safetensors --steps 2 --resume", "--resume alone"},
+      {"--data " + data + " --out " + out + " --refit-unseen",
+       "--refit-unseen applies to a fine-tune's start"},
   };
   for (const auto& [args, message] : cases) {
     const CommandResult r = train(args);

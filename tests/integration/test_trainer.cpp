@@ -160,6 +160,56 @@ TEST(Trainer, FineTuneStartsFromTheModelAndKeepsItsLineage) {
   EXPECT_EQ(m.metadata.at("data_fingerprint"), load(other).fingerprint());
 }
 
+TEST(Trainer, FineTuneRefitsTheFeaturesTheModelNeverSawVary) {
+  const train::Preset p = tiny();
+  const std::string model = work_dir("trainer") + "/refit_base.model.safetensors";
+  auto base = train::Trainer::create(load(dataset("refit_a")), p.model, p.train);  // straight legs
+  for (int i = 0; i < 2; ++i) base->step();
+  base->write_model(model);
+  const std::string bent = work_dir("trainer") + "/refit_b";
+  make_train_dataset(bent, 6, 2, 60, 1, 0.6);  // the same motions on bending knees
+  auto plain = train::Trainer::fine_tune(model, load(bent));
+  auto refit = train::Trainer::fine_tune(model, load(bent), {.refit_unseen = true});
+  EXPECT_EQ(plain->refit_features(), 0);
+  EXPECT_EQ(plain->normalizer().stddev(), base->normalizer().stddev());
+
+  // Exactly the features frozen before and varying now changed, to this data's statistics.
+  const repr::Normalizer& was = base->normalizer();
+  const repr::Normalizer& now = refit->normalizer();
+  const nn::CView<float> w = refit->params().get("input_process.poseEmbedding.weight");
+  const nn::CView<float> w_ema = refit->ema_params().get("input_process.poseEmbedding.weight");
+  const float frozen = float(repr::kNormalizerEps) * 1.001f;
+  int64_t changed = 0;
+  for (int64_t j = 0; j < int64_t(was.stddev().size()); ++j) {
+    if (now.stddev()[j] == was.stddev()[j] && now.mean()[j] == was.mean()[j]) continue;
+    ++changed;
+    EXPECT_LE(was.stddev()[j], frozen) << "feature " << j << " was not frozen";
+    EXPECT_GT(now.stddev()[j], frozen) << "feature " << j;
+    for (int64_t r = 0; r < w.shape[0]; ++r) {
+      ASSERT_EQ(w.data[r * w.shape[1] + j], 0.f) << "the input weights of feature " << j << " start at zero";
+      ASSERT_EQ(w_ema.data[r * w.shape[1] + j], 0.f);
+    }
+  }
+  EXPECT_GE(changed, 4) << "each knee's 6D rotation: the two values a hinge about x moves";
+  EXPECT_EQ(changed, refit->refit_features());
+  // The frozen std scaled the knees' rotation to ~1e4 in normalised units (the loss 3e6 against 1.2
+  // on the model's own data); refit, what is left (10) is the feet's positions, which moved before
+  // and now move far more: the fine-tune's to learn.
+  const double own = base->validate().live, before = plain->validate().live;
+  EXPECT_GT(before, 1000 * own);
+  EXPECT_LT(refit->validate().live, 1e-3 * before);
+  // The count survives a checkpoint and reaches the model file's provenance.
+  refit->step();
+  const std::string ckpt = work_dir("trainer") + "/refit.ckpt.safetensors";
+  refit->save_checkpoint(ckpt);
+  auto resumed = train::Trainer::resume(ckpt, load(bent));
+  EXPECT_EQ(resumed->refit_features(), changed);
+  EXPECT_EQ(resumed->normalizer().stddev(), now.stddev());
+  const std::string out = work_dir("trainer") + "/refit.model.safetensors";
+  resumed->write_model(out);
+  EXPECT_EQ(nn::read_model(out).metadata.at("init_refit_features"), std::to_string(changed));
+}
+
 TEST(Trainer, RunWritesLogCheckpointAndALoadableModel) {
   train::Preset p = tiny();
   p.train.val_windows = 4;

@@ -27,7 +27,7 @@ void append(std::vector<float>& out, const double* v, int n) {
 }  // namespace
 
 data::Sequence simple_sequence(const body::BodyModel& model, const std::string& id, const std::string& object,
-                               bool carry, int64_t frames, uint64_t seed) {
+                               bool carry, int64_t frames, uint64_t seed, double knee) {
   nn::Rng rng(seed);
   data::Sequence s;
   s.id = id;
@@ -58,6 +58,9 @@ data::Sequence simple_sequence(const body::BodyModel& model, const std::string& 
     p.set_rotation(right.elbow, body::axis_angle_matrix({0, 0, 1}, 0.4 + 0.3 * std::sin(rate * t)));
     p.set_rotation(left.shoulder, body::axis_angle_matrix({1, 0, 0}, -swing * std::sin(rate * t + phase)));
     p.set_rotation(3, body::axis_angle_matrix({1, 0, 0}, 0.1 * std::sin(0.07 * t)));  // spine1 bends
+    if (knee > 0)
+      for (int j : {4, 5})
+        p.set_rotation(j, body::axis_angle_matrix({-1, 0, 0}, knee * (0.5 + 0.5 * std::sin(0.2 * t))));
     const double fwd = speed * t;
     p.root = {rest.root[0] + x0 - std::sin(heading0) * fwd, rest.root[1] + y0 + std::cos(heading0) * fwd,
               rest.root[2] + 0.01 * std::sin(0.3 * t)};
@@ -96,7 +99,8 @@ data::Sequence simple_sequence(const body::BodyModel& model, const std::string& 
   return s;
 }
 
-void make_train_dataset(const std::string& dir, int n_train, int n_val, int64_t frames, uint64_t seed) {
+void make_train_dataset(const std::string& dir, int n_train, int n_val, int64_t frames, uint64_t seed,
+                        double knee) {
   std::filesystem::remove_all(dir);
   const body::BodyModel& model = builtin_body();
   data::Dataset d = data::Dataset::create(dir);
@@ -104,7 +108,8 @@ void make_train_dataset(const std::string& dir, int n_train, int n_val, int64_t 
   for (int i = 0; i < n_train + n_val; ++i) {
     const bool val = i >= n_train;
     const std::string id = (val ? "val_" : "train_") + std::to_string(i);
-    d.add(simple_sequence(model, id, objects[i % 3], i % 2 == 0, frames, seed + i), val ? "val" : "train");
+    d.add(simple_sequence(model, id, objects[i % 3], i % 2 == 0, frames, seed + i, knee),
+          val ? "val" : "train");
   }
   d.write_index();
 }

@@ -38,7 +38,7 @@ struct TrainFlags {
   std::optional<int64_t> steps, batch, val_every, checkpoint_every;
   std::optional<uint64_t> seed;
   std::optional<double> lr;
-  bool resume = false, no_plot = false;
+  bool resume = false, no_plot = false, refit_unseen = false;
   api::DataOverrides paths;
 };
 
@@ -54,12 +54,17 @@ Args train_args(TrainFlags& f) {
       .option("--seed", f.seed, "S", "seed of the initialisation and the batches")
       .option("--lr", f.lr, "X", "peak learning rate")
       .option("--val-every", f.val_every, "N", "validation interval in steps, 0 for none")
-      .option("--checkpoint-every", f.checkpoint_every, "N", "checkpoint interval in steps, 0 for the end only")
+      .option("--checkpoint-every", f.checkpoint_every, "N",
+              "checkpoint interval in steps, 0 for the end only")
       .flag("--resume", f.resume, "continue the folder's checkpoint (its preset, batch, seed and lr)")
       .flag("--no-plot", f.no_plot, "do not plot curves.png")
       .option("--init", f.init, "MODEL", "continue a released model file in a fresh run (a fine-tune)")
+      .flag("--refit-unseen", f.refit_unseen,
+            "with --init: features the model never saw vary but DIR does get DIR's statistics "
+            "(docs/training.md)")
       .option("--score", f.score, "MODEL", "score a model file on DIR's val split instead of training")
-      .option("--data-dir", f.paths.data_dir, "DIR", "the data folder: objects, scripts (default: the install's)");
+      .option("--data-dir", f.paths.data_dir, "DIR",
+              "the data folder: objects, scripts (default: the install's)");
   return a;
 }
 
@@ -90,6 +95,8 @@ void check_flags(const TrainFlags& r) {
     if (r.resume) throw UsageError("--init MODEL starts a run; continue it later with --resume alone");
     if (r.preset) throw UsageError("--init MODEL takes the model's configuration; --preset does not apply");
     if (!r.steps) throw UsageError("--init MODEL needs --steps N (the fine-tune's own steps)");
+  } else if (r.refit_unseen) {
+    throw UsageError("--refit-unseen applies to a fine-tune's start (--init MODEL) only");
   }
   if (r.resume && (r.preset || r.batch || r.seed || r.lr))
     throw UsageError("--preset, --batch, --seed and --lr are fixed by the checkpoint; --resume takes none of them");
@@ -158,8 +165,13 @@ std::unique_ptr<train::Trainer> make_trainer(const TrainFlags& req, train::Train
   }
   if (!req.init.empty()) {
     run = {"init " + req.init, *req.steps, kFineTuneInterval, kFineTuneInterval};
-    auto tr = train::Trainer::fine_tune(req.init, std::move(data), {.batch = req.batch, .seed = req.seed, .lr = req.lr});
+    auto tr = train::Trainer::fine_tune(
+        req.init, std::move(data),
+        {.batch = req.batch, .seed = req.seed, .lr = req.lr, .refit_unseen = req.refit_unseen});
     std::fprintf(stderr, "continuing %s (%s steps before)\n", req.init.c_str(), std::to_string(tr->prior_steps()).c_str());
+    if (req.refit_unseen)
+      std::fprintf(stderr, "refit the statistics of %lld features the model never saw vary\n",
+                   static_cast<long long>(tr->refit_features()));
     return tr;
   }
   train::Preset p = train::training_preset(req.preset.value_or("tiny"));
