@@ -27,6 +27,9 @@ NODE_VALIDATOR = REPO / "tests/js/validate_glb.mjs"
 # a ThreadSanitizer build runs about 13 times slower).
 TIME_SCALE = float(os.environ.get("HOIDINI_TEST_TIME_SCALE", "1"))
 HTTP_TIMEOUT = 10 * TIME_SCALE  # seconds, every HTTP call unless told otherwise
+# Jobs keep to one OpenMP thread when $OMP_NUM_THREADS is 1 (scripts/tsan-server: libgomp is not
+# instrumented, so ThreadSanitizer reads every parallel region's end as a race).
+ONE_THREAD = os.environ.get("OMP_NUM_THREADS") == "1"
 TERMINAL = {"SUCCEEDED", "FAILED", "CANCELLED"}
 
 # Every JSON answer the suite saw: (method, path, status, body); SSE events as ("SSE", path, event, data).

@@ -265,13 +265,14 @@ def thread_nices(pid):
 
 def test_workers_run_at_their_nice(server):
     """--worker-nice N: the worker and the OpenMP threads of its job run at nice N, the rest at 0."""
-    s = server("--worker-nice", "7", "--threads-per-job", "2", "--allow-oversubscribe")
+    threads = 1 if helpers.ONE_THREAD else 2
+    s = server("--worker-nice", "7", "--threads-per-job", str(threads), "--allow-oversubscribe")
     job = s.create(busy_job())["id"]
     s.wait_state(job, "RUNNING")
     time.sleep(0.5 * helpers.TIME_SCALE)  # the job's parallel regions have started their OpenMP thread
     nices = thread_nices(s.proc.pid)
     s.cancel(job)
-    assert nices.count(7) >= 2 and nices.count(0) >= 1 and set(nices) <= {0, 7}, nices
+    assert nices.count(7) >= threads and nices.count(0) >= 1 and set(nices) <= {0, 7}, nices
 
 
 def test_bytes_equal_the_command_line(server, cli, tmp_path):
