@@ -45,9 +45,9 @@ struct SynthOptions {
   // The grasping hand (the giving hand of a pass; ignored by the two-handed carry); drawn when unset.
   std::optional<body::Side> side;
   // How far the knees bend as the body leans to the table: a share of the full crouch (data/reach.cpp,
-  // about 23 degrees at full lean), times a per-sequence draw in [0.4, 1.6]; 0 (the default, the
-  // embedded model's training data): straight legs, the sequence as before the option existed.
-  double knees = 0;
+  // about 23 degrees at full lean), times a per-sequence draw in [0.4, 1.6] (1: the embedded model's
+  // training data); 0: straight legs, the sequence as before the option existed.
+  double knees = 1;
 };
 
 struct SynthMotion {

@@ -27,7 +27,7 @@ int synthesize_command(const Words& words) {
       .option("--min-frames", req.min_frames, "N", "frames every sequence has at least (default 115)")
       .option(
           "--knees", req.knees, "S",
-          "knees bent as the body leans, a share of the full crouch in [0, 1.5] (default 0: straight legs)")
+          "knees bent as the body leans, a share of the full crouch in [0, 1.5] (default 1; 0: straight legs)")
       .flag("--glb", req.glb, "also a GLB preview per sequence")
       .option("--data-dir", paths.data_dir, "DIR", "the data folder: body, objects (default: the install's)");
   const auto check = [&] {

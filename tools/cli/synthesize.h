@@ -23,7 +23,7 @@ struct SynthesizeRequest {
   std::vector<std::string> actions;  // empty: all eight
   double val_fraction = 0.08, test_fraction = 0.04;
   int64_t min_frames = 115;  // every sequence at least one training window long
-  double knees = 0;          // data::SynthOptions::knees: 0 straight legs (the embedded model's data)
+  double knees = 1;          // data::SynthOptions::knees (1: the embedded model's data; 0: straight legs)
   bool glb = false;          // also a GLB preview per sequence (<id>.glb)
   std::function<void(int64_t done, int64_t total)> progress;
 };
