@@ -71,16 +71,29 @@ std::vector<std::map<std::string, std::string>> read_csv(const std::string& path
 
 double num(const std::map<std::string, std::string>& row, const std::string& col) { return std::stod(row.at(col)); }
 
-// Phase 3's hold (dno/contact_hold.h): the contact labels `on` [F][60] equal `before`'s in every
-// frame, but in frames without contact in `before` that took another frame's labels.
-void expect_labels_held(const json& on, const json& before) {
-  ASSERT_EQ(on.size(), before.size());
-  for (size_t f = 0; f < on.size(); ++f) {
-    if (on[f] == before[f]) continue;
-    EXPECT_EQ(before[f], json(std::vector<int>(body::kAnchors, 0))) << "frame " << f << " had contact";
-    EXPECT_NE(std::find(before.begin(), before.end(), on[f]), before.end())
-        << "frame " << f << " holds no other frame's labels";
-  }
+// The rules that give frames another frame's grasp (phase 3's hold, dno/contact_hold.h; the hand
+// that takes the object before it moves): the contact labels `on` [F][60] equal `before`'s, but
+// where a hand's labels changed they were fewer before and are now that hand's labels in another
+// frame of `before`. Returns, per frame, whether a hand's labels changed.
+std::vector<bool> expect_labels_held(const json& on, const json& before) {
+  std::vector<bool> changed(on.size(), false);
+  EXPECT_EQ(on.size(), before.size());
+  const int64_t H = body::kAnchorsPerHand;
+  auto hand = [H](const json& labels, int h) {
+    return std::vector<int>(labels.begin() + h * H, labels.begin() + (h + 1) * H);
+  };
+  auto count = [](const std::vector<int>& v) { return std::count(v.begin(), v.end(), 1); };
+  for (size_t f = 0; f < std::min(on.size(), before.size()); ++f)
+    for (int h = 0; h < 2; ++h) {
+      const std::vector<int> now = hand(on[f], h), was = hand(before[f], h);
+      if (now == was) continue;
+      changed[f] = true;
+      EXPECT_LT(count(was), count(now)) << "frame " << f << " hand " << h << " lost labels";
+      bool found = false;
+      for (const json& other : before) found = found || hand(other, h) == now;
+      EXPECT_TRUE(found) << "frame " << f << " hand " << h << " holds no other frame's labels";
+    }
+  return changed;
 }
 
 TEST(DnoModes, InferenceOnlyIsPhaseZeroByteForByte) {
@@ -99,10 +112,10 @@ TEST(DnoModes, HoidiniMergesPhaseTwosBodyWithPhaseOnesObject) {
   const json fin = read_json(dir + "/sample_0.json"), p1 = read_json(dir + "/sample_0_phase1.json"),
              p0 = read_json(dir + "/sample_0_phase0.json");
   EXPECT_EQ(fin["object"], p1["object"]);
-  expect_labels_held(fin["contacts"]["on"], p1["contacts"]["on"]);
+  const std::vector<bool> held = expect_labels_held(fin["contacts"]["on"], p1["contacts"]["on"]);
   const json &on1 = p1["contacts"]["on"], &points = fin["contacts"]["object_points"];
   for (size_t f = 0; f < on1.size(); ++f) {
-    if (on1[f] == json(std::vector<int>(body::kAnchors, 0))) continue;  // may be held
+    if (held[f]) continue;
     EXPECT_EQ(points[f], p1["contacts"]["object_points"][f]) << "frame " << f << " (no refit ran)";
   }
   EXPECT_NE(fin["root_translation"], p1["root_translation"]) << "the body is phase 2's";
@@ -173,9 +186,12 @@ TEST(DnoModes, ContactRefitWritesItsPointsIntoTheOutput) {
   const json r = read_json(refit + "/sample_0.json"), f = read_json(fixed + "/sample_0.json"),
              p1 = read_json(fixed + "/sample_0_phase1.json");
   EXPECT_EQ(read_json(refit + "/sample_0_phase1.json")["contacts"], p1["contacts"]) << "phase 1 is the same";
-  EXPECT_EQ(f["contacts"]["object_points"], p1["contacts"]["object_points"]);
-  EXPECT_EQ(r["contacts"]["on"], p1["contacts"]["on"]);
-  EXPECT_NE(r["contacts"]["object_points"], p1["contacts"]["object_points"]);
+  const std::vector<bool> held = expect_labels_held(f["contacts"]["on"], p1["contacts"]["on"]);
+  for (size_t k = 0; k < held.size(); ++k)
+    if (!held[k])
+      EXPECT_EQ(f["contacts"]["object_points"][k], p1["contacts"]["object_points"][k]) << "frame " << k;
+  EXPECT_EQ(r["contacts"]["on"], f["contacts"]["on"]) << "the refit moves points, not labels";
+  EXPECT_NE(r["contacts"]["object_points"], f["contacts"]["object_points"]);
   EXPECT_EQ(r["provenance"]["dno"]["phase2"]["contact_refit_every"], 3);
   EXPECT_EQ(f["provenance"]["dno"]["phase2"]["contact_refit_every"], 0);
 }
