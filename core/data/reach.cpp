@@ -137,6 +137,7 @@ void copy_hand(Pose& to, const Pose& from, Side side) {
 Reach::Reach(const BodyModel& m, Side s, const Pose& stand) : model(&m), side(s), standing(stand) {
   free_arm = world_pose(m, stand).rotation(arm_joints(other(s)).shoulder);
   const ArmJoints aj = arm_joints(s);
+  chest_height = world_pose(m, stand).joint(kSpine3)[2];
   arm_length = norm(rest_joint(m, aj.elbow) - rest_joint(m, aj.shoulder)) +
                norm(rest_joint(m, aj.wrist) - rest_joint(m, aj.elbow));
 }
@@ -151,8 +152,7 @@ ArmTarget Reach::target(const Vec3& wrist, const Mat3& hand) const {
 }
 
 double Reach::crouch_for(const Vec3& wrist) const {
-  const double chest = world_pose(*model, standing).joint(kSpine3)[2];
-  return knees * std::clamp((chest - wrist[2]) / kCrouchFadeHeight, 0.0, 1.0);
+  return knees * std::clamp((chest_height - wrist[2]) / kCrouchFadeHeight, 0.0, 1.0);
 }
 
 Pose Reach::legs(double lean, double crouch_share) const {
@@ -195,9 +195,10 @@ Pose Reach::at(const Vec3& wrist, const Mat3& hand, double lean, const Vec3& loo
 }
 
 double Reach::lean_for(const Vec3& wrist, const Vec3& look) const {
+  const double crouch_share = crouch_for(wrist);
   for (int k = 0; k < 20; ++k) {
-    const Vec3 shoulder = world_pose(*model, leaning(0.05 * k, look, 0, true, crouch_for(wrist)))
-                              .joint(arm_joints(side).shoulder);
+    const Vec3 shoulder =
+        world_pose(*model, leaning(0.05 * k, look, 0, true, crouch_share)).joint(arm_joints(side).shoulder);
     if (norm(wrist - shoulder) <= kComfortableReach * arm_length) return 0.05 * k;
   }
   return 1.0;

@@ -44,6 +44,7 @@ struct Reach {
   Pose standing;
   Mat3 free_arm{};  // the other shoulder's world rotation when standing
   double arm_length = 0;
+  double chest_height = 0;  // spine3's height when standing (crouch_for)
   // Applied to the spine after the lean (body sway; identity when null), at the time of the pose.
   std::function<Mat3(double time)> sway;
   // How far the knees bend as the body leans to a low target: the share of the full crouch (0:

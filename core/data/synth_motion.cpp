@@ -117,9 +117,6 @@ struct Generator {
     clips.push_back({seconds, [a, b](double u) { return u < 1 ? a : b; }, true});
   }
 
-  // The pose of a state at a time: the lean and sway, each active hand on its target, the eyes on the
-  // look. The IK residual of hands on a resting object (reaching, closing, letting go) is folded into
-  // *error: there it would part hand and object; a held object follows the wrist as posed.
   // The share of the full crouch in a state: the least its active hands' targets allow.
   double crouch_of(const State& s) const {
     double share = reaches[1].knees;
@@ -128,6 +125,9 @@ struct Generator {
     return share;
   }
 
+  // The pose of a state at a time: the lean and sway, each active hand on its target, the eyes on the
+  // look. The IK residual of hands on a resting object (reaching, closing, letting go) is folded into
+  // *error: there it would part hand and object; a held object follows the wrist as posed.
   Pose compose(const State& s, double time, double* error) const {
     const bool one_hand = s.hand[0].active != s.hand[1].active;
     const Reach& lead = reaches[s.hand[0].active && one_hand ? 0 : 1];

@@ -20,6 +20,10 @@ using nn::CView;
 using nn::View;
 
 inline constexpr double kNormalizerEps = 1e-5;
+// A stored std that is the frozen rule's kNormalizerEps (a feature that never moved in the data).
+inline bool frozen_std(float s) {
+  return s <= static_cast<float>(kNormalizerEps) * 1.001f;
+}
 inline constexpr const char* kNormalizerMean = "normalizer.mean";
 inline constexpr const char* kNormalizerStd = "normalizer.std";
 

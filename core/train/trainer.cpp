@@ -299,9 +299,8 @@ struct Trainer::State {
     fit_normalizer();
     std::vector<float> mean = loaded.mean(), sd = loaded.stddev();
     const nn::View<float> w = params.get("input_process.poseEmbedding.weight");  // [d, 721]
-    const auto frozen = [](float s) { return s <= float(repr::kNormalizerEps) * 1.001f; };
     for (int64_t j = 0; j < cfg.n_feats; ++j) {
-      if (!frozen(loaded.stddev()[j]) || frozen(norm->stddev()[j])) continue;
+      if (!repr::frozen_std(loaded.stddev()[j]) || repr::frozen_std(norm->stddev()[j])) continue;
       mean[j] = norm->mean()[j], sd[j] = norm->stddev()[j];
       for (int64_t r = 0; r < w.shape[0]; ++r) w.data[r * cfg.n_feats + j] = 0;
       ++refit_features;
@@ -559,7 +558,6 @@ int64_t Trainer::steps_done() const {
 int64_t Trainer::refit_features() const {
   return s_->refit_features;
 }
-
 int64_t Trainer::prior_steps() const {
   return s_->prior_steps;
 }

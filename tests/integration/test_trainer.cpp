@@ -178,13 +178,12 @@ TEST(Trainer, FineTuneRefitsTheFeaturesTheModelNeverSawVary) {
   const repr::Normalizer& now = refit->normalizer();
   const nn::CView<float> w = refit->params().get("input_process.poseEmbedding.weight");
   const nn::CView<float> w_ema = refit->ema_params().get("input_process.poseEmbedding.weight");
-  const float frozen = float(repr::kNormalizerEps) * 1.001f;
   int64_t changed = 0;
   for (int64_t j = 0; j < int64_t(was.stddev().size()); ++j) {
     if (now.stddev()[j] == was.stddev()[j] && now.mean()[j] == was.mean()[j]) continue;
     ++changed;
-    EXPECT_LE(was.stddev()[j], frozen) << "feature " << j << " was not frozen";
-    EXPECT_GT(now.stddev()[j], frozen) << "feature " << j;
+    EXPECT_TRUE(repr::frozen_std(was.stddev()[j])) << "feature " << j << " was not frozen";
+    EXPECT_FALSE(repr::frozen_std(now.stddev()[j])) << "feature " << j;
     for (int64_t r = 0; r < w.shape[0]; ++r) {
       ASSERT_EQ(w.data[r * w.shape[1] + j], 0.f) << "the input weights of feature " << j << " start at zero";
       ASSERT_EQ(w_ema.data[r * w.shape[1] + j], 0.f);
