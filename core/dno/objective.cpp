@@ -70,6 +70,14 @@ void plan_frames(const ContactPlan& p, int64_t first, int64_t n, T* rot, T* tran
     }
 }
 
+// The scene's phase-1 object points [N, 3] (rest frame) in T.
+template <class T>
+View<T> object_points(const LossScene& scene, nn::Arena& a) {
+  View<T> rest = a.alloc<T>({static_cast<int64_t>(scene.object_points.size() / 3), 3});
+  std::copy(scene.object_points.begin(), scene.object_points.end(), rest.data);
+  return rest;
+}
+
 // The world motion of normalised features [L, 721] (decode's fields that are not empty).
 template <class T>
 void decode_normalised(const repr::Motion<T>& out, CView<T> features, CView<T> tfm, const repr::Normalizer& norm,
@@ -81,15 +89,16 @@ void decode_normalised(const repr::Motion<T>& out, CView<T> features, CView<T> t
 }  // namespace
 
 const char* term_name(int term) {
-  static const char* const names[kTerms] = {"object_table", "goal",       "static", "contact",   "penetration",
-                                            "body_table",   "side_table", "jitter", "foot_skate", "release",
-                                            "foot_plant"};
+  static const char* const names[kTerms] = {"object_table", "goal",       "static",     "contact",
+                                            "penetration",  "body_table", "side_table", "jitter",
+                                            "foot_skate",   "release",    "foot_plant", "body_object"};
   HOI_CHECK(term >= 0 && term < kTerms, "DNO: no loss term ", term);
   return names[term];
 }
 
 std::array<double, kTerms> LossWeights::by_term() const {
-  return {object_table, goal, keep_static, contact, penetration, body_table, side_table, jitter, foot_skate, release, foot_plant};
+  return {object_table, goal,   keep_static, contact, penetration, body_table,
+          side_table,   jitter, foot_skate,  release, foot_plant,  body_object};
 }
 
 void release_hands(ContactPlan& plan, int64_t from) {
@@ -129,8 +138,8 @@ std::vector<float> reachable_vertices(const geometry::Mesh& mesh) {
   return out;
 }
 
-LossScene::LossScene(const body::BodyModel& b, const geometry::Mesh& object, const geometry::Table& t, uint64_t seed,
-                     double frames_per_second)
+LossScene::LossScene(const body::BodyModel& b, const geometry::Mesh& object, const geometry::Table& t,
+                     uint64_t seed, double frames_per_second)
     : body(b),
       layout(losses::body_loss_vertices(b)),
       skin(b, layout.ids),
@@ -139,6 +148,7 @@ LossScene::LossScene(const body::BodyModel& b, const geometry::Mesh& object, con
       object_template(dno::object_template(object)),
       contact_vertices(reachable_vertices(object_template)),
       penetration(layout, object_template),
+      capsules(losses::body_capsules(b)),
       fps(frames_per_second) {}
 
 ContactPlan plan_from_features(CView<float> features, CView<float> decode_tfm, const repr::Normalizer& normalizer) {
@@ -310,9 +320,8 @@ void SegmentObjective<T>::object_terms(Call& c) {
   nn::Arena& a = scratch_;
   const int64_t B = c.B, P = c.P, S = c.S, L = c.L;
   // The object's points over the segment's frames.
-  const int64_t N = static_cast<int64_t>(scene_.object_points.size() / 3);
-  View<T> rest = a.alloc<T>({N, 3});
-  std::copy(scene_.object_points.begin(), scene_.object_points.end(), rest.data);
+  const CView<T> rest = object_points<T>(scene_, a);
+  const int64_t N = rest.shape[0];
   View<T> r_seg = a.alloc<T>({B, P, 3, 3}), t_seg = a.alloc<T>({B, P, 3}), pts = a.alloc<T>({B, P, N, 3});
   copy_frames(r_seg.data, c.orot.data, B, L, S, P, 9);
   copy_frames(t_seg.data, c.otrans.data, B, L, S, P, 3);
@@ -320,6 +329,7 @@ void SegmentObjective<T>::object_terms(Call& c) {
   View<T> d_pts = a.zeros<T>(pts.shape), d_r = a.zeros<T>(r_seg.shape), d_t = a.zeros<T>(t_seg.shape);
   losses::object_above_table<T>(c.value, d_pts, pts, scene_.table, 0, c.w(kObjectTable));
   c.record(kObjectTable);
+  object_body_phase1(c, pts, d_pts);
   losses::pose_points_backward<T>(d_r, d_t, d_pts, rest);
   add_frames(c.d_orot.data, d_r.data, B, L, S, P, 9);
   add_frames(c.d_otrans.data, d_t.data, B, L, S, P, 3);
@@ -385,6 +395,37 @@ void SegmentObjective<T>::release_term(Call& c, CView<T> v4, CView<T> rot, CView
   c.record(kRelease);
 }
 
+// The object out of the legs and torso over the segment's frames: the body's bones (joints and
+// global rotations [B * P, 52, ...]) against the object's points [B, P, N, 3]; d_points may be empty
+// (the object is the plan's, a constant).
+template <class T>
+void SegmentObjective<T>::object_body_term(Call& c, CView<T> joints, CView<T> grot, CView<T> points,
+                                           View<T> d_joints, View<T> d_grot, View<T> d_points) {
+  const int64_t B = c.B, P = c.P, J = kJoints;
+  const CView<float> rest_joints(scene_.body.rest_joints.data(), {J, 3});
+  const auto shaped = [](View<T> v, nn::Shape s) { return v.empty() ? View<T>() : v.reshape(s); };
+  losses::object_in_body<T>(c.value, shaped(d_joints, {B, P, J, 3}), shaped(d_grot, {B, P, J, 9}), d_points,
+                            joints.reshape({B, P, J, 3}), grot.reshape({B, P, J, 9}), rest_joints, points,
+                            scene_.capsules, c.w(kBodyObject));
+  c.record(kBodyObject);
+}
+
+// Phase 1's object-in-body term: FK of the segment's frames (the sample's own body), the gradient to
+// the object's points only (d_points, added): phase 1 moves the object out of the body, not the body
+// off the object (docs/decisions.md "The object out of the legs and torso").
+template <class T>
+void SegmentObjective<T>::object_body_phase1(Call& c, CView<T> points, View<T> d_points) {
+  nn::Arena& a = scratch_;
+  const int64_t B = c.B, P = c.P, S = c.S, L = c.L, J = kJoints;
+  const CView<float> rest_joints(scene_.body.rest_joints.data(), {J, 3});
+  View<T> lrot = a.alloc<T>({B * P, J, 3, 3}), trans = a.alloc<T>({B * P, 3});
+  copy_frames(lrot.data, c.lrot.data, B, L, S, P, J * 9);
+  copy_frames(trans.data, c.trans.data, B, L, S, P, 3);
+  View<T> grot = a.alloc<T>(lrot.shape), joints = a.alloc<T>({B * P, J, 3});
+  body::forward_kinematics<T>(grot, joints, lrot, trans, rest_joints);
+  object_body_term(c, joints, grot, points, {}, {}, d_points);
+}
+
 template <class T>
 void SegmentObjective<T>::human_terms(Call& c) {
   nn::Arena& a = scratch_;
@@ -433,11 +474,18 @@ void SegmentObjective<T>::human_terms(Call& c) {
   c.record(kFootPlant);
   release_term(c, v4, tr, tt, d_verts);
 
-  // Back through skinning and FK to the window's rotations and translations.
+  // Back through skinning and FK to the window's rotations and translations; the object term reads
+  // the bones directly and adds to the same gradients.
   View<T> d_grot_s = a.alloc<T>(grot_s.shape), d_joints_s = a.alloc<T>(joints_s.shape), d_lrot_s;
   if (!lrot_s.empty()) d_lrot_s = a.alloc<T>(lrot_s.shape);
   body::skin_backward<T>(d_grot_s, d_joints_s, d_lrot_s, d_verts.reshape({B * P, n, 3}), scene_.skin, grot_s, lrot_s,
                          {}, a);
+  if (objective_ == Objective::Human) {  // Both: object_terms has it, on the sample's own object
+    const CView<T> rest = object_points<T>(scene_, a);
+    View<T> pts = a.alloc<T>({B, P, rest.shape[0], 3});
+    losses::pose_points<T>(pts, tr, tt, rest);
+    object_body_term(c, joints_s, grot_s, pts, d_joints_s, d_grot_s, {});
+  }
   View<T> d_grot_w = a.zeros<T>(grot_w.shape), d_lrot_w = a.zeros<T>(lrot_w.shape),
           d_trans_w = a.alloc<T>(trans_w.shape);
   add_frames(d_grot_w.data, d_grot_s.data, B, W, 1, P, J * 9);

@@ -5,12 +5,14 @@
 // features (earlier frames are constants).
 //
 // Three objectives:
-//   Object  phase 1: object above the table, goal poses, keep the object static without contact;
+//   Object  phase 1: object above the table, goal poses, keep the object static without contact,
+//           the object out of the sample's legs and torso (losses/body_object.h);
 //   Human   phase 2: contact with the targets of a fixed ContactPlan (phase 1's contact pairs,
 //           snapped to the object template and posed by phase 1's object; optionally refit to the
-//           hand's shape every few steps, contact_refit.h), hand penetration against
-//           that posed object and between the hands, arms above and torso beside the table, joint
-//           jitter and foot skate on the segment plus its previous frame (FK, not the features);
+//           hand's shape every few steps, contact_refit.h), hand penetration against that posed
+//           object and between the hands, legs and torso out of it, arms above and torso beside the
+//           table, joint jitter and foot skate on the segment plus its previous frame (FK, not the
+//           features);
 //   Both    single phase and classifier guidance: both lists, the targets rebuilt at every call from
 //           the sample's own contact pairs and object pose, held constant (spec 10.4).
 #pragma once
@@ -26,6 +28,7 @@
 #include "diffusion/sampler.h"
 #include "geometry/mesh.h"
 #include "geometry/table.h"
+#include "losses/body_object.h"
 #include "losses/body_vertices.h"
 #include "losses/object_losses.h"
 #include "losses/penetration.h"
@@ -51,6 +54,7 @@ enum Term : int {
   kFootSkate,    // phase 2 FootSkateLoss
   kRelease,      // phases 2 and 3 (ours): the hands clear of the object where the plan releases it
   kFootPlant,    // phase 2 (ours): a planted ankle stays where it was planted
+  kBodyObject,   // phases 1 and 2 (ours): the object out of the legs and torso
   kTerms
 };
 const char* term_name(int term);
@@ -61,6 +65,8 @@ struct LossWeights {
   double contact = 0.95, penetration = 0.05, body_table = 0.2, side_table = 0.2, jitter = 8e-5, foot_skate = 0.5;
   double release = 1.0;  // ours (losses/release.h): the contact term's scale, both are distances in m
   double foot_plant = 1.0;  // ours (losses/motion_losses.h), docs/decisions.md "Planted feet"
+  double body_object =
+      30;  // ours (losses/body_object.h), docs/decisions.md "The object out of the legs and torso"
   std::array<double, kTerms> by_term() const;
 };
 
@@ -83,6 +89,7 @@ struct LossScene {
   // The template vertices a hand can touch [M, 3]: contact points snap to these (docs/dno.md).
   std::vector<float> contact_vertices;
   losses::HandPenetration penetration;
+  std::vector<losses::BodyCapsule> capsules;  // losses/body_object.h
   nn::CView<float> contact_view() const {
     return {contact_vertices.data(), nn::Shape{static_cast<int64_t>(contact_vertices.size() / 3), 3}};
   }
@@ -176,6 +183,9 @@ class SegmentObjective {
   void object_terms(Call& c);
   void human_terms(Call& c);
   void release_term(Call& c, CView<T> verts, CView<T> rot, CView<T> trans, View<T> d_verts);
+  void object_body_term(Call& c, CView<T> joints, CView<T> grot, CView<T> points, View<T> d_joints,
+                        View<T> d_grot, View<T> d_points);
+  void object_body_phase1(Call& c, CView<T> points, View<T> d_points);
   // The segment's contact targets [B, P, 60, 3] with the frames' object poses, labels and points
   // (the plan's, refit as due, or the sample's own), from the segment's body vertices [B, P, m, 3].
   void contact_targets(Call& c, CView<T> verts, View<T> rot, View<T> trans, View<T> contacts, View<T> local,

@@ -14,6 +14,7 @@
 #include "body/rotations.h"
 #include "body/skeleton.h"
 #include "geometry/table.h"
+#include "losses/body_object.h"
 #include "losses/contact.h"
 #include "losses/motion_losses.h"
 #include "losses/object_losses.h"
@@ -364,6 +365,67 @@ TEST(GradLosses, HandPenetrationFrozenSelection) {
   opt.full_check_limit = 1000;
   opt.sampled_indices = 400;
   EXPECT_EQ(check_gradients(f, {{"verts", v.view(), d.cview()}}, opt), "");
+}
+
+// Two capsules on posed bones (random joints and rotations) and object points placed around each:
+// inside it along its axis and beyond its ends (the clamped closest point), and outside, every one
+// at least 1 cm from the surface (the inside sets do not change under the differences).
+TEST(GradLosses, ObjectInBody) {
+  nn::Rng rng(13);
+  const int64_t B = 2, F = 2, N = 12;
+  std::vector<float> rest(body::kJoints * 3);
+  for (float& x : rest) x = float(0.3 * rng.normal());
+  std::vector<BodyCapsule> caps(2);
+  caps[0] = {1, {0.0, 0.0, 0.5}, {0.0, 0.05, 0.1}, 0.06};
+  caps[1] = {4, {0.2, 0.0, 0.1}, {0.25, 0.1, 0.1}, 0.04};
+  Buf joints = randn({B, F, body::kJoints, 3}, rng, 0.3);
+  Buf grot({B, F, body::kJoints, 9});
+  const Buf r = regular_rotations(B * F * body::kJoints, rng);
+  std::copy(r.data.begin(), r.data.end(), grot.data.begin());
+  Buf pts({B, F, N, 3});
+  for (int64_t bf = 0; bf < B * F; ++bf)
+    for (int64_t n = 0; n < N; ++n) {
+      const BodyCapsule& c = caps[n % 2];
+      const double* g = grot.data.data() + (bf * body::kJoints + c.joint) * 9;
+      const double* j = joints.data.data() + (bf * body::kJoints + c.joint) * 3;
+      const float* rj = rest.data() + 3 * c.joint;
+      double a[3], b[3];
+      for (int i = 0; i < 3; ++i) {
+        a[i] = j[i], b[i] = j[i];
+        for (int k = 0; k < 3; ++k)
+          a[i] += g[3 * i + k] * (c.a[k] - rj[k]), b[i] += g[3 * i + k] * (c.b[k] - rj[k]);
+      }
+      // Along the axis, or beyond an end (then the end is the closest point: the direction points
+      // away from the segment), at a distance well inside or well outside the radius.
+      const double t = -0.3 + 1.6 * double(n) / double(N - 1);
+      const bool inside = n % 3 != 2;
+      const double dist =
+          inside ? c.radius * rng.uniform(0.2, 0.6) : c.radius + 0.01 + rng.uniform(0.0, 0.02);
+      double dir[3], e[3], ee = 0, de = 0, dd = 0;
+      for (int i = 0; i < 3; ++i) dir[i] = rng.normal(), e[i] = b[i] - a[i], ee += e[i] * e[i];
+      for (int i = 0; i < 3; ++i) de += dir[i] * e[i];
+      const double axial = t < 0 ? -std::abs(de) : t > 1 ? std::abs(de) : 0;  // the new axial part of dir
+      for (int i = 0; i < 3; ++i) dir[i] += (axial - de) / ee * e[i], dd += dir[i] * dir[i];
+      const double tc = std::clamp(t, 0.0, 1.0);
+      for (int i = 0; i < 3; ++i)
+        pts.data[(bf * N + n) * 3 + i] = a[i] + tc * e[i] + dist * dir[i] / std::sqrt(dd);
+    }
+  Grad gj(joints.shape, rng), gg(grot.shape, rng), gp(pts.shape, rng);
+  Buf loss({B});
+  const CView<float> rj(rest.data(), {body::kJoints, 3});
+  object_in_body<double>(loss.view(), gj.buf.view(), gg.buf.view(), gp.buf.view(), joints.cview(),
+                         grot.cview(), rj, pts.cview(), caps, kW);
+  ASSERT_GT(loss.data[0], 0);
+  ASSERT_GT(loss.data[1], 0);
+  const Buf dj = gj.added(), dg = gg.added(), dp = gp.added();
+  auto f = [&] {
+    object_in_body<double>(loss.view(), {}, {}, {}, joints.cview(), grot.cview(), rj, pts.cview(), caps, kW);
+    return total(loss);
+  };
+  EXPECT_EQ(check_gradients(f, {{"joints", joints.view(), dj.cview()},
+                                {"grot", grot.view(), dg.cview()},
+                                {"points", pts.view(), dp.cview()}}),
+            "");
 }
 
 TEST(GradLosses, JointJitter) {

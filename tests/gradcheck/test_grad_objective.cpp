@@ -146,6 +146,29 @@ TEST(GradObjective, HumanCentricTermsThroughKinematicsAndSkinning) {
   EXPECT_EQ(check_at(eval, s.x), "");
 }
 
+// The plan's object inside the right thigh (mid-way between hip and knee, the buffer's own pose):
+// the object-in-body term reads the bones and its gradient goes through FK to the features.
+TEST(GradObjective, AnObjectInTheThighPushesTheLegThroughKinematics) {
+  ObjectiveSetup s(geometry::Table::canonical());
+  const dno::LossScene scene(s.body, s.box, low_table(), 1);
+  dno::ContactPlan plan = human_setup(s);
+  std::vector<float> features(s.history.begin(), s.history.end());
+  for (int64_t i = 0; i < P * D; ++i) features[C * D + i] = float(s.x[i]);
+  const repr::WorldMotion w = repr::world_motion(CView<float>(features.data(), {C + P, D}),
+                                                 CView<float>(s.tfm.data(), {4, 4}), s.identity, s.body);
+  for (int64_t f = 0; f < C + P; ++f)
+    for (int k = 0; k < 3; ++k)
+      plan.object_trans[f * 3 + k] =
+          0.5f * (w.joints[(f * body::kJoints + 2) * 3 + k] + w.joints[(f * body::kJoints + 5) * 3 + k]);
+  const std::vector<losses::GoalPose> goals;
+  dno::SegmentObjective<double> objective(scene, s.identity, s.decode_tfm(), dno::Objective::Human, {}, goals,
+                                          &plan);
+  Evaluation eval{objective, s.input(), {}, {}, {}};
+  eval(s.x);
+  EXPECT_GT(eval.terms[dno::kBodyObject], 0.005) << "the box's points are inside the thigh";
+  EXPECT_EQ(check_at(eval, s.x), "");
+}
+
 // A plan released from the segment's third frame on (dno::release_hands): no contact labels there,
 // the release term in the terms, and the gradient still checks.
 TEST(GradObjective, AReleasedPlanDropsItsContactsAndKeepsTheGradient) {

@@ -18,7 +18,9 @@
 #include "geometry/decimate.h"
 #include "geometry/mesh.h"
 #include "geometry/mesh_io.h"
+#include "geometry/scene.h"
 #include "geometry/table.h"
+#include "losses/body_object.h"
 #include "losses/body_vertices.h"
 #include "losses/contact.h"
 #include "losses/motion_losses.h"
@@ -26,10 +28,10 @@
 #include "losses/penetration.h"
 #include "losses/scene_losses.h"
 #include "nn/rng.h"
+#include "support/assets.h"
 #include "support/errors.h"
 #include "support/loss_fixture.h"
 #include "support/meshes.h"
-#include "support/assets.h"
 
 namespace hoidini::test {
 namespace {
@@ -605,6 +607,84 @@ TEST(Losses, FeetFloorContact) {
   EXPECT_NEAR(d.data[(1 * kJoints + body::kLeftFoot) * 3 + 2], -0.02, 1e-12);
 }
 
+// ---- the object out of the legs and torso ----
+
+// The rest pose's joints [1, 1, 52, 3] and identity global rotations.
+struct RestBones {
+  Buf<> joints{{1, 1, kJoints, 3}}, grot{{1, 1, kJoints, 9}};
+  RestBones() {
+    std::copy(builtin().rest_joints.begin(), builtin().rest_joints.end(), joints.data.begin());
+    for (int j = 0; j < kJoints; ++j)
+      for (int i = 0; i < 3; ++i) grot.data[j * 9 + 4 * i] = 1;
+  }
+  CView<float> rest() const { return {builtin().rest_joints.data(), {kJoints, 3}}; }
+};
+
+// Every capsule of the built-in body lies inside its rest mesh: points on each capsule's surface
+// (its axis' 11 points x 16 directions each) are inside the body or within 2 mm of its surface (the
+// low-poly body's flat faces cut the round limb: measured up to 1.4 mm), and the capsules are the
+// size of the limbs they stand for.
+TEST(BodyObject, CapsulesLieInsideTheRestBody) {
+  const std::vector<BodyCapsule> caps = body_capsules(builtin());
+  ASSERT_EQ(caps.size(), kCapsuleJoints.size());
+  const geometry::Scene body(geometry::Mesh{builtin().rest_vertices, builtin().faces});
+  for (const BodyCapsule& c : caps) {
+    EXPECT_GT(c.radius, 0.03) << body::kJointNames[c.joint];
+    EXPECT_LT(c.radius, 0.12) << body::kJointNames[c.joint];
+    int outside = 0, total = 0;
+    for (int s = 0; s <= 10; ++s)
+      for (int k = 0; k < 16; ++k) {
+        // A direction on the sphere (a spiral), the point at the radius from the axis point.
+        const double z = 1 - 2 * (k + 0.5) / 16, phi = 2.39996 * k, rho = std::sqrt(1 - z * z);
+        const double dir[3] = {rho * std::cos(phi), rho * std::sin(phi), z};
+        geometry::Vec3f p;
+        for (int i = 0; i < 3; ++i)
+          p[i] = float(c.a[i] + (c.b[i] - c.a[i]) * s / 10.0 + 0.999 * c.radius * dir[i]);
+        outside += !body.inside(p) && body.signed_distance(p) > 0.002f, ++total;
+      }
+    EXPECT_EQ(outside, 0) << body::kJointNames[c.joint] << ": " << outside << " of " << total << " outside";
+  }
+}
+
+// A cluster of object points on the right thigh's axis, in the rest pose: the value is the depth
+// (radius minus the points' distance to the axis), the gradient pushes the thigh away from them and
+// the points out; the same points beside the body give 0.
+TEST(BodyObject, AnObjectInTheThighIsPushedOut) {
+  const std::vector<BodyCapsule> caps = body_capsules(builtin());
+  const auto thigh =
+      std::find_if(caps.begin(), caps.end(), [](const BodyCapsule& c) { return c.joint == 2; });
+  ASSERT_NE(thigh, caps.end());
+  RestBones bones;
+  Buf<> pts({1, 1, 4, 3});
+  const double off[4][3] = {{0.01, 0, 0}, {0.01, 0.005, 0}, {0.01, -0.005, 0}, {0.01, 0, 0.005}};
+  double expected = 0;
+  for (int n = 0; n < 4; ++n) {
+    for (int i = 0; i < 3; ++i) pts.data[n * 3 + i] = 0.5 * (thigh->a[i] + thigh->b[i]) + off[n][i];
+    double d2 = 0;  // distance to the axis: the mid-point's offset minus its part along the axis
+    double e[3], ee = 0, along = 0;
+    for (int i = 0; i < 3; ++i) e[i] = thigh->b[i] - thigh->a[i], ee += e[i] * e[i];
+    for (int i = 0; i < 3; ++i) along += off[n][i] * e[i] / ee;
+    for (int i = 0; i < 3; ++i) d2 += std::pow(off[n][i] - along * e[i], 2);
+    expected += (thigh->radius - std::sqrt(d2)) / 4;
+  }
+  // Only the thigh: the other capsules are kept out of the check by giving it alone.
+  const std::vector<BodyCapsule> one = {*thigh};
+  Buf<> loss({1}), dj(bones.joints.shape), dg(bones.grot.shape), dp(pts.shape);
+  object_in_body<double>(loss.view(), dj.view(), dg.view(), dp.view(), bones.joints.cview(),
+                         bones.grot.cview(), bones.rest(), pts.cview(), one, 1.0);
+  EXPECT_NEAR(loss.data[0], expected, 1e-12);
+  // The points sit at +x of the axis: lowering the loss moves them to +x and the hip joint to -x.
+  for (int n = 0; n < 4; ++n) EXPECT_LT(dp.data[n * 3], 0);
+  EXPECT_GT(dj.data[2 * 3], 0);
+  for (int j = 0; j < kJoints; ++j)
+    if (j != 2)
+      for (int i = 0; i < 3; ++i) EXPECT_EQ(dj.data[j * 3 + i], 0);
+  for (int n = 0; n < 4; ++n) pts.data[n * 3] += 0.5;  // half a metre to the side
+  object_in_body<double>(loss.view(), {}, {}, {}, bones.joints.cview(), bones.grot.cview(), bones.rest(),
+                         pts.cview(), caps, 1.0);
+  EXPECT_EQ(loss.data[0], 0);
+}
+
 // ---- timing ----
 
 // Every phase-2 term, forward and gradient, for 100 frames of the built-in body (the segment; 101
@@ -682,13 +762,45 @@ TEST(Losses, Phase2Timing) {
     joint_jitter<float>(loss.view(), dj.view(), joints.cview(), 20.0, 8e-5f);
     foot_skate<float>(loss.view(), dj.view(), joints.cview(), 0.5f);
   });
+  // The object-in-body term on 1000 of the mug's points: by the palm (every capsule culled by the
+  // points' bound) and at the right thigh (every point tested against every capsule).
+  const std::vector<BodyCapsule> caps = body_capsules(builtin());
+  Buf<float> bones({1, frames, kJoints, 3}), grot({1, frames, kJoints, 9}), dbones(bones.shape),
+      dgrot(grot.shape);
+  const int64_t N = std::min<int64_t>(1000, mug.num_vertices());
+  Buf<float> pts({1, frames, N, 3}), rest_pts({N, 3});
+  std::copy_n(mug.vertices.begin(), 3 * N, rest_pts.data.begin());
+  for (int64_t f = 0; f < frames; ++f)
+    for (int k = 0; k < kJoints; ++k) {
+      std::copy_n(builtin().rest_joints.begin() + 3 * k, 3, bones.data.begin() + (f * kJoints + k) * 3);
+      for (int i = 0; i < 3; ++i) grot.data[(f * kJoints + k) * 9 + 4 * i] = 1;
+    }
+  const CView<float> rest_joints(builtin().rest_joints.data(), {kJoints, 3});
+  const auto object_term = [&] {
+    pose_points<float>(pts.view(), rot.cview(), trans.cview(), rest_pts.cview());
+    object_in_body<float>(loss.view(), dbones.view(), dgrot.view(), {}, bones.cview(), grot.cview(),
+                          rest_joints, pts.cview(), caps, 30.0f);
+  };
+  const double object_near_hand = time_of(object_term);
+  const std::array<float, 3> saved{trans.data[0], trans.data[1], trans.data[2]};
+  for (int64_t f = 0; f < frames; ++f)
+    for (int c = 0; c < 3; ++c)
+      trans.data[3 * f + c] = 0.5f * (builtin().rest_joints[3 * 2 + c] + builtin().rest_joints[3 * 5 + c]);
+  const double object_in_thigh = time_of(object_term);
+  object_term();
+  EXPECT_GT(loss.data[0], 0) << "the mug in the thigh";
+  for (int64_t f = 0; f < frames; ++f)
+    trans.data[3 * f] = saved[0] + 0.002f * float(f), trans.data[3 * f + 1] = saved[1],
+                   trans.data[3 * f + 2] = saved[2];
   for (int64_t f = 0; f < frames; ++f) trans.data[3 * f] += 1.0f;  // the mug 1 m away: nothing to test
   const double select_far = time_of([&] { pen.select<float>(v.cview(), rot.cview(), trans.cview()); });
   std::printf(
       "phase-2 terms, 100 frames, built-in body, %d threads: all %.2f ms; penetration select %.2f ms (%zu "
       "points inside the mug; %.2f ms with the mug out of reach), contact %.3f ms, tables %.2f ms, jitter + "
-      "foot skate %.3f ms; building the term for the 3000-face mug %.1f ms\n",
-      omp_get_max_threads(), all, select, hits, select_far, contact, tables, joint_terms, build);
+      "foot skate %.3f ms; building the term for the 3000-face mug %.1f ms; object in body %.3f ms by the "
+      "hand, %.2f ms in the thigh\n",
+      omp_get_max_threads(), all, select, hits, select_far, contact, tables, joint_terms, build,
+      object_near_hand, object_in_thigh);
 }
 
 }  // namespace
