@@ -8,7 +8,10 @@
          bounding-box centre on average; "none" when it is never lifted.
 
 usage: scripts/measure_prompts.py --hoidini build/bin/hoidini --out DIR [--model FILE] [--seeds N]
-Prints a JSON summary; DIR keeps every sample and summary.json.
+                                  [--mode M]
+--mode is generate's (default inference_only: the model's own samples, what the model card reports;
+hoidini: the full method, ~4 min a generation at 215 frames). Prints a JSON summary; DIR keeps
+every sample and summary.json.
 """
 import argparse
 import json
@@ -76,7 +79,7 @@ def measure(sample, mesh):
 
 def generate(args, prompt, obj, seed, frames, out):
     cmd = [args.hoidini, "generate", "--prompt", prompt, "--object", obj, "--seed", str(seed),
-           "--frames", str(frames), "--out", out]
+           "--frames", str(frames), "--mode", args.mode, "--out", out]
     if args.model:
         cmd += ["--model", args.model]
     r = subprocess.run(cmd, capture_output=True, text=True)
@@ -92,6 +95,7 @@ def main():
     p.add_argument("--out", required=True)
     p.add_argument("--seeds", type=int, default=5)
     p.add_argument("--frames", type=int, default=215)
+    p.add_argument("--mode", default="inference_only")
     args = p.parse_args()
     os.makedirs(args.out, exist_ok=True)
     meshes = {}
@@ -113,7 +117,7 @@ def main():
         "left_hand": {"samples": len(left), "left": sum(r["hand"] == "left" for r in left),
                       "right": sum(r["hand"] == "right" for r in left),
                       "none": sum(r["hand"] == "none" for r in left)},
-        "frames": args.frames, "model": args.model or "default", "samples": rows}
+        "frames": args.frames, "mode": args.mode, "model": args.model or "default", "samples": rows}
     with open(os.path.join(args.out, "summary.json"), "w") as f:
         json.dump(summary, f, indent=1)
     print(json.dumps({k: v for k, v in summary.items() if k != "samples"}, indent=1))
