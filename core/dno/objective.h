@@ -65,8 +65,8 @@ struct LossWeights {
   double contact = 0.95, penetration = 0.05, body_table = 0.2, side_table = 0.2, jitter = 8e-5, foot_skate = 0.5;
   double release = 1.0;  // ours (losses/release.h): the contact term's scale, both are distances in m
   double foot_plant = 1.0;  // ours (losses/motion_losses.h), docs/decisions.md "Planted feet"
-  double body_object =
-      30;  // ours (losses/body_object.h), docs/decisions.md "The object out of the legs and torso"
+  // ours (losses/body_object.h), docs/decisions.md "The object out of the legs and torso"
+  double body_object = 30;
   std::array<double, kTerms> by_term() const;
 };
 

@@ -12,8 +12,8 @@ namespace hoidini::losses {
 
 namespace {
 
-using Eigen::Vector3d;
 using body::kJoints;
+using Eigen::Vector3d;
 
 double quantile(std::vector<double> v, double q) {
   const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * double(v.size() - 1) + 0.5));
@@ -67,7 +67,8 @@ Vector3d pose_end(const std::array<double, 3>& c, const T* joint, const T* grot,
 
 // Adds g (the gradient to a posed end) to the bone's joint and rotation.
 template <class T>
-void pose_end_backward(const Vector3d& g, const std::array<double, 3>& c, const float* rest, T* d_joint, T* d_grot) {
+void pose_end_backward(const Vector3d& g, const std::array<double, 3>& c, const float* rest, T* d_joint,
+                       T* d_grot) {
   for (int i = 0; i < 3; ++i) {
     if (d_joint) d_joint[i] += T(g[i]);
     if (d_grot)
@@ -92,7 +93,8 @@ template <class T>
 Sphere bounding_sphere(const T* x, int64_t n) {
   Vector3d lo = Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
   for (int64_t i = 0; i < n; ++i)
-    for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], double(x[3 * i + k])), hi[k] = std::max(hi[k], double(x[3 * i + k]));
+    for (int k = 0; k < 3; ++k)
+      lo[k] = std::min(lo[k], double(x[3 * i + k])), hi[k] = std::max(hi[k], double(x[3 * i + k]));
   return {0.5 * (lo + hi), 0.5 * (hi - lo).norm()};
 }
 
@@ -142,7 +144,8 @@ void object_in_body(View<T> loss, View<T> d_joints, View<T> d_grot, View<T> d_po
         const T* gp = grot.data + (bf_ * kJoints + cap.joint) * 9;
         const Vector3d a = pose_end(cap.a, jp, gp, rest), e = pose_end(cap.b, jp, gp, rest) - a;
         const double ee = e.squaredNorm();
-        if (segment_distance(bound.centre, a, e, ee) > cap.radius + bound.radius) continue;  // no point inside
+        if (segment_distance(bound.centre, a, e, ee) > cap.radius + bound.radius)
+          continue;  // no point inside
         inside.clear(), unit.clear(), along.clear();
         double depth = 0;
         for (int64_t n = 0; n < N; ++n) {
@@ -175,10 +178,11 @@ void object_in_body(View<T> loss, View<T> d_joints, View<T> d_grot, View<T> d_po
   }
 }
 
-template void object_in_body<float>(View<float>, View<float>, View<float>, View<float>, CView<float>, CView<float>,
-                                    CView<float>, CView<float>, const std::vector<BodyCapsule>&, float);
+template void object_in_body<float>(View<float>, View<float>, View<float>, View<float>, CView<float>,
+                                    CView<float>, CView<float>, CView<float>, const std::vector<BodyCapsule>&,
+                                    float);
 template void object_in_body<double>(View<double>, View<double>, View<double>, View<double>, CView<double>,
-                                     CView<double>, CView<float>, CView<double>, const std::vector<BodyCapsule>&,
-                                     double);
+                                     CView<double>, CView<float>, CView<double>,
+                                     const std::vector<BodyCapsule>&, double);
 
 }  // namespace hoidini::losses

@@ -32,7 +32,7 @@ struct BodyCapsule {
 // neck and head: they hold and drink; not the feet: the object never reaches them resting).
 inline constexpr std::array<int, 8> kCapsuleJoints = {0, 3, 6, 9, 1, 2, 4, 5};
 inline constexpr double kCapsuleRadiusQuantile = 0.25;  // of a slice's vertices' distances to the axis
-inline constexpr int kCapsuleSlices = 6;                 // along the axis, between the ends
+inline constexpr int kCapsuleSlices = 6;                // along the axis, between the ends
 
 // The capsules of a validated model: per joint of kCapsuleJoints, the principal axis of the rest
 // vertices it dominates through their mean, its ends at their 5th and 95th percentile projections

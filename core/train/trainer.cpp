@@ -558,6 +558,7 @@ int64_t Trainer::steps_done() const {
 int64_t Trainer::refit_features() const {
   return s_->refit_features;
 }
+
 int64_t Trainer::prior_steps() const {
   return s_->prior_steps;
 }
