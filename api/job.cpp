@@ -112,6 +112,7 @@ void add_prompt_goals(const GenerationRequest& r, const body::BodyModel& body, P
   job.warnings.insert(job.warnings.end(), p.said.begin(), p.said.end());
   job.options.release_from = p.release_from;
   job.options.second_hand = p.second_hand;
+  job.options.mouth = p.mouth;
 }
 
 }  // namespace

@@ -51,6 +51,8 @@ struct PromptGoals {
   // Both hands (a prompt naming both, or a carry) or a hand-over (pass; its frame), in the person's
   // frame (dno::PipelineOptions::second_hand).
   dno::SecondHand second_hand;
+  // A drink: the sip's frames and the mouth's place in the object's frame (dno::PipelineOptions::mouth).
+  dno::MouthGoal mouth;
   std::vector<std::string> said;  // one line per kind of goal, for the result's warnings
 };
 

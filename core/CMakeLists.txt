@@ -55,7 +55,8 @@ target_sources(hoidini_core PRIVATE
   losses/release.cpp
   losses/penetration.cpp
   losses/motion_losses.cpp
-  losses/body_object.cpp)
+  losses/body_object.cpp
+  losses/mouth.cpp)
 # A generated sample in the world (decode + FK + skinning), and the metrics of motions and samples.
 target_sources(hoidini_core PRIVATE repr/world_motion.cpp eval/metrics.cpp eval/sample_metrics.cpp eval/diversity.cpp
   eval/motion_view.cpp eval/plausibility.cpp eval/prompt_checks.cpp)

@@ -7,13 +7,16 @@
 #pragma once
 
 #include <array>
+#include <optional>
 
 #include "body/body_model.h"
 
 namespace hoidini::body {
 
-// The rest-pose mouth point [3]. Throws Error when the model has no such vertex.
+// The rest-pose mouth point [3]. Throws Error when the model has no such vertex; the find_ form
+// returns nothing instead.
 std::array<double, 3> rest_mouth_point(const BodyModel& model);
+std::optional<std::array<double, 3>> find_rest_mouth_point(const BodyModel& model);
 
 // A rest point carried by joint j of a posed frame: joints [52, 3] and global rotations [52, 3, 3]
 // (column convention) of that frame.

@@ -4,6 +4,7 @@
 #include <limits>
 #include <numeric>
 
+#include "body/face.h"
 #include "body/kinematics.h"
 #include "dno/contact_refit.h"
 #include "geometry/decimate.h"
@@ -89,16 +90,16 @@ void decode_normalised(const repr::Motion<T>& out, CView<T> features, CView<T> t
 }  // namespace
 
 const char* term_name(int term) {
-  static const char* const names[kTerms] = {"object_table", "goal",       "static",     "contact",
-                                            "penetration",  "body_table", "side_table", "jitter",
-                                            "foot_skate",   "release",    "foot_plant", "body_object"};
+  static const char* const names[kTerms] = {
+      "object_table", "goal",       "static",  "contact",    "penetration", "body_table", "side_table",
+      "jitter",       "foot_skate", "release", "foot_plant", "body_object", "mouth"};
   HOI_CHECK(term >= 0 && term < kTerms, "DNO: no loss term ", term);
   return names[term];
 }
 
 std::array<double, kTerms> LossWeights::by_term() const {
-  return {object_table, goal,   keep_static, contact, penetration, body_table,
-          side_table,   jitter, foot_skate,  release, foot_plant,  body_object};
+  return {object_table, goal,       keep_static, contact,    penetration, body_table, side_table,
+          jitter,       foot_skate, release,     foot_plant, body_object, mouth};
 }
 
 void release_hands(ContactPlan& plan, int64_t from) {
@@ -149,6 +150,7 @@ LossScene::LossScene(const body::BodyModel& b, const geometry::Mesh& object, con
       contact_vertices(reachable_vertices(object_template)),
       penetration(layout, object_template),
       capsules(losses::body_capsules(b)),
+      mouth(body::find_rest_mouth_point(b)),
       fps(frames_per_second) {}
 
 ContactPlan plan_from_features(CView<float> features, CView<float> decode_tfm, const repr::Normalizer& normalizer) {
@@ -410,20 +412,43 @@ void SegmentObjective<T>::object_body_term(Call& c, CView<T> joints, CView<T> gr
   c.record(kBodyObject);
 }
 
+// The mouth at the rim over the segment's sip frames (phase 2 and 3; none: 0).
+template <class T>
+void SegmentObjective<T>::mouth_term(Call& c, CView<T> joints, CView<T> grot, CView<T> rot, CView<T> trans,
+                                     View<T> d_joints, View<T> d_grot) {
+  const int64_t B = c.B, P = c.P, S = c.S, J = kJoints;
+  std::vector<uint8_t> on(size_t(P), 0);
+  const MouthGoal m = plan_ ? plan_->mouth : MouthGoal{};
+  if (m.active() && scene_.mouth)
+    for (int64_t p = 0; p < P; ++p) on[size_t(p)] = S + p >= m.first && S + p <= m.last;
+  losses::mouth_to_rim<T>(c.value, d_joints.reshape({B, P, J, 3}), d_grot.reshape({B, P, J, 9}),
+                          joints.reshape({B, P, J, 3}), grot.reshape({B, P, J, 9}),
+                          CView<float>(scene_.body.rest_joints.data(), {J, 3}),
+                          scene_.mouth.value_or(std::array<double, 3>{}), rot, trans, m.place, on,
+                          losses::kMouthSlack, c.w(kMouth));
+  c.record(kMouth);
+}
+
 // Phase 1's object-in-body term: FK of the segment's frames (the sample's own body), the gradient to
 // the object's points only (d_points, added): phase 1 moves the object out of the body, not the body
 // off the object (docs/decisions.md "The object out of the legs and torso").
 template <class T>
 void SegmentObjective<T>::object_body_phase1(Call& c, CView<T> points, View<T> d_points) {
+  const Posed s = pose_frames(c, c.S, c.P);
+  object_body_term(c, s.joints, s.grot, points, {}, {}, d_points);
+}
+
+template <class T>
+typename SegmentObjective<T>::Posed SegmentObjective<T>::pose_frames(Call& c, int64_t first, int64_t count) {
   nn::Arena& a = scratch_;
-  const int64_t B = c.B, P = c.P, S = c.S, L = c.L, J = kJoints;
-  const CView<float> rest_joints(scene_.body.rest_joints.data(), {J, 3});
-  View<T> lrot = a.alloc<T>({B * P, J, 3, 3}), trans = a.alloc<T>({B * P, 3});
-  copy_frames(lrot.data, c.lrot.data, B, L, S, P, J * 9);
-  copy_frames(trans.data, c.trans.data, B, L, S, P, 3);
-  View<T> grot = a.alloc<T>(lrot.shape), joints = a.alloc<T>({B * P, J, 3});
-  body::forward_kinematics<T>(grot, joints, lrot, trans, rest_joints);
-  object_body_term(c, joints, grot, points, {}, {}, d_points);
+  const int64_t B = c.B, L = c.L, J = kJoints;
+  Posed p{a.alloc<T>({B * count, J, 3, 3}), a.alloc<T>({B * count, 3}), a.alloc<T>({B * count, J, 3, 3}),
+          a.alloc<T>({B * count, J, 3})};
+  copy_frames(p.lrot.data, c.lrot.data, B, L, first, count, J * 9);
+  copy_frames(p.trans.data, c.trans.data, B, L, first, count, 3);
+  body::forward_kinematics<T>(p.grot, p.joints, p.lrot, p.trans,
+                              CView<float>(scene_.body.rest_joints.data(), {J, 3}));
+  return p;
 }
 
 template <class T>
@@ -433,11 +458,7 @@ void SegmentObjective<T>::human_terms(Call& c) {
   // FK over the segment plus its previous frame; the vertex terms on the segment's frames.
   const int64_t W = P + 1, n = scene_.skin.size();
   const CView<float> rest_joints(scene_.body.rest_joints.data(), {J, 3});
-  View<T> lrot_w = a.alloc<T>({B * W, J, 3, 3}), trans_w = a.alloc<T>({B * W, 3});
-  copy_frames(lrot_w.data, c.lrot.data, B, L, S - 1, W, J * 9);
-  copy_frames(trans_w.data, c.trans.data, B, L, S - 1, W, 3);
-  View<T> grot_w = a.alloc<T>({B * W, J, 3, 3}), joints_w = a.alloc<T>({B * W, J, 3});
-  body::forward_kinematics<T>(grot_w, joints_w, lrot_w, trans_w, rest_joints);
+  const auto [lrot_w, trans_w, grot_w, joints_w] = pose_frames(c, S - 1, W);
   View<T> grot_s = a.alloc<T>({B * P, J, 3, 3}), joints_s = a.alloc<T>({B * P, J, 3});
   copy_frames(grot_s.data, grot_w.data, B, W, 1, P, J * 9);
   copy_frames(joints_s.data, joints_w.data, B, W, 1, P, J * 3);
@@ -486,6 +507,7 @@ void SegmentObjective<T>::human_terms(Call& c) {
     losses::pose_points<T>(pts, tr, tt, rest);
     object_body_term(c, joints_s, grot_s, pts, d_joints_s, d_grot_s, {});
   }
+  mouth_term(c, joints_s, grot_s, tr, tt, d_joints_s, d_grot_s);
   View<T> d_grot_w = a.zeros<T>(grot_w.shape), d_lrot_w = a.zeros<T>(lrot_w.shape),
           d_trans_w = a.alloc<T>(trans_w.shape);
   add_frames(d_grot_w.data, d_grot_s.data, B, W, 1, P, J * 9);

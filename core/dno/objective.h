@@ -6,13 +6,13 @@
 //
 // Three objectives:
 //   Object  phase 1: object above the table, goal poses, keep the object static without contact,
-//           the object out of the sample's legs and torso (losses/body_object.h);
+//           the object out of the sample's body but for its arms and hands (losses/body_object.h);
 //   Human   phase 2: contact with the targets of a fixed ContactPlan (phase 1's contact pairs,
 //           snapped to the object template and posed by phase 1's object; optionally refit to the
 //           hand's shape every few steps, contact_refit.h), hand penetration against that posed
-//           object and between the hands, legs and torso out of it, arms above and torso beside the
-//           table, joint jitter and foot skate on the segment plus its previous frame (FK, not the
-//           features);
+//           object and between the hands, the rest of the body out of it, the mouth at its rim
+//           where the prompt drinks (losses/mouth.h), arms above and torso beside the table, joint
+//           jitter and foot skate on the segment plus its previous frame (FK, not the features);
 //   Both    single phase and classifier guidance: both lists, the targets rebuilt at every call from
 //           the sample's own contact pairs and object pose, held constant (spec 10.4).
 #pragma once
@@ -20,6 +20,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,7 @@
 #include "geometry/table.h"
 #include "losses/body_object.h"
 #include "losses/body_vertices.h"
+#include "losses/mouth.h"
 #include "losses/object_losses.h"
 #include "losses/penetration.h"
 #include "losses/release.h"
@@ -54,7 +56,8 @@ enum Term : int {
   kFootSkate,    // phase 2 FootSkateLoss
   kRelease,      // phases 2 and 3 (ours): the hands clear of the object where the plan releases it
   kFootPlant,    // phase 2 (ours): a planted ankle stays where it was planted
-  kBodyObject,   // phases 1 and 2 (ours): the object out of the legs and torso
+  kBodyObject,   // phases 1 and 2 (ours): the object out of the body but for the arms and hands
+  kMouth,        // phases 2 and 3 (ours): the mouth at the rim where the prompt drinks
   kTerms
 };
 const char* term_name(int term);
@@ -67,6 +70,7 @@ struct LossWeights {
   double foot_plant = 1.0;  // ours (losses/motion_losses.h), docs/decisions.md "Planted feet"
   // ours (losses/body_object.h), docs/decisions.md "The object out of the legs and torso"
   double body_object = 30;
+  double mouth = 1;  // ours (losses/mouth.h), docs/decisions.md "The cup at the mouth"
   std::array<double, kTerms> by_term() const;
 };
 
@@ -90,6 +94,7 @@ struct LossScene {
   std::vector<float> contact_vertices;
   losses::HandPenetration penetration;
   std::vector<losses::BodyCapsule> capsules;  // losses/body_object.h
+  std::optional<std::array<double, 3>> mouth;  // the body's rest mouth point (body/face.h); unset: none
   nn::CView<float> contact_view() const {
     return {contact_vertices.data(), nn::Shape{static_cast<int64_t>(contact_vertices.size() / 3), 3}};
   }
@@ -103,6 +108,15 @@ struct LossScene {
 // when none qualifies.
 std::vector<float> reachable_vertices(const geometry::Mesh& mesh);
 
+// A drink: over output frames [first, last] the body's mouth is held at `place`, a point of the
+// object's rest frame posed by the plan (losses/mouth.h). Set by the job layer (api/prompt_goals.h).
+struct MouthGoal {
+  int64_t first = -1, last = -1;  // -1: no drink
+  std::array<double, 3> place{};  // m, the object's rest frame
+  bool active() const { return first >= 0 && last >= first; }
+};
+inline constexpr double kLipGap = 0.01;  // m: the drink's goals put the rim this far in front of the mouth
+
 // What phase 2 realises, per sample and absolute frame: phase 1's object pose and contact pairs (the
 // local points refit to the hand during phase 2 when the objective refits, contact_refit.h).
 struct ContactPlan {
@@ -114,6 +128,7 @@ struct ContactPlan {
   // [B, frames]: the hands that are to have let go of the object (losses::kRelease*: both after
   // release_hands, the first hand after a hand-over, second_hand.h); empty: nowhere.
   std::vector<uint8_t> release;
+  MouthGoal mouth;  // where the prompt drinks (losses/mouth.h)
 };
 
 // Whether a plan's contact value counts as a label on: the plan's own reading of a contact (0.5),
@@ -186,6 +201,14 @@ class SegmentObjective {
   void object_body_term(Call& c, CView<T> joints, CView<T> grot, CView<T> points, View<T> d_joints,
                         View<T> d_grot, View<T> d_points);
   void object_body_phase1(Call& c, CView<T> points, View<T> d_points);
+  void mouth_term(Call& c, CView<T> joints, CView<T> grot, CView<T> rot, CView<T> trans, View<T> d_joints,
+                  View<T> d_grot);
+  // Frames [first, first + count) of every sample's window ([B * count, ...], scratch arena): the
+  // call's local rotations and root translations, and their forward kinematics.
+  struct Posed {
+    View<T> lrot, trans, grot, joints;
+  };
+  Posed pose_frames(Call& c, int64_t first, int64_t count);
   // The segment's contact targets [B, P, 60, 3] with the frames' object poses, labels and points
   // (the plan's, refit as due, or the sample's own), from the segment's body vertices [B, P, m, 3].
   void contact_targets(Call& c, CView<T> verts, View<T> rot, View<T> trans, View<T> contacts, View<T> local,

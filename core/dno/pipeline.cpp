@@ -393,6 +393,7 @@ PipelineResult run_pipeline(diffusion::CphoiSegmentModel<float>& model, const di
   }
   const CView<float> phase1(result.phase1->features.data(), {B, n_frames, D});
   result.plan = plan_from_features(phase1, tfm, normalizer);
+  result.plan->mouth = options.mouth;
   const ContactPlan decoded = *result.plan;  // what the merged result's contact features decode to
   if (options.mode == Mode::NnContacts)
     nearest_neighbour_contacts(*result.plan, phase1, tfm, normalizer, scene);

@@ -4,8 +4,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
+#include <utility>
 
 #include "body/skeleton.h"
+#include "geometry/scene.h"
 #include "nn/check.h"
 
 namespace hoidini::losses {
@@ -52,6 +55,60 @@ BodyCapsule fit_capsule(int joint, const std::vector<Vector3d>& pts) {
   if (lo > hi) lo = hi = 0.5 * (lo + hi);
   for (int k = 0; k < 3; ++k) c.a[k] = mean[k] + lo * u[k], c.b[k] = mean[k] + hi * u[k];
   return c;
+}
+
+// Whether the part is round: the sphere about the vertices' mean through the nearest of them holds
+// more than their capsule c.
+bool round_part(const BodyCapsule& c, const std::vector<Vector3d>& pts) {
+  Vector3d mean = Vector3d::Zero();
+  for (const Vector3d& p : pts) mean += p;
+  mean /= double(pts.size());
+  double r = std::numeric_limits<double>::infinity();
+  for (const Vector3d& p : pts) r = std::min(r, (p - mean).norm());
+  const double length =
+      (Eigen::Map<const Vector3d>(c.b.data()) - Eigen::Map<const Vector3d>(c.a.data())).norm();
+  return r * r * r > c.radius * c.radius * (c.radius + 0.75 * length);
+}
+
+// A round part's spheres: centres on a kSphereGrid grid over its vertices' bounds, inside the body,
+// each as large as the body's surface allows less kSphereClearance and touching the part's own
+// faces; chosen greedily, each the one that brings the most of the part's vertices within
+// kSphereCover of a sphere, until kMaxSpheres or no vertex is left.
+std::vector<BodyCapsule> fit_spheres(int joint, const std::vector<Vector3d>& pts,
+                                     const body::BodyModel& model, const geometry::Scene& body) {
+  Vector3d lo = Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (const Vector3d& p : pts) lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  std::vector<std::pair<Vector3d, double>> candidates;  // centre, radius
+  for (double x = lo[0]; x <= hi[0]; x += kSphereGrid)
+    for (double y = lo[1]; y <= hi[1]; y += kSphereGrid)
+      for (double z = lo[2]; z <= hi[2]; z += kSphereGrid) {
+        const geometry::Vec3f p{float(x), float(y), float(z)};
+        if (!body.inside(p)) continue;
+        const geometry::ClosestPoint q = body.closest_point(p);
+        const double r = std::sqrt(double(q.sq_dist)) - kSphereClearance;
+        if (r >= kSphereMinRadius && body::dominant_joint(model, body.mesh().faces[3 * q.face]) == joint)
+          candidates.emplace_back(Vector3d(x, y, z), r);
+      }
+  std::vector<bool> covered(pts.size(), false);
+  std::vector<BodyCapsule> out;
+  while (static_cast<int>(out.size()) < kMaxSpheres) {
+    size_t best = 0, best_gain = 0;
+    for (size_t i = 0; i < candidates.size(); ++i) {
+      size_t gain = 0;
+      for (size_t v = 0; v < pts.size(); ++v)
+        gain += !covered[v] && (pts[v] - candidates[i].first).norm() <= candidates[i].second + kSphereCover;
+      if (gain > best_gain) best = i, best_gain = gain;
+    }
+    if (best_gain == 0) break;
+    const auto& [centre, r] = candidates[best];
+    for (size_t v = 0; v < pts.size(); ++v)
+      covered[v] = covered[v] || (pts[v] - centre).norm() <= r + kSphereCover;
+    BodyCapsule c;
+    c.joint = joint, c.radius = r;
+    for (int k = 0; k < 3; ++k) c.a[k] = c.b[k] = centre[k];
+    out.push_back(c);
+  }
+  return out;
 }
 
 // The capsule's ends posed with its bone: e = J + G (c - J_rest).
@@ -102,6 +159,7 @@ Sphere bounding_sphere(const T* x, int64_t n) {
 
 std::vector<BodyCapsule> body_capsules(const body::BodyModel& model) {
   std::vector<BodyCapsule> out;
+  std::optional<geometry::Scene> body;  // the rest mesh, for a round part's spheres
   for (int joint : kCapsuleJoints) {
     std::vector<Vector3d> pts;
     for (int64_t v = 0; v < model.num_vertices(); ++v)
@@ -109,7 +167,15 @@ std::vector<BodyCapsule> body_capsules(const body::BodyModel& model) {
         const float* p = model.rest_vertices.data() + 3 * v;
         pts.emplace_back(p[0], p[1], p[2]);
       }
-    if (pts.size() >= 20) out.push_back(fit_capsule(joint, pts));
+    if (pts.size() < 20) continue;
+    const BodyCapsule c = fit_capsule(joint, pts);
+    if (!round_part(c, pts)) {
+      out.push_back(c);
+      continue;
+    }
+    if (!body) body.emplace(geometry::Mesh{model.rest_vertices, model.faces});
+    const std::vector<BodyCapsule> spheres = fit_spheres(joint, pts, model, *body);
+    out.insert(out.end(), spheres.begin(), spheres.end());
   }
   return out;
 }

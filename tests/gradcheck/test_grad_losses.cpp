@@ -17,6 +17,7 @@
 #include "losses/body_object.h"
 #include "losses/contact.h"
 #include "losses/motion_losses.h"
+#include "losses/mouth.h"
 #include "losses/object_losses.h"
 #include "losses/penetration.h"
 #include "losses/release.h"
@@ -425,6 +426,56 @@ TEST(GradLosses, ObjectInBody) {
   EXPECT_EQ(check_gradients(f, {{"joints", joints.view(), dj.cview()},
                                 {"grot", grot.view(), dg.cview()},
                                 {"points", pts.view(), dp.cview()}}),
+            "");
+}
+
+// The mouth on posed heads (random joints and rotations) against places on randomly posed objects:
+// frames 0, 1 and 3 are sips, frame 2 is not; the place of frame 3 is 5 mm from the mouth (within
+// the gap: no gradient), the others 3-20 cm away.
+TEST(GradLosses, MouthToRim) {
+  nn::Rng rng(17);
+  const int64_t B = 2, F = 4, J = body::kJoints;
+  std::vector<float> rest(J * 3);
+  for (float& x : rest) x = float(0.3 * rng.normal());
+  const std::array<double, 3> mouth{0.02, 0.1, 0.05}, place{0.03, -0.02, 0.09};
+  Buf joints = randn({B, F, J, 3}, rng, 0.3), grot({B, F, J, 9}), rot({B, F, 3, 3}), trans({B, F, 3});
+  const Buf r = regular_rotations(B * F * J, rng), ro = regular_rotations(B * F, rng);
+  std::copy(r.data.begin(), r.data.end(), grot.data.begin());
+  std::copy(ro.data.begin(), ro.data.end(), rot.data.begin());
+  for (int64_t bf = 0; bf < B * F; ++bf) {
+    const double* g = grot.data.data() + (bf * J + body::kHead) * 9;
+    const double* j = joints.data.data() + (bf * J + body::kHead) * 3;
+    const double* o = rot.data.data() + bf * 9;
+    double m[3], dir[3], dd = 0;
+    for (int i = 0; i < 3; ++i) {
+      m[i] = j[i], dir[i] = rng.normal(), dd += dir[i] * dir[i];
+      for (int k = 0; k < 3; ++k) m[i] += g[3 * i + k] * (mouth[k] - rest[body::kHead * 3 + k]);
+    }
+    const double dist = bf % F == 3 ? 0.005 : rng.uniform(0.03, 0.2);
+    for (int i = 0; i < 3; ++i) {  // trans puts the posed place at m + dist * dir
+      double q = 0;
+      for (int k = 0; k < 3; ++k) q += o[3 * i + k] * place[k];
+      trans.data[bf * 3 + i] = m[i] + dist * dir[i] / std::sqrt(dd) - q;
+    }
+  }
+  const std::vector<uint8_t> on = {1, 1, 0, 1};
+  Grad gj(joints.shape, rng), gg(grot.shape, rng);
+  Buf loss({B});
+  const CView<float> rj(rest.data(), {J, 3});
+  mouth_to_rim<double>(loss.view(), gj.buf.view(), gg.buf.view(), joints.cview(), grot.cview(), rj, mouth,
+                       rot.cview(), trans.cview(), place, on, 0.01, kW);
+  ASSERT_GT(loss.data[0], 0.01);
+  ASSERT_GT(loss.data[1], 0.01);
+  const Buf dj = gj.added(), dg = gg.added();
+  for (int64_t b = 0; b < B; ++b)
+    for (int64_t f : {2, 3})  // not a sip, and within the gap
+      for (int i = 0; i < 3; ++i) EXPECT_EQ(dj.data[((b * F + f) * J + body::kHead) * 3 + i], 0);
+  auto f = [&] {
+    mouth_to_rim<double>(loss.view(), {}, {}, joints.cview(), grot.cview(), rj, mouth, rot.cview(),
+                         trans.cview(), place, on, 0.01, kW);
+    return total(loss);
+  };
+  EXPECT_EQ(check_gradients(f, {{"joints", joints.view(), dj.cview()}, {"grot", grot.view(), dg.cview()}}),
             "");
 }
 

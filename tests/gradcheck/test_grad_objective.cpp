@@ -169,6 +169,32 @@ TEST(GradObjective, AnObjectInTheThighPushesTheLegThroughKinematics) {
   EXPECT_EQ(check_at(eval, s.x), "");
 }
 
+// A drink's plan (dno::MouthGoal over the segment's frames 1 to the last): the mouth term reads the
+// head bone against the plan's rim, 0 without the goal, and its gradient goes through FK to the
+// features.
+TEST(GradObjective, ADrinksMouthGoalPullsTheHeadThroughKinematics) {
+  ObjectiveSetup s(geometry::Table::canonical());
+  const dno::LossScene scene(s.body, s.box, low_table(), 1);
+  ASSERT_TRUE(scene.mouth.has_value());
+  dno::ContactPlan plan = human_setup(s);
+  const std::vector<losses::GoalPose> goals;
+  {
+    dno::SegmentObjective<double> none(scene, s.identity, s.decode_tfm(), dno::Objective::Human, {}, goals,
+                                       &plan);
+    Evaluation eval{none, s.input(), {}, {}, {}};
+    eval(s.x);
+    EXPECT_EQ(eval.terms[dno::kMouth], 0);
+  }
+  plan.mouth = {C + 1, C + P - 1, {0.0, 0.0, 0.05}};
+  dno::SegmentObjective<double> objective(scene, s.identity, s.decode_tfm(), dno::Objective::Human, {}, goals,
+                                          &plan);
+  Evaluation eval{objective, s.input(), {}, {}, {}};
+  eval(s.x);
+  EXPECT_GT(eval.terms[dno::kMouth], 0.1) << "the plan's box is far below the head";
+  EXPECT_EQ(std::string(dno::term_name(dno::kMouth)), "mouth");
+  EXPECT_EQ(check_at(eval, s.x), "");
+}
+
 // A plan released from the segment's third frame on (dno::release_hands): no contact labels there,
 // the release term in the terms, and the gradient still checks.
 TEST(GradObjective, AReleasedPlanDropsItsContactsAndKeepsTheGradient) {

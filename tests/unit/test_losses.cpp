@@ -9,10 +9,12 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
 #include <string>
 #include <vector>
 
 #include "body/builtin_body.h"
+#include "body/face.h"
 #include "body/rotations.h"
 #include "body/skeleton.h"
 #include "geometry/decimate.h"
@@ -621,29 +623,69 @@ struct RestBones {
 };
 
 // Every capsule of the built-in body lies inside its rest mesh: points on each capsule's surface
-// (its axis' 11 points x 16 directions each) are inside the body or within 2 mm of its surface (the
-// low-poly body's flat faces cut the round limb: measured up to 1.4 mm), and the capsules are the
-// size of the limbs they stand for.
+// (its axis' 11 points x 64 directions each) are inside the body or within 5 mm of its surface (the
+// low-poly body's flat faces cut the round limb: measured up to 4.2 mm, at the pelvis), every joint
+// of kCapsuleJoints has one, and they are the size of the parts they stand for.
 TEST(BodyObject, CapsulesLieInsideTheRestBody) {
   const std::vector<BodyCapsule> caps = body_capsules(builtin());
-  ASSERT_EQ(caps.size(), kCapsuleJoints.size());
+  for (int joint : kCapsuleJoints)
+    EXPECT_TRUE(std::any_of(caps.begin(), caps.end(), [&](const BodyCapsule& c) { return c.joint == joint; }))
+        << body::kJointNames[joint];
   const geometry::Scene body(geometry::Mesh{builtin().rest_vertices, builtin().faces});
   for (const BodyCapsule& c : caps) {
-    EXPECT_GT(c.radius, 0.03) << body::kJointNames[c.joint];
+    EXPECT_GT(c.radius, 0.02) << body::kJointNames[c.joint];
     EXPECT_LT(c.radius, 0.12) << body::kJointNames[c.joint];
     int outside = 0, total = 0;
     for (int s = 0; s <= 10; ++s)
-      for (int k = 0; k < 16; ++k) {
+      for (int k = 0; k < 64; ++k) {
         // A direction on the sphere (a spiral), the point at the radius from the axis point.
-        const double z = 1 - 2 * (k + 0.5) / 16, phi = 2.39996 * k, rho = std::sqrt(1 - z * z);
+        const double z = 1 - 2 * (k + 0.5) / 64, phi = 2.39996 * k, rho = std::sqrt(1 - z * z);
         const double dir[3] = {rho * std::cos(phi), rho * std::sin(phi), z};
         geometry::Vec3f p;
         for (int i = 0; i < 3; ++i)
           p[i] = float(c.a[i] + (c.b[i] - c.a[i]) * s / 10.0 + 0.999 * c.radius * dir[i]);
-        outside += !body.inside(p) && body.signed_distance(p) > 0.002f, ++total;
+        outside += !body.inside(p) && body.signed_distance(p) > 0.005f, ++total;
       }
     EXPECT_EQ(outside, 0) << body::kJointNames[c.joint] << ": " << outside << " of " << total << " outside";
   }
+}
+
+// The head is round: spheres, which reach within 1.2 cm of 90 % of the vertices of its front (the
+// face, where a cup is drunk from; the part's single sphere stopped 2.7 cm short of it) and within
+// 3 cm of all (the nose and lips stand out), and a point 3 cm behind the mouth is inside them and
+// pushed out forward.
+TEST(BodyObject, TheHeadsSpheresReachTheFace) {
+  const std::vector<BodyCapsule> caps = body_capsules(builtin());
+  std::vector<BodyCapsule> head;
+  std::copy_if(caps.begin(), caps.end(), std::back_inserter(head),
+               [](const BodyCapsule& c) { return c.joint == body::kHead; });
+  ASSERT_GE(head.size(), 2u);
+  for (const BodyCapsule& c : head) EXPECT_EQ(c.a, c.b);
+  const auto reach = [&](const double* p) {  // the least distance from p to a sphere's surface
+    double d = 1e9;
+    for (const BodyCapsule& c : head)
+      d = std::min(d, std::hypot(p[0] - c.a[0], p[1] - c.a[1], p[2] - c.a[2]) - c.radius);
+    return d;
+  };
+  const body::BodyModel& m = builtin();
+  const std::array<double, 3> mouth = body::rest_mouth_point(m);
+  int face = 0, near = 0;
+  for (int64_t v = 0; v < m.num_vertices(); ++v) {
+    const float* p = m.rest_vertices.data() + 3 * v;
+    if (body::dominant_joint(m, v) != body::kHead || p[1] < mouth[1] - 0.03) continue;
+    const double x[3] = {p[0], p[1], p[2]};
+    EXPECT_LT(reach(x), 0.03) << "vertex " << v;
+    near += reach(x) < 0.012, ++face;
+  }
+  EXPECT_GT(face, 20);
+  EXPECT_GE(near, 0.9 * face);
+  RestBones bones;
+  Buf<> pts({1, 1, 1, 3}), loss({1}), dp(pts.shape);
+  for (int i = 0; i < 3; ++i) pts.data[i] = mouth[i] - (i == 1 ? 0.03 : 0.0);
+  object_in_body<double>(loss.view(), {}, {}, dp.view(), bones.joints.cview(), bones.grot.cview(),
+                         bones.rest(), pts.cview(), head, 1.0);
+  EXPECT_GT(loss.data[0], 0.002);
+  EXPECT_LT(dp.data[1], 0);  // lowering it moves the point to +y, out of the face
 }
 
 // A cluster of object points on the right thigh's axis, in the rest pose: the value is the depth

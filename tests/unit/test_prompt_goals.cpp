@@ -125,7 +125,13 @@ TEST(PromptGoals, ADrinkBringsTheRimToTheMouthTiltedTowardTheFace) {
     EXPECT_NEAR(nearest, 0.01, 1e-6) << "1 cm in front of the lips";
     const Vec3d up = body::mat_vec(*t.rotation, {0, 0, 1});
     EXPECT_LT(up[1], -0.3) << "the top leans toward the person (-y)";
+    // The mouth goal's place is where the goals put the mouth.
+    EXPECT_NEAR(distance(p.to_world(g.mouth.place), mouth), 0, 1e-6);
   }
+  // Phases 2 and 3 hold the mouth at the rim between the two goals.
+  EXPECT_EQ(g.mouth.first, g.goals[0].frame);
+  EXPECT_EQ(g.mouth.last, g.goals[1].frame);
+  EXPECT_FALSE(goals("lift the mug").mouth.active());
 }
 
 TEST(PromptGoals, APourTipsTowardTheMidlineAndAShakeSwings) {
