@@ -24,7 +24,7 @@ constexpr double kTableMargin = 0.01;     // m between a moved object's base and
 constexpr double kBaseBand = 0.01;        // m above the object's lowest point: its base
 constexpr double kShortestMove = 0.06;    // m: a move is not shortened below this (the checks ask 5 cm)
 constexpr double kDrinkTilt = 30, kTallDrinkTilt = 15, kPourTilt = 85;  // degrees
-constexpr double kRimBand = 0.005;        // m: the top's band that is the rim (dno::kLipGap: rim to mouth)
+constexpr double kRimBand = 0.005, kLipGap = 0.01;  // m: the top's band that is the rim; rim to mouth
 constexpr double kPourRise = 0.2;         // m above the start
 constexpr double kShakeAhead = 0.35, kShakeSide = 0.12, kShakeBelowMouth = 0.4, kShakeSwing = 0.05;  // m
 constexpr int kShakeGoals = 6, kShakeEvery = 3;  // frames apart: ~3.3 Hz strokes at 20 fps
@@ -188,7 +188,7 @@ class Builder {
       const Vec3 p = body::mat_vec(rot, geometry::to_d(mesh_.vertex(v)));
       if (dot(p, s_.forward) < nearest) nearest = dot(p, s_.forward), rim = p, rim_vertex = v;
     }
-    const Vec3 t = s_.mouth + dno::kLipGap * s_.forward - rim;
+    const Vec3 t = s_.mouth + kLipGap * s_.forward - rim;
     const size_t from = out_.goals.size();
     add(frame(0.6), t, &rot);
     add(frame(0.75), t, &rot);
@@ -196,7 +196,7 @@ class Builder {
     // put it, kLipGap toward the person from the near rim (in the object's frame: R^T (mouth - t)).
     const Vec3 back = body::mat_vec(body::transpose(rot), s_.forward);
     Vec3 place = geometry::to_d(mesh_.vertex(rim_vertex));
-    for (int k = 0; k < 3; ++k) place[k] -= dno::kLipGap * back[k];
+    for (int k = 0; k < 3; ++k) place[k] -= kLipGap * back[k];
     out_.mouth = {frame(0.6), frame(0.75), place};
     out_.said.push_back("prompt: asks to drink: goals with the rim at the mouth at frames " +
                         frames_said(from) + ", the mouth held at it between them");

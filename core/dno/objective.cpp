@@ -397,7 +397,7 @@ void SegmentObjective<T>::release_term(Call& c, CView<T> v4, CView<T> rot, CView
   c.record(kRelease);
 }
 
-// The object out of the legs and torso over the segment's frames: the body's bones (joints and
+// The object out of the body (but for arms and hands) over the segment's frames: the body's bones (joints and
 // global rotations [B * P, 52, ...]) against the object's points [B, P, N, 3]; d_points may be empty
 // (the object is the plan's, a constant).
 template <class T>
@@ -412,7 +412,7 @@ void SegmentObjective<T>::object_body_term(Call& c, CView<T> joints, CView<T> gr
   c.record(kBodyObject);
 }
 
-// The mouth at the rim over the segment's sip frames (phase 2 and 3; none: 0).
+// The mouth at the rim over the segment's sip frames (phase 2; phase 3 records it; none: 0).
 template <class T>
 void SegmentObjective<T>::mouth_term(Call& c, CView<T> joints, CView<T> grot, CView<T> rot, CView<T> trans,
                                      View<T> d_joints, View<T> d_grot) {

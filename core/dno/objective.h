@@ -57,7 +57,7 @@ enum Term : int {
   kRelease,      // phases 2 and 3 (ours): the hands clear of the object where the plan releases it
   kFootPlant,    // phase 2 (ours): a planted ankle stays where it was planted
   kBodyObject,   // phases 1 and 2 (ours): the object out of the body but for the arms and hands
-  kMouth,        // phases 2 and 3 (ours): the mouth at the rim where the prompt drinks
+  kMouth,        // phase 2 (ours; phase 3 records it): the mouth at the rim where the prompt drinks
   kTerms
 };
 const char* term_name(int term);
@@ -115,7 +115,6 @@ struct MouthGoal {
   std::array<double, 3> place{};  // m, the object's rest frame
   bool active() const { return first >= 0 && last >= first; }
 };
-inline constexpr double kLipGap = 0.01;  // m: the drink's goals put the rim this far in front of the mouth
 
 // What phase 2 realises, per sample and absolute frame: phase 1's object pose and contact pairs (the
 // local points refit to the hand during phase 2 when the objective refits, contact_refit.h).

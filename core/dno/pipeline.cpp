@@ -393,7 +393,12 @@ PipelineResult run_pipeline(diffusion::CphoiSegmentModel<float>& model, const di
   }
   const CView<float> phase1(result.phase1->features.data(), {B, n_frames, D});
   result.plan = plan_from_features(phase1, tfm, normalizer);
-  result.plan->mouth = options.mouth;
+  // Phase 1 took the plan's object to the drink's goals: the mouth's place is meaningful only then.
+  if (runs_phase1(options.mode) && options.mouth.active()) {
+    HOI_CHECK(options.mouth.last < n_frames, "DNO: the mouth goal's frames ", options.mouth.first, "..",
+              options.mouth.last, " run past the job's ", n_frames, " frames");
+    result.plan->mouth = options.mouth;
+  }
   const ContactPlan decoded = *result.plan;  // what the merged result's contact features decode to
   if (options.mode == Mode::NnContacts)
     nearest_neighbour_contacts(*result.plan, phase1, tfm, normalizer, scene);

@@ -116,8 +116,8 @@ struct PipelineOptions {
   // Both hands, or a hand-over, for prompts that ask for them (second_hand.h; hoidini and
   // phase2_only, with object_rest). Set by the job layer.
   SecondHand second_hand;
-  // Where the prompt drinks, phases 2 and 3 bring the mouth to the rim (objective.h MouthGoal,
-  // losses/mouth.h). Set by the job layer.
+  // Where the prompt drinks, phase 2 holds the mouth where the drink's goals put it (objective.h
+  // MouthGoal, losses/mouth.h; modes that run phase 1). Set by the job layer.
   MouthGoal mouth;
   bool rests_object() const { return object_rest && (mode == Mode::Hoidini || mode == Mode::Phase2Only); }
   int64_t candidates() const {

@@ -175,6 +175,7 @@ std::vector<BodyCapsule> body_capsules(const body::BodyModel& model) {
     }
     if (!body) body.emplace(geometry::Mesh{model.rest_vertices, model.faces});
     const std::vector<BodyCapsule> spheres = fit_spheres(joint, pts, model, *body);
+    if (spheres.empty()) out.push_back(c);  // no grid point deep enough: the capsule still holds
     out.insert(out.end(), spheres.begin(), spheres.end());
   }
   return out;

@@ -1,7 +1,8 @@
-// Ours (phases 2 and 3; docs/decisions.md "The cup at the mouth"): where the prompt asks to drink,
-// the body brings its mouth to the rim. Phase 1 puts the object's near rim 1 cm in front of the mouth
-// of the START pose (api/prompt_goals.h); phase 2 then moves the body with the plan's object fixed,
-// and nothing kept the head where the cup is: a drink ended 4-5 cm from the mouth.
+// Ours (phase 2; phase 3 records it but moves only arms and fingers; docs/decisions.md "The cup at the
+// mouth"): where the prompt asks to drink, the body brings its mouth to the rim. Phase 1 puts the
+// object's near rim 1 cm in front of the mouth of the START pose (api/prompt_goals.h); phase 2 then
+// moves the body with the plan's object fixed, and nothing kept the head where the cup is: 6 of 7
+// drinks ended 4-23 cm from the mouth.
 //
 // Per sample, over the frames f of `on` (the sip), the distance beyond `slack` from the mouth m_f to
 // its place p_f, averaged (m, the contact term's scale):

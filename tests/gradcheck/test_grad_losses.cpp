@@ -431,13 +431,14 @@ TEST(GradLosses, ObjectInBody) {
 
 // The mouth on posed heads (random joints and rotations) against places on randomly posed objects:
 // frames 0, 1 and 3 are sips, frame 2 is not; the place of frame 3 is 5 mm from the mouth (within
-// the gap: no gradient), the others 3-20 cm away.
+// the slack: no gradient), the others 3-20 cm away.
 TEST(GradLosses, MouthToRim) {
   nn::Rng rng(17);
   const int64_t B = 2, F = 4, J = body::kJoints;
   std::vector<float> rest(J * 3);
   for (float& x : rest) x = float(0.3 * rng.normal());
   const std::array<double, 3> mouth{0.02, 0.1, 0.05}, place{0.03, -0.02, 0.09};
+  double expected[2] = {0, 0};  // the sum over sips of the distance beyond the slack
   Buf joints = randn({B, F, J, 3}, rng, 0.3), grot({B, F, J, 9}), rot({B, F, 3, 3}), trans({B, F, 3});
   const Buf r = regular_rotations(B * F * J, rng), ro = regular_rotations(B * F, rng);
   std::copy(r.data.begin(), r.data.end(), grot.data.begin());
@@ -452,6 +453,7 @@ TEST(GradLosses, MouthToRim) {
       for (int k = 0; k < 3; ++k) m[i] += g[3 * i + k] * (mouth[k] - rest[body::kHead * 3 + k]);
     }
     const double dist = bf % F == 3 ? 0.005 : rng.uniform(0.03, 0.2);
+    if (bf % F != 2) expected[bf / F] += std::max(0.0, dist - 0.01);
     for (int i = 0; i < 3; ++i) {  // trans puts the posed place at m + dist * dir
       double q = 0;
       for (int k = 0; k < 3; ++k) q += o[3 * i + k] * place[k];
@@ -464,11 +466,10 @@ TEST(GradLosses, MouthToRim) {
   const CView<float> rj(rest.data(), {J, 3});
   mouth_to_rim<double>(loss.view(), gj.buf.view(), gg.buf.view(), joints.cview(), grot.cview(), rj, mouth,
                        rot.cview(), trans.cview(), place, on, 0.01, kW);
-  ASSERT_GT(loss.data[0], 0.01);
-  ASSERT_GT(loss.data[1], 0.01);
+  for (int64_t b = 0; b < B; ++b) EXPECT_NEAR(loss.data[b], expected[b] / 3, 1e-12) << "the mean over 3 sips";
   const Buf dj = gj.added(), dg = gg.added();
   for (int64_t b = 0; b < B; ++b)
-    for (int64_t f : {2, 3})  // not a sip, and within the gap
+    for (int64_t f : {2, 3})  // not a sip, and within the slack
       for (int i = 0; i < 3; ++i) EXPECT_EQ(dj.data[((b * F + f) * J + body::kHead) * 3 + i], 0);
   auto f = [&] {
     mouth_to_rim<double>(loss.view(), {}, {}, joints.cview(), grot.cview(), rj, mouth, rot.cview(),

@@ -170,7 +170,7 @@ TEST(GradObjective, AnObjectInTheThighPushesTheLegThroughKinematics) {
 }
 
 // A drink's plan (dno::MouthGoal over the segment's frames 1 to the last): the mouth term reads the
-// head bone against the plan's rim, 0 without the goal, and its gradient goes through FK to the
+// head bone against the plan's object, 0 without the goal, and its gradient goes through FK to the
 // features.
 TEST(GradObjective, ADrinksMouthGoalPullsTheHeadThroughKinematics) {
   ObjectiveSetup s(geometry::Table::canonical());

@@ -633,7 +633,8 @@ TEST(BodyObject, CapsulesLieInsideTheRestBody) {
         << body::kJointNames[joint];
   const geometry::Scene body(geometry::Mesh{builtin().rest_vertices, builtin().faces});
   for (const BodyCapsule& c : caps) {
-    EXPECT_GT(c.radius, 0.02) << body::kJointNames[c.joint];
+    // The neck's capsule is 2.5 cm thick, the head's spheres at least 2 cm; a limb's or the torso's 3 cm.
+    EXPECT_GT(c.radius, c.joint == 12 || c.a == c.b ? 0.02 : 0.03) << body::kJointNames[c.joint];
     EXPECT_LT(c.radius, 0.12) << body::kJointNames[c.joint];
     int outside = 0, total = 0;
     for (int s = 0; s <= 10; ++s)
