@@ -181,12 +181,11 @@ class Builder {
     const Mat3 rot = body::mul(body::axis_angle_matrix(s_.right, tilt), pose_.rotation);
     // The near rim: of the vertices within kRimBand of the top, the one nearest the person once tilted.
     Vec3 rim{};
-    int64_t rim_vertex = 0;
     double nearest = 1e30;
     for (int64_t v = 0; v < mesh_.num_vertices(); ++v) {
       if (mesh_.vertex(v)[2] < box_.hi[2] - kRimBand) continue;
       const Vec3 p = body::mat_vec(rot, geometry::to_d(mesh_.vertex(v)));
-      if (dot(p, s_.forward) < nearest) nearest = dot(p, s_.forward), rim = p, rim_vertex = v;
+      if (dot(p, s_.forward) < nearest) nearest = dot(p, s_.forward), rim = p;
     }
     const Vec3 t = s_.mouth + kLipGap * s_.forward - rim;
     const size_t from = out_.goals.size();
@@ -194,10 +193,7 @@ class Builder {
     add(frame(0.75), t, &rot);
     // Phase 2 moves the body with the object fixed: between the goals the mouth is held where they
     // put it, kLipGap toward the person from the near rim (in the object's frame: R^T (mouth - t)).
-    const Vec3 back = body::mat_vec(body::transpose(rot), s_.forward);
-    Vec3 place = geometry::to_d(mesh_.vertex(rim_vertex));
-    for (int k = 0; k < 3; ++k) place[k] -= kLipGap * back[k];
-    out_.mouth = {frame(0.6), frame(0.75), place};
+    out_.mouth = {frame(0.6), frame(0.75), body::mat_vec(body::transpose(rot), s_.mouth - t)};
     out_.said.push_back("prompt: asks to drink: goals with the rim at the mouth at frames " +
                         frames_said(from) + ", the mouth held at it between them");
   }

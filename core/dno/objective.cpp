@@ -412,21 +412,32 @@ void SegmentObjective<T>::object_body_term(Call& c, CView<T> joints, CView<T> gr
   c.record(kBodyObject);
 }
 
-// The mouth at the rim over the segment's sip frames (phase 2; phase 3 records it; none: 0).
+// The mouth at the rim over the segment's sip frames (phase 2; phase 3 records it; none: 0). Its
+// gradient reaches only the local rotations of the spine, neck and head (losses::kMouthBendJoints):
+// the head comes to the cup by bending, not by moving the root.
 template <class T>
-void SegmentObjective<T>::mouth_term(Call& c, CView<T> joints, CView<T> grot, CView<T> rot, CView<T> trans,
-                                     View<T> d_joints, View<T> d_grot) {
-  const int64_t B = c.B, P = c.P, S = c.S, J = kJoints;
+void SegmentObjective<T>::mouth_term(Call& c, const Posed& w, CView<T> joints, CView<T> grot, CView<T> rot,
+                                     CView<T> trans) {
+  nn::Arena& a = scratch_;
+  const int64_t B = c.B, P = c.P, S = c.S, L = c.L, W = P + 1, J = kJoints;
+  const CView<float> rest_joints(scene_.body.rest_joints.data(), {J, 3});
   std::vector<uint8_t> on(size_t(P), 0);
   const MouthGoal m = plan_ ? plan_->mouth : MouthGoal{};
   if (m.active() && scene_.mouth)
     for (int64_t p = 0; p < P; ++p) on[size_t(p)] = S + p >= m.first && S + p <= m.last;
-  losses::mouth_to_rim<T>(c.value, d_joints.reshape({B, P, J, 3}), d_grot.reshape({B, P, J, 9}),
-                          joints.reshape({B, P, J, 3}), grot.reshape({B, P, J, 9}),
-                          CView<float>(scene_.body.rest_joints.data(), {J, 3}),
-                          scene_.mouth.value_or(std::array<double, 3>{}), rot, trans, m.place, on,
-                          losses::kMouthSlack, c.w(kMouth));
+  View<T> d_joints = a.zeros<T>({B, W, J, 3}), d_grot = a.zeros<T>({B, W, J, 9});
+  View<T> dj_s = a.zeros<T>({B, P, J, 3}), dg_s = a.zeros<T>({B, P, J, 9});
+  losses::mouth_to_rim<T>(c.value, dj_s, dg_s, joints.reshape({B, P, J, 3}), grot.reshape({B, P, J, 9}),
+                          rest_joints, scene_.mouth.value_or(std::array<double, 3>{}), rot, trans, m.place,
+                          on, losses::kMouthSlack, c.w(kMouth));
   c.record(kMouth);
+  if (std::find(on.begin(), on.end(), uint8_t(1)) == on.end()) return;
+  add_frames(d_joints.data, dj_s.data, B, W, 1, P, J * 3);
+  add_frames(d_grot.data, dg_s.data, B, W, 1, P, J * 9);
+  View<T> d_lrot = a.zeros<T>(w.lrot.shape);
+  losses::mouth_bend_backward<T>(d_lrot, d_joints.reshape({B * W, J, 3}), d_grot.reshape({B * W, J, 9}),
+                                 w.lrot, w.grot, rest_joints);
+  add_frames(c.d_lrot.data, d_lrot.data, B, L, S - 1, W, J * 9);
 }
 
 // Phase 1's object-in-body term: FK of the segment's frames (the sample's own body), the gradient to
@@ -507,7 +518,6 @@ void SegmentObjective<T>::human_terms(Call& c) {
     losses::pose_points<T>(pts, tr, tt, rest);
     object_body_term(c, joints_s, grot_s, pts, d_joints_s, d_grot_s, {});
   }
-  mouth_term(c, joints_s, grot_s, tr, tt, d_joints_s, d_grot_s);
   View<T> d_grot_w = a.zeros<T>(grot_w.shape), d_lrot_w = a.zeros<T>(lrot_w.shape),
           d_trans_w = a.alloc<T>(trans_w.shape);
   add_frames(d_grot_w.data, d_grot_s.data, B, W, 1, P, J * 9);
@@ -517,6 +527,7 @@ void SegmentObjective<T>::human_terms(Call& c) {
                                        /*accumulate=*/true);
   add_frames(c.d_lrot.data, d_lrot_w.data, B, L, S - 1, W, J * 9);
   add_frames(c.d_trans.data, d_trans_w.data, B, L, S - 1, W, 3);
+  mouth_term(c, {lrot_w, trans_w, grot_w, joints_w}, joints_s, grot_s, tr, tt);
 }
 
 template <class T>

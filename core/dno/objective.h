@@ -200,13 +200,14 @@ class SegmentObjective {
   void object_body_term(Call& c, CView<T> joints, CView<T> grot, CView<T> points, View<T> d_joints,
                         View<T> d_grot, View<T> d_points);
   void object_body_phase1(Call& c, CView<T> points, View<T> d_points);
-  void mouth_term(Call& c, CView<T> joints, CView<T> grot, CView<T> rot, CView<T> trans, View<T> d_joints,
-                  View<T> d_grot);
   // Frames [first, first + count) of every sample's window ([B * count, ...], scratch arena): the
   // call's local rotations and root translations, and their forward kinematics.
   struct Posed {
     View<T> lrot, trans, grot, joints;
   };
+  // The mouth term on the segment's bones (joints [B * P, 52, 3], grot), its gradient back through
+  // the window's FK (window: pose_frames of the previous frame and the segment) to c.d_lrot.
+  void mouth_term(Call& c, const Posed& window, CView<T> joints, CView<T> grot, CView<T> rot, CView<T> trans);
   Posed pose_frames(Call& c, int64_t first, int64_t count);
   // The segment's contact targets [B, P, 60, 3] with the frames' object poses, labels and points
   // (the plan's, refit as due, or the sample's own), from the segment's body vertices [B, P, m, 3].

@@ -111,26 +111,11 @@ std::vector<BodyCapsule> fit_spheres(int joint, const std::vector<Vector3d>& pts
   return out;
 }
 
-// The capsule's ends posed with its bone: e = J + G (c - J_rest).
+// The capsule's ends posed with its bone (losses/common.h), as Eigen vectors.
 template <class T>
 Vector3d pose_end(const std::array<double, 3>& c, const T* joint, const T* grot, const float* rest) {
-  Vector3d e;
-  for (int i = 0; i < 3; ++i) {
-    e[i] = double(joint[i]);
-    for (int j = 0; j < 3; ++j) e[i] += double(grot[3 * i + j]) * (c[j] - double(rest[j]));
-  }
-  return e;
-}
-
-// Adds g (the gradient to a posed end) to the bone's joint and rotation.
-template <class T>
-void pose_end_backward(const Vector3d& g, const std::array<double, 3>& c, const float* rest, T* d_joint,
-                       T* d_grot) {
-  for (int i = 0; i < 3; ++i) {
-    if (d_joint) d_joint[i] += T(g[i]);
-    if (d_grot)
-      for (int j = 0; j < 3; ++j) d_grot[3 * i + j] += T(g[i] * (c[j] - double(rest[j])));
-  }
+  const std::array<double, 3> e = pose_on_bone(c, joint, grot, rest);
+  return {e[0], e[1], e[2]};
 }
 
 // The closest point of the segment a + t e, t in [0, 1], to x: its t (ee = |e|^2).
@@ -237,8 +222,8 @@ void object_in_body(View<T> loss, View<T> d_joints, View<T> d_grot, View<T> d_po
         }
         T* dj = d_joints.empty() ? nullptr : d_joints.data + (bf_ * kJoints + cap.joint) * 3;
         T* dg = d_grot.empty() ? nullptr : d_grot.data + (bf_ * kJoints + cap.joint) * 9;
-        pose_end_backward(ga, cap.a, rest, dj, dg);
-        pose_end_backward(gb, cap.b, rest, dj, dg);
+        pose_on_bone_backward({ga[0], ga[1], ga[2]}, cap.a, rest, dj, dg);
+        pose_on_bone_backward({gb[0], gb[1], gb[2]}, cap.b, rest, dj, dg);
       }
     }
     loss[b] = T(sum / double(F));

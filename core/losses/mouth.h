@@ -19,9 +19,16 @@
 #include <cstdint>
 #include <vector>
 
+#include "body/skeleton.h"
 #include "losses/common.h"
 
 namespace hoidini::losses {
+
+// The joints that bring the mouth to its place in DNO: the spine's, the neck's and the head's local
+// rotations. Through the root's translation and rotation the pull slid the planted feet (5.8-6.1 cm
+// on "sip the soda"; docs/decisions.md "The cup at the mouth").
+inline constexpr std::array<int, 5> kMouthBendJoints = {body::kSpine1, body::kSpine2, body::kSpine3,
+                                                        body::kNeck, body::kHead};
 
 // The mouth may be this far from its place before the term pulls (m); the drink check asks 4 cm.
 inline constexpr double kMouthSlack = 0.01;
@@ -34,5 +41,13 @@ void mouth_to_rim(View<T> loss, View<T> d_joints, View<T> d_grot, CView<T> joint
                   CView<float> rest_joints, const std::array<double, 3>& mouth_rest, CView<T> rot,
                   CView<T> trans, const std::array<double, 3>& place, const std::vector<uint8_t>& on,
                   double slack, T grad_scale);
+
+// The gradient to the bones d_joints [F, 52, 3] and d_grot [F, 52, 9] (of mouth_to_rim) taken back
+// through forward kinematics (local_rot [F, 52, 3, 3], global_rot its forward's) to the local
+// rotations of kMouthBendJoints only, added to d_local_rot [F, 52, 3, 3]: the gradient with the root
+// and every other joint held where they are (constants of the backward, as losses/common.h's masks).
+template <class T>
+void mouth_bend_backward(View<T> d_local_rot, CView<T> d_joints, CView<T> d_grot, CView<T> local_rot,
+                         CView<T> global_rot, CView<float> rest_joints);
 
 }  // namespace hoidini::losses

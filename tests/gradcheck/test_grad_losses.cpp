@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "body/kinematics.h"
 #include "body/rotations.h"
 #include "body/skeleton.h"
 #include "geometry/table.h"
@@ -478,6 +479,63 @@ TEST(GradLosses, MouthToRim) {
   };
   EXPECT_EQ(check_gradients(f, {{"joints", joints.view(), dj.cview()}, {"grot", grot.view(), dg.cview()}}),
             "");
+}
+
+// The mouth's pull taken to the spine, the neck and the head only (mouth_bend_backward): against finite
+// differences of the term through forward kinematics in those joints' local rotations; nothing to
+// any other joint, though the term moves with the root's rotation and translation.
+TEST(GradLosses, MouthBendsOnlyTheSpineNeckAndHead) {
+  nn::Rng rng(23);
+  const int64_t F = 3, J = body::kJoints, K = int64_t(kMouthBendJoints.size());
+  std::vector<float> rest(J * 3);
+  for (float& x : rest) x = float(0.2 * rng.normal());
+  const CView<float> rj(rest.data(), {J, 3});
+  const std::array<double, 3> mouth{0.02, 0.1, 0.05}, place{0.03, -0.02, 0.09};
+  const Buf r = regular_rotations(F * J, rng), ro = regular_rotations(F, rng);
+  Buf lrot({F, J, 3, 3}), trans = randn({F, 3}, rng, 0.3), to = randn({1, F, 3}, rng, 0.3);
+  std::copy(r.data.begin(), r.data.end(), lrot.data.begin());
+  const std::vector<uint8_t> on = {1, 0, 1};
+  // The term at lrot and trans; with d, its gradient to the local rotations added to d.
+  const auto term = [&](Buf* d) {
+    Buf grot({F, J, 3, 3}), joints({F, J, 3}), loss({1}), dj({F, J, 3}), dg({F, J, 9});
+    body::forward_kinematics<double>(grot.view(), joints.view(), lrot.cview(), trans.cview(), rj);
+    mouth_to_rim<double>(loss.view(), d ? dj.view().reshape({1, F, J, 3}) : View<double>(),
+                         d ? dg.view().reshape({1, F, J, 9}) : View<double>(),
+                         joints.cview().reshape({1, F, J, 3}), grot.cview().reshape({1, F, J, 9}), rj, mouth,
+                         ro.cview().reshape({1, F, 3, 3}), to.cview(), place, on, 0.01, kW);
+    if (d) mouth_bend_backward<double>(d->view(), dj.cview(), dg.cview(), lrot.cview(), grot.cview(), rj);
+    return loss.data[0];
+  };
+  Buf d({F, J, 3, 3});
+  const double at = term(&d);
+  ASSERT_GT(at, 0.05) << "the place is far from the mouth";
+  const auto in_bend = [&](int64_t j) {
+    return std::find(kMouthBendJoints.begin(), kMouthBendJoints.end(), int(j)) != kMouthBendJoints.end();
+  };
+  for (int64_t f = 0; f < F; ++f)
+    for (int64_t j = 0; j < J; ++j) {
+      if (in_bend(j)) continue;
+      for (int i = 0; i < 9; ++i) ASSERT_EQ(d.data[(f * J + j) * 9 + i], 0) << f << " " << j;
+    }
+  lrot.data[0] += 0.05, trans.data[0] += 0.05;
+  EXPECT_GT(std::abs(term(nullptr) - at), 1e-3) << "the root moves the mouth";
+  lrot.data[0] -= 0.05, trans.data[0] -= 0.05;
+  // The bending joints' rotations as one input, copied into lrot before each evaluation.
+  Buf bend({F, K, 9}), expected({F, K, 9});
+  for (int64_t f = 0; f < F; ++f)
+    for (int64_t k = 0; k < K; ++k)
+      for (int i = 0; i < 9; ++i) {
+        const int64_t at_j = (f * J + kMouthBendJoints[size_t(k)]) * 9 + i;
+        bend.data[(f * K + k) * 9 + i] = lrot.data[at_j], expected.data[(f * K + k) * 9 + i] = d.data[at_j];
+      }
+  auto f = [&] {
+    for (int64_t fr = 0; fr < F; ++fr)
+      for (int64_t k = 0; k < K; ++k)
+        for (int i = 0; i < 9; ++i)
+          lrot.data[(fr * J + kMouthBendJoints[size_t(k)]) * 9 + i] = bend.data[(fr * K + k) * 9 + i];
+    return kW * term(nullptr);
+  };
+  EXPECT_EQ(check_gradients(f, {{"bending rotations", bend.view(), expected.cview()}}), "");
 }
 
 TEST(GradLosses, JointJitter) {

@@ -169,10 +169,12 @@ TEST(GradObjective, AnObjectInTheThighPushesTheLegThroughKinematics) {
   EXPECT_EQ(check_at(eval, s.x), "");
 }
 
-// A drink's plan (dno::MouthGoal over the segment's frames 1 to the last): the mouth term reads the
-// head bone against the plan's object, 0 without the goal, and its gradient goes through FK to the
-// features.
-TEST(GradObjective, ADrinksMouthGoalPullsTheHeadThroughKinematics) {
+// A drink's mouth goal (dno::MouthGoal, losses/mouth.h): the term reads the head bone against the
+// plan's object, 0 without the goal. Its gradient is the term's with the root and the limbs held
+// (losses::mouth_bend_backward): the other terms still check against finite differences, the mouth's
+// reaches the features only through the spine's, neck's and head's rotations, and a small step
+// against it lowers the term.
+TEST(GradObjective, ADrinksMouthGoalBendsTheSpineThroughKinematics) {
   ObjectiveSetup s(geometry::Table::canonical());
   const dno::LossScene scene(s.body, s.box, low_table(), 1);
   ASSERT_TRUE(scene.mouth.has_value());
@@ -186,13 +188,43 @@ TEST(GradObjective, ADrinksMouthGoalPullsTheHeadThroughKinematics) {
     EXPECT_EQ(eval.terms[dno::kMouth], 0);
   }
   plan.mouth = {C + 1, C + P - 1, {0.0, 0.0, 0.05}};
-  dno::SegmentObjective<double> objective(scene, s.identity, s.decode_tfm(), dno::Objective::Human, {}, goals,
-                                          &plan);
+  dno::LossWeights others, only_mouth;
+  others.mouth = 0;
+  only_mouth.object_table = only_mouth.goal = only_mouth.keep_static = only_mouth.contact = 0;
+  only_mouth.penetration = only_mouth.body_table = only_mouth.side_table = only_mouth.jitter = 0;
+  only_mouth.foot_skate = only_mouth.release = only_mouth.foot_plant = only_mouth.body_object = 0;
+  for (int t = 0; t < dno::kTerms; ++t)
+    ASSERT_EQ(only_mouth.by_term()[size_t(t)], t == dno::kMouth ? 1 : 0) << t;
+  dno::SegmentObjective<double> objective(scene, s.identity, s.decode_tfm(), dno::Objective::Human, others,
+                                          goals, &plan);
   Evaluation eval{objective, s.input(), {}, {}, {}};
   eval(s.x);
   EXPECT_GT(eval.terms[dno::kMouth], 0.1) << "the plan's box is far below the head";
   EXPECT_EQ(std::string(dno::term_name(dno::kMouth)), "mouth");
   EXPECT_EQ(check_at(eval, s.x), "");
+
+  dno::SegmentObjective<double> mouth(scene, s.identity, s.decode_tfm(), dno::Objective::Human, only_mouth,
+                                      goals, &plan);
+  Evaluation m{mouth, s.input(), {}, {}, {}};
+  const double before = m(s.x);
+  EXPECT_EQ(before, m.terms[dno::kMouth]);
+  double norm2 = 0;
+  for (int64_t f = 0; f < P; ++f)
+    for (int64_t i = 0; i < D; ++i) {
+      const double g = m.grad[f * D + i];
+      norm2 += g * g;
+      const int64_t joint = (i - repr::kPoses.begin) / 6;
+      const bool bends = i >= repr::kPoses.begin && i < repr::kPoses.end() &&
+                         std::find(losses::kMouthBendJoints.begin(), losses::kMouthBendJoints.end(),
+                                   int(joint)) != losses::kMouthBendJoints.end();
+      if (!bends) {
+        ASSERT_EQ(g, 0) << "feature " << i << " of frame " << f;
+      }
+    }
+  ASSERT_GT(norm2, 0);
+  std::vector<double> step = s.x;
+  for (size_t i = 0; i < step.size(); ++i) step[i] -= 1e-3 / std::sqrt(norm2) * m.grad[i];
+  EXPECT_LT(m(step), before);
 }
 
 // A plan released from the segment's third frame on (dno::release_hands): no contact labels there,
