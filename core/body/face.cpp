@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "body/kinematics.h"
 #include "body/skeleton.h"
 #include "nn/check.h"
 
@@ -28,13 +29,7 @@ std::array<double, 3> rest_mouth_point(const BodyModel& m) {
 
 std::array<double, 3> posed_on_joint(const BodyModel& m, int j, const std::array<double, 3>& rest, const float* joints,
                                      const float* global_rot) {
-  const float* r = global_rot + 9 * j;
-  const float* t = joints + 3 * j;
-  const float* rj = m.rest_joints.data() + 3 * j;
-  const double d[3] = {rest[0] - rj[0], rest[1] - rj[1], rest[2] - rj[2]};
-  std::array<double, 3> out;
-  for (int i = 0; i < 3; ++i) out[i] = t[i] + r[3 * i] * d[0] + r[3 * i + 1] * d[1] + r[3 * i + 2] * d[2];
-  return out;
+  return pose_on_bone(rest, joints + 3 * j, global_rot + 9 * j, m.rest_joints.data() + 3 * j);
 }
 
 }  // namespace hoidini::body

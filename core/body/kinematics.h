@@ -6,6 +6,8 @@
 // (spec 1, "trans := pelvis"), not SMPL-X's transl parameter.
 #pragma once
 
+#include <array>
+
 #include "nn/tensor.h"
 
 namespace hoidini::body {
@@ -26,6 +28,29 @@ template <class T>
 void forward_kinematics_backward(View<T> d_local_rot, View<T> d_root_trans, CView<T> d_global_rot,
                                  CView<T> d_joints, CView<T> local_rot, CView<T> global_rot,
                                  CView<float> rest_joints, bool accumulate = false);
+
+// A rest point c (m) carried rigidly by a bone: e = J + G (c - J_rest), from the bone's posed joint
+// [3] and global rotation [9] (forward kinematics' outputs for that joint) and its rest joint [3].
+template <class T>
+std::array<double, 3> pose_on_bone(const std::array<double, 3>& c, const T* joint, const T* grot,
+                                   const float* rest) {
+  std::array<double, 3> e;
+  for (int i = 0; i < 3; ++i) {
+    e[i] = double(joint[i]);
+    for (int j = 0; j < 3; ++j) e[i] += double(grot[3 * i + j]) * (c[j] - double(rest[j]));
+  }
+  return e;
+}
+// Adds g (the gradient to the posed point) to the bone's joint and rotation (either may be null).
+template <class T>
+void pose_on_bone_backward(const std::array<double, 3>& g, const std::array<double, 3>& c, const float* rest,
+                           T* d_joint, T* d_grot) {
+  for (int i = 0; i < 3; ++i) {
+    if (d_joint) d_joint[i] += T(g[i]);
+    if (d_grot)
+      for (int j = 0; j < 3; ++j) d_grot[3 * i + j] += T(g[i] * (c[j] - double(rest[j])));
+  }
+}
 
 // The axis-angle pose of spec 2.2 (52 x 3 values per frame: global_orient, body, left hand, right
 // hand), pose [F, 156] or [F, 52, 3], <-> local rotation matrices [F, 52, 3, 3], through

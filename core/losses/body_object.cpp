@@ -7,6 +7,7 @@
 #include <optional>
 #include <utility>
 
+#include "body/kinematics.h"
 #include "body/skeleton.h"
 #include "geometry/scene.h"
 #include "nn/check.h"
@@ -114,7 +115,7 @@ std::vector<BodyCapsule> fit_spheres(int joint, const std::vector<Vector3d>& pts
 // The capsule's ends posed with its bone (losses/common.h), as Eigen vectors.
 template <class T>
 Vector3d pose_end(const std::array<double, 3>& c, const T* joint, const T* grot, const float* rest) {
-  const std::array<double, 3> e = pose_on_bone(c, joint, grot, rest);
+  const std::array<double, 3> e = body::pose_on_bone(c, joint, grot, rest);
   return {e[0], e[1], e[2]};
 }
 
@@ -222,8 +223,8 @@ void object_in_body(View<T> loss, View<T> d_joints, View<T> d_grot, View<T> d_po
         }
         T* dj = d_joints.empty() ? nullptr : d_joints.data + (bf_ * kJoints + cap.joint) * 3;
         T* dg = d_grot.empty() ? nullptr : d_grot.data + (bf_ * kJoints + cap.joint) * 9;
-        pose_on_bone_backward({ga[0], ga[1], ga[2]}, cap.a, rest, dj, dg);
-        pose_on_bone_backward({gb[0], gb[1], gb[2]}, cap.b, rest, dj, dg);
+        body::pose_on_bone_backward({ga[0], ga[1], ga[2]}, cap.a, rest, dj, dg);
+        body::pose_on_bone_backward({gb[0], gb[1], gb[2]}, cap.b, rest, dj, dg);
       }
     }
     loss[b] = T(sum / double(F));

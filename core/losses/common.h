@@ -13,7 +13,6 @@
 // surface points (penetration.h freezes those explicitly, so gradient checks can hold them fixed).
 #pragma once
 
-#include <array>
 #include <cstdint>
 #include <initializer_list>
 
@@ -31,29 +30,6 @@ void pose_points(View<T> out, CView<T> rot, CView<T> trans, CView<T> rest_points
 // empty): dR += sum_n g_n p_n^T, dt += sum_n g_n.
 template <class T>
 void pose_points_backward(View<T> d_rot, View<T> d_trans, CView<T> d_points, CView<T> rest_points);
-
-// A point c of a bone's rest frame (m) posed with the bone: e = J + G (c - J_rest), from the bone's
-// joint [3] and global rotation [9] (forward kinematics) and its rest joint [3].
-template <class T>
-std::array<double, 3> pose_on_bone(const std::array<double, 3>& c, const T* joint, const T* grot,
-                                   const float* rest) {
-  std::array<double, 3> e;
-  for (int i = 0; i < 3; ++i) {
-    e[i] = double(joint[i]);
-    for (int j = 0; j < 3; ++j) e[i] += double(grot[3 * i + j]) * (c[j] - double(rest[j]));
-  }
-  return e;
-}
-// Adds g (the gradient to the posed point) to the bone's joint and rotation (either may be null).
-template <class T>
-void pose_on_bone_backward(const std::array<double, 3>& g, const std::array<double, 3>& c, const float* rest,
-                           T* d_joint, T* d_grot) {
-  for (int i = 0; i < 3; ++i) {
-    if (d_joint) d_joint[i] += T(g[i]);
-    if (d_grot)
-      for (int j = 0; j < 3; ++j) d_grot[3 * i + j] += T(g[i] * (c[j] - double(rest[j])));
-  }
-}
 
 // The [B, F, ...] leading sizes of a view, checked against an expected trailing shape.
 struct BatchFrames {

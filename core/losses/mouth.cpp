@@ -36,8 +36,9 @@ void mouth_to_rim(View<T> loss, View<T> d_joints, View<T> d_grot, CView<T> joint
     for (int64_t f = 0; f < F; ++f) {
       if (!on[size_t(f)]) continue;
       const int64_t bf_ = b * F + f;
-      const std::array<double, 3> m = pose_on_bone(mouth_rest, joints.data + (bf_ * kJoints + kHead) * 3,
-                                                   grot.data + (bf_ * kJoints + kHead) * 9, rest);
+      const std::array<double, 3> m =
+          body::pose_on_bone(mouth_rest, joints.data + (bf_ * kJoints + kHead) * 3,
+                             grot.data + (bf_ * kJoints + kHead) * 9, rest);
       const T* r = rot.data + bf_ * 9;
       const T* t = trans.data + bf_ * 3;
       std::array<double, 3> e;  // m_f - p_f
@@ -52,9 +53,9 @@ void mouth_to_rim(View<T> loss, View<T> d_joints, View<T> d_grot, CView<T> joint
       sum += d - slack;
       // d(d - slack)/dm = e / d.
       const double s = double(grad_scale) / (double(n) * d);
-      pose_on_bone_backward({s * e[0], s * e[1], s * e[2]}, mouth_rest, rest,
-                            d_joints.empty() ? nullptr : d_joints.data + (bf_ * kJoints + kHead) * 3,
-                            d_grot.empty() ? nullptr : d_grot.data + (bf_ * kJoints + kHead) * 9);
+      body::pose_on_bone_backward({s * e[0], s * e[1], s * e[2]}, mouth_rest, rest,
+                                  d_joints.empty() ? nullptr : d_joints.data + (bf_ * kJoints + kHead) * 3,
+                                  d_grot.empty() ? nullptr : d_grot.data + (bf_ * kJoints + kHead) * 9);
     }
     loss.data[b] = T(sum / double(n));
   }
