@@ -425,13 +425,16 @@ void SegmentObjective<T>::mouth_term(Call& c, const Posed& w, CView<T> joints, C
   const MouthGoal m = plan_ ? plan_->mouth : MouthGoal{};
   if (m.active() && scene_.mouth)
     for (int64_t p = 0; p < P; ++p) on[size_t(p)] = S + p >= m.first && S + p <= m.last;
-  View<T> d_joints = a.zeros<T>({B, W, J, 3}), d_grot = a.zeros<T>({B, W, J, 9});
-  View<T> dj_s = a.zeros<T>({B, P, J, 3}), dg_s = a.zeros<T>({B, P, J, 9});
+  const bool sips = std::find(on.begin(), on.end(), uint8_t(1)) != on.end();
+  // The gradient buffers only where there is a sip (the term is 0 and gradient-free elsewhere).
+  View<T> dj_s = sips ? a.zeros<T>({B, P, J, 3}) : View<T>(),
+          dg_s = sips ? a.zeros<T>({B, P, J, 9}) : View<T>();
   losses::mouth_to_rim<T>(c.value, dj_s, dg_s, joints.reshape({B, P, J, 3}), grot.reshape({B, P, J, 9}),
                           rest_joints, scene_.mouth.value_or(std::array<double, 3>{}), rot, trans, m.place,
                           on, losses::kMouthSlack, c.w(kMouth));
   c.record(kMouth);
-  if (std::find(on.begin(), on.end(), uint8_t(1)) == on.end()) return;
+  if (!sips) return;
+  View<T> d_joints = a.zeros<T>({B, W, J, 3}), d_grot = a.zeros<T>({B, W, J, 9});
   add_frames(d_joints.data, dj_s.data, B, W, 1, P, J * 3);
   add_frames(d_grot.data, dg_s.data, B, W, 1, P, J * 9);
   View<T> d_lrot = a.zeros<T>(w.lrot.shape);

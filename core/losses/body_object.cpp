@@ -112,7 +112,7 @@ std::vector<BodyCapsule> fit_spheres(int joint, const std::vector<Vector3d>& pts
   return out;
 }
 
-// The capsule's ends posed with its bone (losses/common.h), as Eigen vectors.
+// The capsule's ends posed with its bone (body::pose_on_bone), as Eigen vectors.
 template <class T>
 Vector3d pose_end(const std::array<double, 3>& c, const T* joint, const T* grot, const float* rest) {
   const std::array<double, 3> e = body::pose_on_bone(c, joint, grot, rest);
