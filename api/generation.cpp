@@ -147,21 +147,23 @@ nlohmann::json evaluation_json(const eval::SampleEvaluation& e) {
   j["interaction"] = e.interaction.passed;
   j["object_travel_m"] = e.interaction.value;
   const eval::Plausibility& p = e.plausibility;
-  j["plausibility"] = {{"passed", p.passed()},
-                       {"max_foot_glide_cm", p.max_foot_glide_cm},
-                       {"steps", p.steps},
-                       {"table_depth_cm", p.table_depth_cm},
-                       {"first_contact_frame", p.first_contact},
-                       {"last_contact_frame", p.last_contact},
-                       {"pre_contact_motion_mm", p.pre_contact_motion_mm},
-                       {"pre_contact_sink_mm", p.pre_contact_sink_mm},
-                       {"post_release_motion_mm", p.post_release_motion_mm},
-                       {"post_release_sink_mm", p.post_release_sink_mm},
-                       {"knee_deg", p.knee_deg},
-                       {"elbow_deg", p.elbow_deg},
-                       {"hip_deg", p.hip_deg},
-                       {"spine_deg", p.spine_deg},
-                       {"lean_deg", p.lean_deg}};
+  j["plausibility"] = {
+      {"passed", p.passed()},
+      {"max_foot_glide_cm", p.max_foot_glide_cm},
+      {"steps", p.steps},
+      {"table_depth_cm", p.table_depth_cm},
+      {"first_contact_frame", p.first_contact},
+      {"last_contact_frame", p.last_contact},
+      {"pre_contact_motion_mm", p.pre_contact_motion_mm},
+      {"pre_contact_sink_mm", p.pre_contact_sink_mm},
+      {"post_release_motion_mm", p.post_release_motion_mm},
+      {"post_release_sink_mm", p.post_release_sink_mm},
+      {"object_in_body_mm", p.object_in_body_mm ? json(*p.object_in_body_mm) : json(nullptr)},
+      {"knee_deg", p.knee_deg},
+      {"elbow_deg", p.elbow_deg},
+      {"hip_deg", p.hip_deg},
+      {"spine_deg", p.spine_deg},
+      {"lean_deg", p.lean_deg}};
   if (e.prompt) {
     json checks = json::array();
     for (const eval::CheckResult& c : e.prompt->checks)

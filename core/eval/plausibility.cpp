@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "body/skeleton.h"
+#include "geometry/topology.h"
 
 namespace hoidini::eval {
 
@@ -100,6 +101,61 @@ void object_before_and_after(const MotionView& m, Plausibility& out) {
   }
 }
 
+// Whether body vertex v holds: its strongest joint is an elbow (the forearm) or a wrist or finger joint.
+std::vector<uint8_t> holding_vertices(const body::BodyModel& b) {
+  static_assert(body::kJointNames[18] == "left_elbow" && body::kJointNames[19] == "right_elbow");
+  std::vector<uint8_t> out(static_cast<size_t>(b.num_vertices()));
+  for (int64_t v = 0; v < b.num_vertices(); ++v) {
+    const int j = body::dominant_joint(b, v);
+    out[v] = j == 18 || j == 19 || j >= body::kLeftWrist;
+  }
+  return out;
+}
+
+// The deepest an object vertex gets inside the body at frame f (m): inside by the body mesh's inside
+// test, the depth its distance to the nearest body surface, unless that surface is a holding part's
+// (holds[v]; the face's vertex of the largest barycentric weight). Only the object's vertices in the
+// bounding box of the body's other vertices are tested, and a frame without any builds no BVH (an
+// object held out in front or resting on the table costs nothing).
+double object_in_body_at(const MotionView& m, int64_t f, const std::vector<uint8_t>& holds) {
+  const body::BodyModel& b = *m.body;
+  const geometry::Mesh& obj = m.object->mesh();
+  const int64_t V = b.num_vertices();
+  const float* fv = m.vertices + 3 * f * V;
+  geometry::Bounds box{{1e9f, 1e9f, 1e9f}, {-1e9f, -1e9f, -1e9f}};
+  for (int64_t v = 0; v < V; ++v)
+    if (!holds[size_t(v)])
+      for (int c = 0; c < 3; ++c)
+        box.lo[c] = std::min(box.lo[c], fv[3 * v + c]), box.hi[c] = std::max(box.hi[c], fv[3 * v + c]);
+  std::vector<geometry::Vec3f> candidates;
+  for (int64_t i = 0; i < obj.num_vertices(); ++i) {
+    const V3 p = m.object_point(f, obj.vertex(i));
+    bool in = true;
+    for (int c = 0; c < 3; ++c) in = in && p[c] >= box.lo[c] && p[c] <= box.hi[c];
+    if (in) candidates.push_back({float(p[0]), float(p[1]), float(p[2])});
+  }
+  if (candidates.empty()) return 0;
+  const geometry::Scene scene(geometry::Mesh{std::vector<float>(fv, fv + 3 * V), b.faces});
+  double deepest = 0;
+  for (const geometry::Vec3f& q : candidates) {
+    if (!scene.inside(q)) continue;
+    const geometry::ClosestPoint cp = scene.closest_point(q);
+    const int32_t* face = b.faces.data() + 3 * int64_t(cp.face);
+    const int k = int(std::max_element(cp.bary.begin(), cp.bary.end()) - cp.bary.begin());
+    if (!holds[size_t(face[k])]) deepest = std::max(deepest, std::sqrt(double(cp.sq_dist)));
+  }
+  return deepest;
+}
+
+// The deepest over every frame (m), frames in parallel.
+double object_in_body(const MotionView& m) {
+  const std::vector<uint8_t> holds = holding_vertices(*m.body);
+  double deepest = 0;
+#pragma omp parallel for schedule(dynamic) reduction(max : deepest)
+  for (int64_t f = 0; f < m.frames; ++f) deepest = std::max(deepest, object_in_body_at(m, f, holds));
+  return deepest;
+}
+
 void posture(const MotionView& m, Plausibility& out) {
   using namespace body;
   for (int64_t f = 0; f < m.frames; ++f) {
@@ -120,10 +176,11 @@ void posture(const MotionView& m, Plausibility& out) {
 
 bool Plausibility::passed(const PlausibilityLimits& l) const {
   return max_foot_glide_cm <= l.max_glide_cm && table_depth_cm <= l.max_table_depth_cm &&
-         pre_contact_motion_mm <= l.max_object_motion_mm && post_release_motion_mm <= l.max_object_motion_mm &&
-         pre_contact_sink_mm <= l.max_sink_mm && post_release_sink_mm <= l.max_sink_mm && knee_deg <= l.max_knee_deg &&
+         pre_contact_motion_mm <= l.max_object_motion_mm &&
+         post_release_motion_mm <= l.max_object_motion_mm && pre_contact_sink_mm <= l.max_sink_mm &&
+         post_release_sink_mm <= l.max_sink_mm && knee_deg <= l.max_knee_deg &&
          elbow_deg <= l.max_elbow_deg && hip_deg <= l.max_hip_deg && spine_deg <= l.max_spine_deg &&
-         lean_deg <= l.max_lean_deg;
+         lean_deg <= l.max_lean_deg && (!object_in_body_mm || *object_in_body_mm <= l.max_object_in_body_mm);
 }
 
 Plausibility plausibility(const MotionView& m, const PlausibilityLimits& limits) {
@@ -132,6 +189,9 @@ Plausibility plausibility(const MotionView& m, const PlausibilityLimits& limits)
   foot(m, 8, limits, out);
   out.table_depth_cm = table_depth(m, limits);
   object_before_and_after(m, out);
+  // The inside test needs a closed body surface (SMPL-X's need not be).
+  if (geometry::check_edges(geometry::Mesh{m.body->rest_vertices, m.body->faces}).watertight())
+    out.object_in_body_mm = 1000 * object_in_body(m);
   posture(m, out);
   return out;
 }

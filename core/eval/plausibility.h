@@ -9,13 +9,17 @@
 //               nearest of its top, bottom and edge faces;
 //   object      before the first contact and after the release (contact decided geometrically, a
 //               hand surface within 5 mm: metrics.h), how far any object vertex moved (mm) and how
-//               deep its lowest point sank under the table top (mm);
+//               deep its lowest point sank under the table top (mm); over every frame, the deepest an
+//               object vertex gets inside the posed body (mm, by the body mesh's inside test, to its
+//               nearest surface), not counting the forearms and hands, which hold it (the hands'
+//               penetration is metrics.h's); absent for a body mesh that is not watertight;
 //   posture     the largest knee, elbow, hip and spine flexion (degrees, from the joint positions)
 //               and the trunk's lean from vertical, each against its range.
 // (Jitter is metrics.h's.) passed() holds when every figure is within its limit.
 #pragma once
 
 #include <cstdint>
+#include <optional>
 
 #include "eval/motion_view.h"
 
@@ -29,6 +33,7 @@ struct PlausibilityLimits {
   double max_table_depth_cm = 1;
   double max_object_motion_mm = 5;  // before the first contact, after the release
   double max_sink_mm = 5;
+  double max_object_in_body_mm = 10;
   double max_knee_deg = 150, max_elbow_deg = 155, max_hip_deg = 120, max_spine_deg = 60;
   double max_lean_deg = 45;
 };
@@ -41,7 +46,9 @@ struct Plausibility {
   int64_t first_contact = -1, last_contact = -1;
   double pre_contact_motion_mm = 0, pre_contact_sink_mm = 0;
   double post_release_motion_mm = 0, post_release_sink_mm = 0;
+  std::optional<double> object_in_body_mm;  // absent: the body mesh is not watertight
   double knee_deg = 0, elbow_deg = 0, hip_deg = 0, spine_deg = 0, lean_deg = 0;
+  // Every figure within its limit (an absent object_in_body_mm is not checked).
   bool passed(const PlausibilityLimits& limits = {}) const;
 };
 

@@ -279,6 +279,33 @@ TEST(Checks, TheObjectBeforeTheFirstTouchAndAfterTheRelease) {
   EXPECT_FALSE(p.passed());
 }
 
+TEST(Checks, TheObjectInsideTheBodyButForTheHoldingHand) {
+  Scenario s(6);
+  s.touch(0, 6, 0);  // held throughout: the box's jumps below are not motion before a touch
+  const eval::Plausibility rest = eval::plausibility(s.view());
+  ASSERT_TRUE(rest.object_in_body_mm.has_value()) << "the built-in body is watertight";
+  EXPECT_EQ(*rest.object_in_body_mm, 0) << "on the table";
+  // Frame 2: the box's centre between the left hip and knee, inside the thigh (its half width 3 cm
+  // against a thigh some 7 cm in radius): measured to the thigh's surface.
+  const float* hip = s.joint(2, 1);
+  const float* knee = s.joint(2, 4);
+  for (int c = 0; c < 3; ++c) s.object(2)[c] = 0.5f * (hip[c] + knee[c]) - (c == 2 ? 0.06f : 0.0f);
+  eval::Plausibility p = eval::plausibility(s.view());
+  ASSERT_TRUE(p.object_in_body_mm.has_value());
+  EXPECT_GT(*p.object_in_body_mm, 20);
+  EXPECT_LT(*p.object_in_body_mm, 80);
+  EXPECT_FALSE(p.passed());
+  eval::PlausibilityLimits lax;
+  lax.max_object_in_body_mm = 100;
+  EXPECT_TRUE(p.passed(lax)) << "only the object in the thigh fails it";
+  // In the left hand instead (its centre at the middle finger's base): the hand holds, nothing counts.
+  const float* grip = s.joint(2, 25);
+  for (int c = 0; c < 3; ++c) s.object(2)[c] = grip[c] - (c == 2 ? 0.06f : 0.0f);
+  p = eval::plausibility(s.view());
+  EXPECT_EQ(*p.object_in_body_mm, 0) << "the hand's own penetration is metrics.h's";
+  EXPECT_TRUE(p.passed());
+}
+
 TEST(Checks, PostureAnglesAndLean) {
   Scenario s(5);
   eval::Plausibility p = eval::plausibility(s.view());

@@ -113,6 +113,14 @@ void check_invariants(const Made& m, const std::string& object, double knees) {
       const float* p = m.sequence.local_points.data() + (f * body::kAnchors + a) * 3;
       EXPECT_LT(std::abs(scene.signed_distance({p[0], p[1], p[2]})), 1e-4);
     }
+  // The object stays out of the body but for the holding forearms and hands: the data the checks are
+  // validated on passes this one (eval/plausibility.h's object_in_body_mm; on the bent knees of the
+  // embedded model's data, the whole evaluation being the slow part of this test).
+  if (knees > 0) {
+    const eval::Plausibility p = data::evaluate_sequence(model(), scene, m.sequence).plausibility;
+    ASSERT_TRUE(p.object_in_body_mm.has_value());
+    EXPECT_LE(*p.object_in_body_mm, eval::PlausibilityLimits{}.max_object_in_body_mm);
+  }
   // Held frames keep the object fixed in the holding wrist's frame (checked on a single-hand holder).
   if (s.hand != "both") {
     const int wrist = body::arm_joints(s.side).wrist;
