@@ -122,17 +122,11 @@ double object_in_body_at(const MotionView& m, int64_t f, const std::vector<uint8
   const geometry::Mesh& obj = m.object->mesh();
   const int64_t V = b.num_vertices();
   const float* fv = m.vertices + 3 * f * V;
-  geometry::Bounds box{{1e9f, 1e9f, 1e9f}, {-1e9f, -1e9f, -1e9f}};
-  for (int64_t v = 0; v < V; ++v)
-    if (!holds[size_t(v)])
-      for (int c = 0; c < 3; ++c)
-        box.lo[c] = std::min(box.lo[c], fv[3 * v + c]), box.hi[c] = std::max(box.hi[c], fv[3 * v + c]);
+  const geometry::Bounds box = geometry::bounds_of(fv, V, holds.data());
   std::vector<geometry::Vec3f> candidates;
   for (int64_t i = 0; i < obj.num_vertices(); ++i) {
     const V3 p = m.object_point(f, obj.vertex(i));
-    bool in = true;
-    for (int c = 0; c < 3; ++c) in = in && p[c] >= box.lo[c] && p[c] <= box.hi[c];
-    if (in) candidates.push_back({float(p[0]), float(p[1]), float(p[2])});
+    if (box.contains(p)) candidates.push_back({float(p[0]), float(p[1]), float(p[2])});
   }
   if (candidates.empty()) return 0;
   const geometry::Scene scene(geometry::Mesh{std::vector<float>(fv, fv + 3 * V), b.faces});

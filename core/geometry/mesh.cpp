@@ -19,12 +19,22 @@ void Mesh::validate() const {
 
 Bounds bounds(const Mesh& m) {
   HOI_CHECK(m.num_vertices() > 0, "mesh: bounds of a mesh without vertices");
-  Bounds b{{m.vertices[0], m.vertices[1], m.vertices[2]}, {m.vertices[0], m.vertices[1], m.vertices[2]}};
-  for (int64_t v = 1; v < m.num_vertices(); ++v)
+  return bounds_of(m.vertices.data(), m.num_vertices());
+}
+
+Bounds bounds_of(const float* xyz, int64_t n, const uint8_t* skip) {
+  Bounds b{{1, 1, 1}, {0, 0, 0}};
+  bool any = false;
+  for (int64_t i = 0; i < n; ++i) {
+    if (skip && skip[i]) continue;
+    const float* p = xyz + 3 * i;
     for (int k = 0; k < 3; ++k) {
-      b.lo[k] = std::min(b.lo[k], m.vertex(v)[k]);
-      b.hi[k] = std::max(b.hi[k], m.vertex(v)[k]);
+      b.lo[k] = any ? std::min(b.lo[k], p[k]) : p[k];
+      b.hi[k] = any ? std::max(b.hi[k], p[k]) : p[k];
     }
+    any = true;
+  }
+  HOI_CHECK(any, "mesh: bounds of no point");
   return b;
 }
 

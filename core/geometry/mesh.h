@@ -32,10 +32,20 @@ struct Bounds {
     return {0.5 * (double(hi[0]) + lo[0]), 0.5 * (double(hi[1]) + lo[1]), 0.5 * (double(hi[2]) + lo[2])};
   }
   double diagonal() const { return norm(size()); }
+  // Whether p lies within the bounds, their faces included.
+  bool contains(const float* p) const {
+    return p[0] >= lo[0] && p[0] <= hi[0] && p[1] >= lo[1] && p[1] <= hi[1] && p[2] >= lo[2] && p[2] <= hi[2];
+  }
+  bool contains(const Vec3d& p) const {
+    return p[0] >= lo[0] && p[0] <= hi[0] && p[1] >= lo[1] && p[1] <= hi[1] && p[2] >= lo[2] && p[2] <= hi[2];
+  }
 };
 
 // Axis-aligned bounds of the vertices; throws Error on a mesh without vertices.
 Bounds bounds(const Mesh& m);
+// Axis-aligned bounds of the points xyz [n, 3] but those with skip[i] (when given); throws Error
+// when no point is left.
+Bounds bounds_of(const float* xyz, int64_t n, const uint8_t* skip = nullptr);
 // Unit face normals normalize(e1 x e2) [F, 3]; zero for a degenerate face.
 std::vector<float> face_normals(const Mesh& m);
 // Area-weighted vertex normals [V, 3] (the unnormalised face cross products summed, then

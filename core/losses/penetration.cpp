@@ -47,18 +47,6 @@ void add_to_point(T* frame_grad, const HandRows& h, int32_t i, const double* g) 
     for (int c = 0; c < 3; ++c) frame_grad[3 * int64_t(r) + c] += T(w * g[c]);
 }
 
-Bounds bounds_of(const std::vector<float>& p) {
-  Bounds b{{p[0], p[1], p[2]}, {p[0], p[1], p[2]}};
-  for (size_t i = 3; i < p.size(); i += 3)
-    for (int c = 0; c < 3; ++c) b.lo[c] = std::min(b.lo[c], p[i + c]), b.hi[c] = std::max(b.hi[c], p[i + c]);
-  return b;
-}
-
-bool in_bounds(const Bounds& b, const float* p) {
-  return p[0] >= b.lo[0] && p[0] <= b.hi[0] && p[1] >= b.lo[1] && p[1] <= b.hi[1] && p[2] >= b.lo[2] &&
-         p[2] <= b.hi[2];
-}
-
 void check_inputs(const nn::Shape& verts, const nn::Shape& rot, const nn::Shape& trans, int64_t rows) {
   HOI_CHECK(verts.rank == 4 && verts[2] == rows && verts[3] == 3, "hand penetration: vertices ", verts.str(),
             " are not [B, F, ", rows, ", 3] (the loss subset)");
@@ -113,7 +101,7 @@ HandPenetration::HandPenetration(const BodyLossVertices& layout, Mesh object)
 }
 
 bool HandPenetration::inside_object(const Vec3f& q) const {
-  if (!in_bounds(bounds_, q.data())) return false;
+  if (!bounds_.contains(q.data())) return false;
   int64_t cell = 0;
   for (int c = 2; c >= 0; --c) {
     const int32_t k = std::clamp(int32_t((q[c] - bounds_.lo[c]) / cell_), 0, dims_[c] - 1);
@@ -172,10 +160,10 @@ PenetrationSelection HandPenetration::select(CView<T> verts, CView<T> obj_rot, C
         for (int c = 0; c < 3; ++c) obj_world[3 * i + c] = float(w[c]);
       }
       for (int h = 0; h < 2; ++h) {
-        const Bounds box = bounds_of(pts[h]);
+        const Bounds box = geometry::bounds_of(pts[h].data(), int64_t(pts[h].size() / 3));
         std::optional<Scene> hand_scene;
         const auto test = [&](const float* p, PenetrationPair pair, int32_t i) {
-          if (!in_bounds(box, p)) return;
+          if (!box.contains(p)) return;
           if (!hand_scene) {
             Mesh m;
             m.vertices = pts[h];

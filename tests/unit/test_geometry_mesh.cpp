@@ -50,6 +50,22 @@ TEST(GeometryMesh, BoxHelpers) {
   EXPECT_FLOAT_EQ(b.lo[1], -0.2f);
   EXPECT_FLOAT_EQ(b.hi[2], 0.3f);
   EXPECT_NEAR(b.diagonal(), std::sqrt(0.04 + 0.16 + 0.36) * 1.0, 1e-6);
+  const float inside[3] = {0.1f, 0, -0.3f}, outside[3] = {0, 0.21f, 0};
+  EXPECT_TRUE(b.contains(inside));  // faces included
+  EXPECT_FALSE(b.contains(outside));
+  EXPECT_TRUE(b.contains(Vec3d{0, -0.2, 0}));
+  EXPECT_FALSE(b.contains(Vec3d{0, 0, 0.31}));
+  // Bounds of points but the skipped ones: the first point and the third only.
+  const float pts[9] = {-1, 0, 2, 5, 5, 5, 1, -2, 0};
+  const uint8_t skip[3] = {0, 1, 0};
+  const geometry::Bounds s = geometry::bounds_of(pts, 3, skip);
+  EXPECT_FLOAT_EQ(s.lo[0], -1);
+  EXPECT_FLOAT_EQ(s.hi[0], 1);
+  EXPECT_FLOAT_EQ(s.lo[1], -2);
+  EXPECT_FLOAT_EQ(s.hi[2], 2);
+  EXPECT_FLOAT_EQ(geometry::bounds_of(pts, 3).hi[1], 5);
+  const uint8_t all[3] = {1, 1, 1};
+  EXPECT_TRUE(contains(error_of([&] { geometry::bounds_of(pts, 3, all); }), "no point"));
   EXPECT_NEAR(geometry::surface_area(m), 2 * (0.2 * 0.4 + 0.2 * 0.6 + 0.4 * 0.6), 1e-6);
   EXPECT_NEAR(geometry::signed_volume(m), 0.2 * 0.4 * 0.6, 1e-7);
   const std::vector<float> fn = geometry::face_normals(m);
