@@ -65,6 +65,7 @@ add_subdirectory(server)
 # Pairs of source path and place under the data folder.
 set(HOIDINI_DATA
   models/embedded.safetensors models/embedded.safetensors
+  models/action_classifier.safetensors models/action_classifier.safetensors
   assets/body/builtin_body.safetensors body/builtin_body.safetensors
   assets/objects objects
   scripts/plot_training.py scripts/plot_training.py

@@ -2,15 +2,17 @@
 // tree works and no source path is compiled in. The installed tree (`cmake --install`):
 //   <prefix>/bin/hoidini
 //   <prefix>/share/hoidini/models/embedded.safetensors     the default model
+//   <prefix>/share/hoidini/models/action_classifier.safetensors  the realism metrics' classifier
 //   <prefix>/share/hoidini/body/builtin_body.safetensors   the built-in body
 //   <prefix>/share/hoidini/objects/index.json + meshes      the object library
 //   <prefix>/share/hoidini/scripts/                         helper scripts (plot_training.py)
 //   <prefix>/share/hoidini/web/                             the web page hoidini-server serves (client/web)
 // The build tree has the same shape (build/bin, build/share/hoidini, linked to the sources by CMake).
 // Each item, first found wins: the caller's explicit value (a flag); its environment variable
-// ($HOIDINI_MODEL, $HOIDINI_BUILTIN_BODY, $HOIDINI_OBJECTS, $HOIDINI_WEB); <data dir>/<item>, the data dir being
-// the caller's, else $HOIDINI_DATA_DIR, else <directory of the running executable>/../share/hoidini
-// (the install's bin and data dirs decide the relative path; CMakeLists.txt).
+// ($HOIDINI_MODEL, $HOIDINI_BUILTIN_BODY, $HOIDINI_OBJECTS, $HOIDINI_WEB, $HOIDINI_CLASSIFIER);
+// <data dir>/<item>, the data dir being the caller's, else $HOIDINI_DATA_DIR, else <directory of the
+// running executable>/../share/hoidini (the install's bin and data dirs decide the relative path;
+// CMakeLists.txt).
 // Nothing is checked here: a missing file is reported by whoever opens it, naming the path.
 #pragma once
 
@@ -24,7 +26,7 @@ struct DataOverrides {
 
 struct DataPaths {
   std::string data_dir;  // the folder the items not overridden come from
-  std::string model, body, objects, scripts, web;
+  std::string model, body, objects, scripts, web, classifier;
 };
 
 DataPaths resolve_data_paths(const DataOverrides& overrides = {});

@@ -122,6 +122,7 @@ eval::SampleEvaluation output_evaluation(const MetricScene& scene, const diffusi
     if (!s.frames.empty()) in.goals.push_back(std::move(s));
   }
   in.fps = scene.losses->fps;
+  in.classifier = scene.classifier;
   return eval::evaluate_sample(in, labels);
 }
 
@@ -169,6 +170,15 @@ nlohmann::json evaluation_json(const eval::SampleEvaluation& e) {
     for (const eval::CheckResult& c : e.prompt->checks)
       checks.push_back({{"name", c.name}, {"passed", c.passed}, {"value", c.value}});
     j["prompt_checks"] = {{"passed", e.prompt->passed()}, {"checks", checks}};
+  }
+  if (e.recognition) {
+    const eval::ActionRecognition& r = *e.recognition;
+    json probs = json::object();
+    for (size_t k = 0; k < r.classes.size(); ++k) probs[r.classes[k]] = r.probabilities[k];
+    j["recognition"] = {{"action", r.name()},
+                        {"confidence", r.probabilities[r.action]},
+                        {"probabilities", probs},
+                        {"embedding", r.embedding}};
   }
   return j;
 }

@@ -71,6 +71,7 @@ struct MetricScene {
   const geometry::Scene* object = nullptr;
   const dno::LossScene* losses = nullptr;  // its object template and table
   const repr::Normalizer* normalizer = nullptr;
+  const eval::ActionClassifier* classifier = nullptr;  // optional: the recognised action
 };
 
 // The evaluation (eval/sample_metrics.h) of sample k of an output [B, F, 721] decoded with

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 
 #include "body/builtin_body.h"
 #include "diffusion/sampler.h"
@@ -52,7 +53,8 @@ dno::PipelineHooks pipeline_hooks(const JobHooks& hooks, JobCount size, JobCount
 
 // Runs a prepared job and exports its outputs.
 GenerationResult run_job(const GenerationRequest& req, const PreparedJob& job, const GenerationModel& model,
-                         const body::BodyModel& body, const JobHooks& hooks, Clock::time_point t_start) {
+                         const eval::ActionClassifier* classifier, const body::BodyModel& body,
+                         const JobHooks& hooks, Clock::time_point t_start) {
   const nn::CphoiConfig& cfg = model.config();
   const int64_t C = cfg.context_len, K = req.samples, D = repr::kFeatureDim, T = cfg.diffusion_steps;
   const double t_prepare = seconds_since(t_start);
@@ -85,7 +87,7 @@ GenerationResult run_job(const GenerationRequest& req, const PreparedJob& job, c
   result.provenance = job_provenance(req, job, model);
   result.warnings = job.warnings;
   const geometry::Scene object_scene(*job.mesh);
-  const MetricScene metric_scene{&body, &object_scene, &loss_scene, &model.normalizer};
+  const MetricScene metric_scene{&body, &object_scene, &loss_scene, &model.normalizer, classifier};
   const ExportContext ctx{&model,       &body,
                           &job,         &metric_scene,
                           &out.goals,   !job.goals.empty(),
@@ -110,13 +112,22 @@ GenerationResult run_job(const GenerationRequest& req, const PreparedJob& job, c
 
 }  // namespace
 
-Generator::Generator(std::unique_ptr<const GenerationModel> model, body::BodyModel body, ObjectLibrary objects,
-                     RequestLimits limits)
-    : model_(std::move(model)), body_(std::move(body)), objects_(std::move(objects)), limits_(limits) {}
+Generator::Generator(std::unique_ptr<const GenerationModel> model, body::BodyModel body,
+                     ObjectLibrary objects, RequestLimits limits,
+                     std::unique_ptr<const eval::ActionClassifier> classifier)
+    : model_(std::move(model)),
+      body_(std::move(body)),
+      objects_(std::move(objects)),
+      limits_(limits),
+      classifier_(std::move(classifier)) {}
 
 std::unique_ptr<Generator> Generator::load(const DataPaths& paths, RequestLimits limits) {
+  std::unique_ptr<const eval::ActionClassifier> classifier;
+  if (std::filesystem::exists(paths.classifier))
+    classifier =
+        std::make_unique<const eval::ActionClassifier>(eval::ActionClassifier::load(paths.classifier));
   return std::make_unique<Generator>(load_generation_model(paths.model), body::load_builtin_body(paths.body),
-                                     ObjectLibrary::open(paths.objects), limits);
+                                     ObjectLibrary::open(paths.objects), limits, std::move(classifier));
 }
 
 GenerationResult Generator::run(const GenerationRequest& request, const JobHooks& hooks) const {
@@ -129,7 +140,7 @@ GenerationResult Generator::run(const GenerationRequest& request, const JobHooks
     const PreparedJob job = prepare_job(request, *model_, body_, objects_, limits_);
     if (hooks.warning)
       for (const std::string& w : job.warnings) hooks.warning(w);
-    return run_job(request, job, *model_, body_, hooks, t_start);
+    return run_job(request, job, *model_, classifier_.get(), body_, hooks, t_start);
   } catch (const JobError&) {
     throw;
   } catch (const std::exception& e) {

@@ -69,11 +69,12 @@ struct GenerationResult {
 
 class Generator {
  public:
-  // `limits` are what run() accepts (the service passes its configured ones).
+  // `limits` are what run() accepts (the service passes its configured ones). With a classifier
+  // every output's evaluation holds the action it recognises (eval/action_classifier.h).
   Generator(std::unique_ptr<const GenerationModel> model, body::BodyModel body, ObjectLibrary objects,
-            RequestLimits limits = {});
-  // The model, the built-in body and the object library at `paths`. Throws Error naming the file
-  // at fault.
+            RequestLimits limits = {}, std::unique_ptr<const eval::ActionClassifier> classifier = nullptr);
+  // The model, the built-in body, the object library and, when its file is there, the action
+  // classifier at `paths`. Throws Error naming the file at fault.
   static std::unique_ptr<Generator> load(const DataPaths& paths, RequestLimits limits = {});
 
   // Runs one request. Throws JobError: InvalidArgument with every field violation (validate()'s,
@@ -89,12 +90,14 @@ class Generator {
   const GenerationModel& model() const { return *model_; }
   const body::BodyModel& body() const { return body_; }
   const ObjectLibrary& objects() const { return objects_; }
+  const eval::ActionClassifier* classifier() const { return classifier_.get(); }
 
  private:
   std::unique_ptr<const GenerationModel> model_;
   body::BodyModel body_;
   ObjectLibrary objects_;
   RequestLimits limits_;
+  std::unique_ptr<const eval::ActionClassifier> classifier_;
 };
 
 // losses.csv: one row per logged step and sample, the terms unweighted (docs/generate.md).

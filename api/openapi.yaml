@@ -1335,7 +1335,7 @@ components:
               frames: {type: integer, minimum: 1}
               metrics:
                 type: [object, "null"]
-                description: The quality metrics of docs/animation-json.md (`penetration_mm`, `floating_mm`, `interaction`, `plausibility`, ...).
+                description: The quality metrics of docs/animation-json.md (`penetration_mm`, `floating_mm`, `interaction`, `plausibility`, `recognition`, ...).
         lossesUri: {type: string}
         warnings: {type: array, items: {type: string}}
         promptReading:

@@ -23,6 +23,7 @@ add_library(hoidini_core STATIC
   nn/init.cpp
   nn/pointnet2.cpp
   nn/optim.cpp
+  nn/action_net.cpp
   body/body_model.cpp
   body/rotations.cpp
   body/kinematics.cpp
@@ -59,7 +60,8 @@ target_sources(hoidini_core PRIVATE
   losses/mouth.cpp)
 # A generated sample in the world (decode + FK + skinning), and the metrics of motions and samples.
 target_sources(hoidini_core PRIVATE repr/world_motion.cpp eval/metrics.cpp eval/sample_metrics.cpp eval/diversity.cpp
-  eval/motion_view.cpp eval/plausibility.cpp eval/prompt_checks.cpp)
+  eval/motion_view.cpp eval/plausibility.cpp eval/prompt_checks.cpp eval/action_features.cpp eval/action_classifier.cpp
+  eval/realism.cpp)
 # Poses edited by inverse kinematics and grasp closing (the demo, synthetic data, start poses).
 target_sources(hoidini_core PRIVATE body/pose.cpp body/ik.cpp body/grasp.cpp body/face.cpp)
 # Motions made by the library (the scripted demo) and the interaction datasets.
@@ -74,7 +76,7 @@ target_sources(hoidini_core PRIVATE dno/object_rest.cpp dno/unheld_grasp.cpp dno
 # Training windows and their augmentations (spec 7.2).
 target_sources(hoidini_core PRIVATE data/windows.cpp)
 # The trainer (spec 6.2, 7): data pipeline, optimisation, validation, checkpoints.
-target_sources(hoidini_core PRIVATE train/training_data.cpp train/trainer.cpp train/presets.cpp)
+target_sources(hoidini_core PRIVATE train/training_data.cpp train/trainer.cpp train/presets.cpp train/action_trainer.cpp)
 # PLY vertices in file order (GRAB names its table corners by vertex id).
 target_sources(hoidini_core PRIVATE io/ply_vertices.cpp)
 # GRAB sequences (flattened by scripts/grab_flatten.py) with a user's SMPL-X model as interaction sequences.

@@ -41,6 +41,7 @@ function(hoidini_test name)
 endfunction()
 
 hoidini_test(test_parity_layers LABEL parity SOURCES parity/test_parity_layers.cpp)
+hoidini_test(test_parity_action_net LABEL parity SOURCES parity/test_parity_action_net.cpp)
 hoidini_test(test_parity_text LABEL parity SOURCES parity/test_parity_text.cpp)
 hoidini_test(test_grad_text LABEL gradcheck SOURCES gradcheck/test_grad_text.cpp)
 hoidini_test(test_tokenizer LABEL unit SOURCES unit/test_tokenizer.cpp)
@@ -149,6 +150,7 @@ target_compile_definitions(test_install PRIVATE HOIDINI_CMAKE="${CMAKE_COMMAND}"
 add_dependencies(test_install hoidini hoidini-server)
 # The quality checks on hand-made motions (issue 16).
 hoidini_test(test_checks LABEL unit SOURCES unit/test_checks.cpp)
+hoidini_test(test_realism LABEL unit SOURCES unit/test_realism.cpp)
 hoidini_test(test_prompt_reading LABEL unit SOURCES unit/test_prompt_reading.cpp)
 hoidini_test(test_prompt_goals LABEL unit SOURCES unit/test_prompt_goals.cpp)
 # api/openapi.yaml linted by the Redocly CLI pinned in tests/openapi (npm ci by scripts/install-deps).

@@ -16,6 +16,7 @@ add_library(hoidini_cli STATIC
   cli/prompt_set.cpp
   cli/prompt_eval.cpp
   cli/dataset_objects.cpp
+  cli/classifier_command.cpp
   cli/train_command.cpp
   cli/synthesize.cpp
   cli/dataset_commands.cpp

@@ -6,6 +6,7 @@
 //   hoidini generate ...           prompt + object -> animations (GLB + JSON), through api::Generator
 //   hoidini eval ...               the generation modes on held-out sequences against the data
 //   hoidini train ...              train a model on an interaction dataset
+//   hoidini train-classifier ...   train the action classifier of the realism metrics
 //   hoidini grab-import ...        flattened GRAB sequences + a user's SMPL-X model -> a dataset
 //   hoidini synthesize ...         the synthetic HOI dataset (docs/synthetic_data.md)
 #include <cstdio>
@@ -33,6 +34,8 @@ constexpr const char* kUsage =
     "  train --data DIR --out DIR [--preset tiny|embedded] [--steps N] [--resume] [...]\n"
     "                      train a model on a dataset (docs/training.md); Ctrl-C stops with a\n"
     "                      checkpoint; --init MODEL fine-tunes a model file, --score MODEL scores one\n"
+    "  train-classifier --data DIR --out FILE [--steps N] [--seed S]\n"
+    "                      train the action classifier of the realism metrics (IRA, FID; docs/eval.md)\n"
     "  grab-import --grab DIR --smplx MODEL --out DATASET [options]\n"
     "                      GRAB sequences flattened by scripts/grab_flatten.py with a user's SMPL-X model\n"
     "                      as a dataset at 20 fps (docs/grab.md)\n"
@@ -52,9 +55,14 @@ int main(int argc, char** argv) {
   const std::string command = argv[1];
   const Words args(argv + 2, argv + argc);
   static const std::pair<const char*, int (*)(const Words&)> kCommands[] = {
-      {"info", info_command},       {"demo-animation", demo_animation_command}, {"generate", generate_command},
-      {"eval", eval_command},       {"train", train_command},                   {"grab-import", grab_import_command},
-      {"synthesize", synthesize_command}};
+      {"info", info_command},
+      {"demo-animation", demo_animation_command},
+      {"generate", generate_command},
+      {"eval", eval_command},
+      {"train", train_command},
+      {"grab-import", grab_import_command},
+      {"synthesize", synthesize_command},
+      {"train-classifier", train_classifier_command}};
   for (const auto& [name, run] : kCommands)
     if (command == name) {
       try {

@@ -103,8 +103,9 @@ eval::Metrics sequence_metrics(const BodyModel& model, const geometry::Scene& ob
   return evaluate_sequence(model, object, s).metrics;
 }
 
-eval::SampleEvaluation evaluate_sequence(const BodyModel& model, const geometry::Scene& object, const Sequence& s,
-                                         const eval::PromptLabels* labels) {
+eval::SampleEvaluation evaluate_sequence(const BodyModel& model, const geometry::Scene& object,
+                                         const Sequence& s, const eval::PromptLabels* labels,
+                                         const eval::ActionClassifier* classifier) {
   const int64_t F = s.frames(), V = model.num_vertices();
   std::vector<float> verts(F * V * 3), global(F * kJoints * 9);
   const SkinSet all(model);
@@ -141,9 +142,7 @@ eval::SampleEvaluation evaluate_sequence(const BodyModel& model, const geometry:
   e.metrics = eval::compute_metrics(in, options);
   const eval::MotionView view{&model,   F, s.fps, s.joints.data(), global.data(), verts.data(), s.object_rot.data(),
                               s.object_trans.data(), &object, &table, &e.metrics.frames};
-  e.plausibility = eval::plausibility(view);
-  e.interaction = eval::interaction_check(view);
-  if (labels) e.prompt = eval::prompt_checks(view, *labels);
+  eval::evaluate_checks(e, view, labels, classifier);
   return e;
 }
 

@@ -36,8 +36,9 @@ Sequence synth_sequence(const body::BodyModel& model, const geometry::Scene& obj
 // The metrics of a sequence of the built-in body (penetration, floating, foot skate, ...).
 eval::Metrics sequence_metrics(const body::BodyModel& model, const geometry::Scene& object, const Sequence& s);
 // Its whole evaluation, as a generated sample's (eval/sample_metrics.h): the metrics, plausibility,
-// the interaction and, with labels, the prompt checks.
-eval::SampleEvaluation evaluate_sequence(const body::BodyModel& model, const geometry::Scene& object, const Sequence& s,
-                                         const eval::PromptLabels* labels = nullptr);
+// the interaction, with labels the prompt checks and with a classifier the recognised action.
+eval::SampleEvaluation evaluate_sequence(const body::BodyModel& model, const geometry::Scene& object,
+                                         const Sequence& s, const eval::PromptLabels* labels = nullptr,
+                                         const eval::ActionClassifier* classifier = nullptr);
 
 }  // namespace hoidini::data

@@ -1,6 +1,7 @@
 #include "eval/sample_metrics.h"
 
 #include "body/skinning.h"
+#include "eval/action_features.h"
 #include "losses/contact.h"
 #include "repr/features.h"
 #include "repr/world_motion.h"
@@ -45,10 +46,20 @@ SampleEvaluation evaluate_sample(const SampleMetricsInput& in, const PromptLabel
   e.metrics = compute_metrics(m, options);
   const MotionView view{in.body,           F,         in.fps,    w.joints.data(), w.global_rot.data(), w.vertices.data(),
                         w.object_rot.data(), w.object_trans.data(), in.object, in.table, &e.metrics.frames};
+  evaluate_checks(e, view, labels, in.classifier);
+  return e;
+}
+
+void evaluate_checks(SampleEvaluation& e, const MotionView& view, const PromptLabels* labels,
+                     const ActionClassifier* classifier) {
   e.plausibility = plausibility(view);
   e.interaction = interaction_check(view);
   if (labels) e.prompt = prompt_checks(view, *labels);
-  return e;
+  if (classifier) {
+    const std::vector<float> x =
+        action_features(view.joints, view.object_rot, view.object_trans, view.frames, view.fps);
+    e.recognition = classifier->recognise(x.data(), view.frames);
+  }
 }
 
 }  // namespace hoidini::eval

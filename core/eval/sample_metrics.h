@@ -2,13 +2,16 @@
 // transform, the body posed by forward kinematics and skinned whole, the contact targets built as
 // phase 2 builds them (losses::contact_targets on the object template); its metrics (metrics.h),
 // its physical plausibility (plausibility.h), whether an interaction happened, and with a person's
-// labels of its prompt the prompt checks (prompt_checks.h).
+// labels of its prompt the prompt checks (prompt_checks.h); with an action classifier, the action it
+// recognises and the embedding of the realism metrics (action_classifier.h).
 #pragma once
 
 #include <vector>
 
 #include "body/body_model.h"
+#include "eval/action_classifier.h"
 #include "eval/metrics.h"
+#include "eval/motion_view.h"
 #include "eval/plausibility.h"
 #include "eval/prompt_checks.h"
 #include "geometry/mesh.h"
@@ -32,6 +35,7 @@ struct SampleMetricsInput {
   nn::CView<float> target_contacts, target_local_points, target_rot, target_trans;
   std::vector<losses::GoalPose> goals;  // one sample's; frames outside [0, F) are skipped
   nn::CView<float> reference_contacts;  // [F, 60] optional
+  const ActionClassifier* classifier = nullptr;  // optional
   double fps = 20;
 };
 
@@ -40,8 +44,15 @@ struct SampleEvaluation {
   Plausibility plausibility;
   CheckResult interaction;
   std::optional<PromptChecks> prompt;  // with labels
+  std::optional<ActionRecognition> recognition;  // with a classifier
 };
 
 SampleEvaluation evaluate_sample(const SampleMetricsInput& in, const PromptLabels* labels = nullptr);
+
+// What follows the metrics, for any motion (a sample, a dataset's sequence): into e, whose metrics
+// the view's per-frame contact comes from, the plausibility, the interaction, the prompt checks
+// with labels and the recognised action with a classifier.
+void evaluate_checks(SampleEvaluation& e, const MotionView& view, const PromptLabels* labels,
+                     const ActionClassifier* classifier);
 
 }  // namespace hoidini::eval

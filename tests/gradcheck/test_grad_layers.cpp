@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "nn/action_net.h"
 #include "nn/activations.h"
 #include "nn/attention.h"
 #include "nn/batch_norm.h"
@@ -457,6 +458,42 @@ TEST(GradLayers, EncoderLayerWithPadding) {
     in.push_back({"x", x.view(), dx.cview()});
     expect_gradients(loss, in);
   }
+}
+
+// The action classifier's network: the cross-entropy of its logits plus a random projection of its
+// embedding, for two sequences whose frame counts do not divide by the segments (uneven spans).
+TEST(GradLayers, ActionNet) {
+  nn::Rng rng(11);
+  const nn::ActionNetConfig c{7, 6, 5, 4, 3};
+  Module m([&](auto b) { return nn::bind_action_net(b, c); }, rng);
+  const int64_t frames[] = {8, 4}, labels[] = {2, 0};
+  std::vector<Buf> xs, rs;
+  for (const int64_t f : frames) xs.push_back(randn({f, 7}, rng)), rs.push_back(randn({5}, rng));
+  Arena arena;
+  auto loss = [&] {
+    double l = 0;
+    std::vector<double> probs(4);
+    for (size_t i = 0; i < xs.size(); ++i) {
+      const Arena::Mark mark = arena.mark();
+      auto tape = nn::ActionNetTape<double>::alloc(arena, frames[i], c);
+      nn::action_net_forward<double>(xs[i].cview(), m.w, c, tape);
+      l += nn::softmax_cross_entropy<double>(tape.logits.data, 4, labels[i], probs.data());
+      l += dot(rs[i].cview(), CView<double>(tape.embedding.data, {5}));
+      arena.reset(mark);
+    }
+    return l;
+  };
+  for (size_t i = 0; i < xs.size(); ++i) {
+    auto tape = nn::ActionNetTape<double>::alloc(arena, frames[i], c);
+    nn::action_net_forward<double>(xs[i].cview(), m.w, c, tape);
+    std::vector<double> probs(4), dlogits(4);
+    nn::softmax_cross_entropy<double>(tape.logits.data, 4, labels[i], probs.data(), dlogits.data());
+    nn::action_net_backward<double>(m.dw, CView<double>(dlogits.data(), {4}), rs[i].cview(), xs[i].cview(),
+                                    m.w, c, tape, arena);
+    arena.clear();
+  }
+  m.remove_prior();
+  expect_gradients(loss, m.inputs());
 }
 
 }  // namespace

@@ -15,6 +15,7 @@ int demo_animation_command(const Words& args);
 int generate_command(const Words& args);
 int eval_command(const Words& args);
 int train_command(const Words& args);
+int train_classifier_command(const Words& args);
 int grab_import_command(const Words& args);
 int synthesize_command(const Words& args);
 

@@ -182,9 +182,10 @@ void eval_sequence(const Pick& p, const api::Generator& gen, const EvalFlags& f,
   const geometry::Mesh& mesh = object.mesh ? object.mesh->loaded.mesh : gen.objects().mesh(object.library);
   const data::Sequence window = cut(*seq, F);
   const eval::PromptLabels labels = entry_labels(e);
-  const eval::SampleEvaluation de = data::evaluate_sequence(gen.body(), geometry::Scene(mesh), window, &labels);
+  const eval::SampleEvaluation de =
+      data::evaluate_sequence(gen.body(), geometry::Scene(mesh), window, &labels, gen.classifier());
   const json data_metrics = api::evaluation_json(de);
-  for (int g = 0; g < groups; ++g) run.data[g].add(data_metrics);
+  for (int g = 0; g < groups; ++g) run.data[g].add(data_metrics, e.action);
   json seq_json = {{"id", e.id},         {"data_dir", p.dataset->dir()},     {"prompt", e.prompt},
                    {"object", e.object}, {"held_out", p.held_out},           {"frames", F},
                    {"data", data_metrics}, {"outputs", json::array()}};
@@ -194,7 +195,7 @@ void eval_sequence(const Pick& p, const api::Generator& gen, const EvalFlags& f,
       api::GenerationResult r =
           gen.run(sequence_request(e, seq, object, f, static_cast<uint64_t>(seed), modes[m]));
       api::SampleOutput& o = r.outputs.front();
-      for (int g = 0; g < groups; ++g) run.rows[g][m].add(o.json["metrics"]);
+      for (int g = 0; g < groups; ++g) run.rows[g][m].add(o.json["metrics"], e.action);
       seq_json["outputs"].push_back({{"mode", dno::mode_name(modes[m])}, {"seed", seed}, {"metrics", o.json["metrics"]}});
       per_mode[m].push_back(std::move(o.animation));
       done(e.id + " seed " + std::to_string(seed) + " " + dno::mode_name(modes[m]));
@@ -217,11 +218,12 @@ std::string write_eval(const EvalRun& run, const EvalFlags& f, const std::vector
   std::vector<std::string> names = {"data"}, mode_names;
   for (dno::Mode m : modes) mode_names.push_back(dno::mode_name(m));
   names.insert(names.end(), mode_names.begin(), mode_names.end());
-  const json summary = eval_summary(run.data[0], mode_names, run.rows[0]);
+  const eval::RealEmbeddings* real = gen.classifier() ? &gen.classifier()->real() : nullptr;
+  const json summary = eval_summary(run.data[0], mode_names, run.rows[0], real);
   std::string table = eval_table(summary, names);
   json held_out = nullptr;
   if (run.held_out > 0) {
-    held_out = eval_summary(run.data[1], mode_names, run.rows[1]);
+    held_out = eval_summary(run.data[1], mode_names, run.rows[1], real);
     table += "\nHeld-out objects (" + std::to_string(run.held_out) + " of " + std::to_string(picks.size()) +
              " sequences):\n\n" + eval_table(held_out, names);
   }

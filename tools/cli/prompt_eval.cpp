@@ -58,9 +58,11 @@ json read_json(const std::string& path) {
   return json::parse(in);
 }
 
-// The tables over the saved jobs: per mode the metrics and shares; per mode and action the share
-// of adherent jobs.
-std::string tables(const std::vector<Job>& jobs, const PromptEvalOptions& o, json& summary) {
+// The tables over the saved jobs: per mode the metrics and shares (with the realism figures against
+// `real` when the jobs were read by the classifier); per mode and action the share of adherent jobs
+// and of jobs the classifier recognised as the prompt's action (its id's first part).
+std::string tables(const std::vector<Job>& jobs, const PromptEvalOptions& o, const eval::RealEmbeddings* real,
+                   json& summary) {
   std::vector<std::string> modes, actions;
   for (dno::Mode m : o.modes) modes.push_back(dno::mode_name(m));
   std::map<std::string, EvalRow> rows;
@@ -68,16 +70,18 @@ std::string tables(const std::vector<Job>& jobs, const PromptEvalOptions& o, jso
   for (const Job& j : jobs) {
     const json r = read_json(j.file);
     const std::string mode = dno::mode_name(j.mode);
-    rows[mode].add(r["metrics"]);
+    rows[mode].add(r["metrics"], j.prompt->action);
     std::array<int64_t, 2>& n = by_action[mode][j.prompt->action];
     n[0] += r["metrics"]["prompt_checks"]["passed"].get<bool>(), ++n[1];
     if (std::find(actions.begin(), actions.end(), j.prompt->action) == actions.end()) actions.push_back(j.prompt->action);
   }
   summary = json::object();
-  for (const std::string& m : modes) summary[m] = row_json(rows[m]);
+  for (const std::string& m : modes) summary[m] = row_json(rows[m], real);
+  if (real && real->count > 0) summary["real_held_out"] = real_json(*real);
   std::string t = eval_table(summary, modes);
   // (Appended piece by piece: GCC 12 warns falsely on chains of string + in this function.)
-  t += "\nAdherent jobs by action (every prompt check passes):\n\n| |";
+  t += "\nAdherent jobs by action (every prompt check passes; \"recognised\": the classifier read the action "
+       "asked):\n\n| |";
   for (const std::string& a : actions) t.append(" ").append(a).append(" |");
   t += "\n|---|";
   for (size_t i = 0; i < actions.size(); ++i) t += "---|";
@@ -91,6 +95,17 @@ std::string tables(const std::vector<Job>& jobs, const PromptEvalOptions& o, jso
       per[a] = {{"ok", n[0]}, {"n", n[1]}};
     }
     summary[m]["adherent_by_action"] = per;
+    t += "\n";
+    if (!summary[m].contains("realism")) continue;
+    t.append("| ").append(m).append(" recognised |");
+    for (const std::string& a : actions) {
+      const json& by = summary[m]["realism"]["by_action"];
+      t.append(" ")
+          .append(by.contains(a) ? std::to_string(by[a]["ok"].get<int64_t>()) + "/" +
+                                       std::to_string(by[a]["n"].get<int64_t>())
+                                 : "–")
+          .append(" |");
+    }
     t += "\n";
   }
   return t;
@@ -132,7 +147,8 @@ std::string run_prompt_eval(const PromptEvalOptions& o) {
   }
   bar.finish();
   json summary;
-  const std::string table = tables(jobs, o, summary);
+  const std::string table =
+      tables(jobs, o, gen->classifier() ? &gen->classifier()->real() : nullptr, summary);
   const json record = {{"version", HOIDINI_VERSION}, {"prompts", o.prompts}, {"subset", o.subset.empty() ? "all" : o.subset},
                        {"jobs", jobs.size()},        {"seeds", o.seeds},     {"threads", threads},
                        {"dno", o.dno.to_json()},     {"summary", summary}};
