@@ -43,6 +43,7 @@ DataPaths resolve_data_paths(const DataOverrides& o) {
   p.objects = first({o.objects, env("HOIDINI_OBJECTS"), (d / "objects").string()});
   p.scripts = (d / "scripts").string();
   p.web = first({o.web, env("HOIDINI_WEB"), (d / "web").string()});
+  p.classifier_named = !env("HOIDINI_CLASSIFIER").empty();
   p.classifier =
       first({env("HOIDINI_CLASSIFIER"), (d / "models" / "action_classifier.safetensors").string()});
   return p;

@@ -27,6 +27,7 @@ struct DataOverrides {
 struct DataPaths {
   std::string data_dir;  // the folder the items not overridden come from
   std::string model, body, objects, scripts, web, classifier;
+  bool classifier_named = false;  // by $HOIDINI_CLASSIFIER: must exist (the default may be absent)
 };
 
 DataPaths resolve_data_paths(const DataOverrides& overrides = {});

@@ -175,7 +175,8 @@ nlohmann::json evaluation_json(const eval::SampleEvaluation& e) {
     const eval::ActionRecognition& r = *e.recognition;
     json probs = json::object();
     for (size_t k = 0; k < r.classes.size(); ++k) probs[r.classes[k]] = r.probabilities[k];
-    j["recognition"] = {{"action", r.name()},
+    j["recognition"] = {{"classifier", r.classifier},
+                        {"action", r.name()},
                         {"confidence", r.probabilities[r.action]},
                         {"probabilities", probs},
                         {"embedding", r.embedding}};

@@ -9,6 +9,7 @@
 #include "body/builtin_body.h"
 #include "diffusion/sampler.h"
 #include "geometry/scene.h"
+#include "hash.h"
 #include "job.h"
 #include "job_export.h"
 
@@ -122,10 +123,14 @@ Generator::Generator(std::unique_ptr<const GenerationModel> model, body::BodyMod
       classifier_(std::move(classifier)) {}
 
 std::unique_ptr<Generator> Generator::load(const DataPaths& paths, RequestLimits limits) {
-  std::unique_ptr<const eval::ActionClassifier> classifier;
-  if (std::filesystem::exists(paths.classifier))
-    classifier =
-        std::make_unique<const eval::ActionClassifier>(eval::ActionClassifier::load(paths.classifier));
+  std::unique_ptr<eval::ActionClassifier> classifier;
+  if (std::filesystem::exists(paths.classifier)) {
+    classifier = std::make_unique<eval::ActionClassifier>(eval::ActionClassifier::load(paths.classifier));
+    classifier->set_id(hex64(fnv1a64_file(paths.classifier)));
+  } else {
+    HOI_CHECK(!paths.classifier_named, paths.classifier,
+              ": no such action classifier file ($HOIDINI_CLASSIFIER)");
+  }
   return std::make_unique<Generator>(load_generation_model(paths.model), body::load_builtin_body(paths.body),
                                      ObjectLibrary::open(paths.objects), limits, std::move(classifier));
 }

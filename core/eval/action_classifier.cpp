@@ -1,7 +1,9 @@
 #include "eval/action_classifier.h"
 
 #include <algorithm>
+#include <cmath>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "eval/action_features.h"
 #include "nn/safetensors.h"
@@ -56,6 +58,7 @@ ActionRecognition ActionClassifier::recognise(const float* features, int64_t fra
   HOI_CHECK(frames >= config_.segments, "action classifier: ", frames, " frames, at least ", config_.segments,
             " needed");
   std::vector<float> x(features, features + frames * D);
+  for (const float v : x) HOI_CHECK(std::isfinite(v), "action classifier: a feature is not finite");
   for (int64_t f = 0; f < frames; ++f)
     for (int64_t k = 0; k < D; ++k) x[f * D + k] = (x[f * D + k] - mean_[k]) / std_[k];
   nn::Arena arena(size_t(4) * frames * config_.hidden * sizeof(float) + (size_t(1) << 16));
@@ -67,6 +70,7 @@ ActionRecognition ActionClassifier::recognise(const float* features, int64_t fra
   r.action = std::max_element(r.probabilities.begin(), r.probabilities.end()) - r.probabilities.begin();
   r.embedding.assign(tape.embedding.data, tape.embedding.data + config_.embed);
   r.classes = classes_;
+  r.classifier = id_;
   return r;
 }
 
@@ -134,6 +138,7 @@ ActionClassifier ActionClassifier::load(const std::string& path) {
     } catch (const json::exception& e) {
       HOI_FAIL(path, ": 'held_out' is not the expected JSON (", e.what(), ")");
     }
+    HOI_CHECK(r.count > 0, path, ": 'held_out' counts ", r.count, " sequences");
     c.set_real(std::move(r));
   }
   for (const auto& [k, v] : f.metadata())

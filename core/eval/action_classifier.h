@@ -22,6 +22,7 @@
 namespace hoidini::eval {
 
 struct ActionRecognition {
+  std::string classifier;            // the classifier's id (ActionClassifier::id)
   int64_t action = -1;               // index into classes
   std::vector<std::string> classes;  // the classifier's names
   std::vector<float> probabilities;  // [classes]
@@ -53,7 +54,8 @@ class ActionClassifier {
   // Atomic (a temporary file renamed into place).
   void save(const std::string& path) const;
 
-  // features [F, in] as action_features gives them (not normalised), F >= config().segments.
+  // features [F, in] as action_features gives them (not normalised), F >= config().segments, all
+  // finite (else Error). Safe to call from several threads at once.
   ActionRecognition recognise(const float* features, int64_t frames) const;
   // The class index of a name, -1 when none.
   int64_t class_index(const std::string& name) const;
@@ -61,11 +63,14 @@ class ActionClassifier {
   const nn::ActionNetConfig& config() const { return config_; }
   const std::vector<std::string>& classes() const { return classes_; }
   const nn::ParamStore<float>& params() const { return params_; }
-  nn::ParamStore<float>& params() { return params_; }
   const std::vector<float>& feature_mean() const { return mean_; }
   const std::vector<float>& feature_std() const { return std_; }
   const RealEmbeddings& real() const { return real_; }
   void set_real(RealEmbeddings r) { real_ = std::move(r); }
+  // What tells this classifier's readings from another's (the job layer sets its file's hash);
+  // every recognition carries it.
+  const std::string& id() const { return id_; }
+  void set_id(std::string id) { id_ = std::move(id); }
   // Free provenance written as metadata (body, data_fingerprint, steps, ...).
   std::map<std::string, std::string>& provenance() { return provenance_; }
   const std::map<std::string, std::string>& provenance() const { return provenance_; }
@@ -80,6 +85,7 @@ class ActionClassifier {
   std::vector<std::string> classes_;
   RealEmbeddings real_;
   std::map<std::string, std::string> provenance_;
+  std::string id_;
 };
 
 // The layout of a config's network.

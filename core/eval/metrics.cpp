@@ -102,11 +102,7 @@ Metrics compute_metrics(const MotionInput& in, const MetricOptions& opt) {
       depth = std::max(depth, std::sqrt(double(in.object->closest_point(rest[v]).sq_dist)));
     }
     // Object vertices in the body: its BVH only when some vertex falls in the body's bounding box.
-    Bounds body_box{{bv[0], bv[1], bv[2]}, {bv[0], bv[1], bv[2]}};
-    for (int64_t v = 1; v < nv; ++v)
-      for (int c = 0; c < 3; ++c)
-        body_box.lo[c] = std::min(body_box.lo[c], bv[3 * v + c]),
-        body_box.hi[c] = std::max(body_box.hi[c], bv[3 * v + c]);
+    const Bounds body_box = geometry::bounds_of(bv, nv);
     std::optional<Scene> body_scene;
     for (int64_t i = 0; i < obj.num_vertices(); ++i) {
       const Vec3d w = geometry::posed_point(r, t, obj.vertex(i));

@@ -108,6 +108,10 @@ void action_net_backward(const ActionNetW<T>& dw, CView<T> dlogits, CView<T> dem
                          const ActionNetW<T>& w, const ActionNetConfig& c, const ActionNetTape<T>& t,
                          Arena& arena) {
   const int64_t F = x.rows(), H = c.hidden, S = c.segments, E = c.embed;
+  HOI_CHECK(
+      t.a1.rows() == F && dlogits.numel() == c.classes && (dembedding.empty() || dembedding.numel() == E),
+      "action net backward: input of ", F, " frames, tape of ", t.a1.rows(), ", dlogits of ", dlogits.numel(),
+      " (", c.classes, " classes), dembedding of ", dembedding.numel(), " (", E, " or none)");
   const Arena::Mark mark = arena.mark();
   View<T> de = arena.alloc<T>({1, E}), dpooled = arena.alloc<T>({1, S * H});
   View<T> dh = arena.alloc<T>({F, H}), dh1 = arena.alloc<T>({F, H});

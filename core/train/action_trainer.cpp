@@ -31,8 +31,7 @@ void ActionTrainOptions::validate() const {
 namespace {
 
 // Mean and std of every feature over every frame of the examples.
-void feature_moments(const std::vector<ActionExample>& xs, std::vector<float>& mean,
-                     std::vector<float>& std) {
+void feature_moments(const std::vector<ActionExample>& xs, std::vector<float>& mean, std::vector<float>& sd) {
   const int64_t D = kActionFeatures;
   std::vector<double> s(D, 0.0), s2(D, 0.0);
   double n = 0;
@@ -44,24 +43,24 @@ void feature_moments(const std::vector<ActionExample>& xs, std::vector<float>& m
       }
     n += double(e.frames);
   }
-  mean.resize(D), std.resize(D);
+  mean.resize(D), sd.resize(D);
   for (int64_t k = 0; k < D; ++k) {
     mean[k] = float(s[k] / n);
-    std[k] = float(std::sqrt(std::max(0.0, s2[k] / n - (s[k] / n) * (s[k] / n))));
+    sd[k] = float(std::sqrt(std::max(0.0, s2[k] / n - (s[k] / n) * (s[k] / n))));
   }
 }
 
-// One training draw: a random crop of example e, normalised, into x; returns its frame count.
-int64_t draw(const ActionExample& e, const ActionClassifier& c, double crop, nn::Rng& rng,
-             std::vector<float>& x) {
-  const int64_t D = kActionFeatures, F = e.frames, S = c.config().segments;
+// One training draw: a random crop of example e (at least `segments` frames), normalised by mean
+// and sd, into x; returns its frame count.
+int64_t draw(const ActionExample& e, const std::vector<float>& mean, const std::vector<float>& sd,
+             int64_t segments, double crop, nn::Rng& rng, std::vector<float>& x) {
+  const int64_t D = kActionFeatures, F = e.frames, S = segments;
   const int64_t cut = int64_t(crop * double(F));
   int64_t a = cut > 0 ? rng.uniform_int(cut + 1) : 0, b = F - (cut > 0 ? rng.uniform_int(cut + 1) : 0);
   if (b - a < S) a = 0, b = F;
   x.resize((b - a) * D);
   for (int64_t f = a; f < b; ++f)
-    for (int64_t k = 0; k < D; ++k)
-      x[(f - a) * D + k] = (e.features[f * D + k] - c.feature_mean()[k]) / c.feature_std()[k];
+    for (int64_t k = 0; k < D; ++k) x[(f - a) * D + k] = (e.features[f * D + k] - mean[k]) / sd[k];
   return b - a;
 }
 
@@ -98,25 +97,26 @@ ActionClassifier train_action_classifier(const std::vector<ActionExample>& train
                     int64_t(e.features.size()) == e.frames * kActionFeatures,
                 "action classifier training: an example with label ", e.label, " and ", e.frames,
                 " frames does not fit ", net.classes, " classes and ", net.segments, " segments");
-  std::vector<float> mean, std;
-  feature_moments(train, mean, std);
+  HOI_CHECK(every > 0, "action classifier training: the progress interval must be > 0, got ", every);
+  std::vector<float> mean, sd;
+  feature_moments(train, mean, sd);
+  for (float& s : sd) s = std::max(s, ActionClassifier::kMinStd);  // as the classifier will read them
   nn::ParamStore<float> params(eval::action_net_layout(net));
   nn::init_default(params, options.seed);
-  ActionClassifier c(net, std::move(params), std::move(mean), std::move(std), std::move(classes));
 
-  nn::GradStore<float> grads(c.params().layout());
-  const auto w = nn::bind_action_net(nn::Binder<float>(&c.params()), net);
+  nn::GradStore<float> grads(params.layout());
+  const auto w = nn::bind_action_net(nn::Binder<float>(&params), net);
   const auto dw = nn::bind_action_net(nn::Binder<float>(&grads), net);
-  nn::AdamW<float> adam(c.params().layout(), {options.lr, 0.9, 0.999, 1e-8, options.weight_decay});
+  nn::AdamW<float> adam(params.layout(), {options.lr, 0.9, 0.999, 1e-8, options.weight_decay});
   nn::Arena arena;
   std::vector<float> x, probs(net.classes), dlogits(net.classes);
   for (int64_t step = 0; step < options.steps; ++step) {
-    nn::Rng rng(nn::splitmix64(options.seed) ^ nn::splitmix64(uint64_t(step)));
+    nn::Rng rng(nn::splitmix64(nn::splitmix64(options.seed ^ 0x616374696f6eull) ^ uint64_t(step)));
     grads.zero();
     double loss = 0;
     for (int64_t i = 0; i < options.batch; ++i) {
       const ActionExample& e = train[rng.uniform_int(int64_t(train.size()))];
-      const int64_t F = draw(e, c, options.crop, rng, x);
+      const int64_t F = draw(e, mean, sd, net.segments, options.crop, rng, x);
       const nn::Arena::Mark mark = arena.mark();
       auto tape = nn::ActionNetTape<float>::alloc(arena, F, net);
       const nn::CView<float> xv(x.data(), {F, kActionFeatures});
@@ -127,10 +127,11 @@ ActionClassifier train_action_classifier(const std::vector<ActionExample>& train
                                      tape, arena);
       arena.reset(mark);
     }
-    adam.step(c.params(), grads);
+    adam.step(params, grads);
     if (progress && ((step + 1) % every == 0 || step + 1 == options.steps))
       progress(step + 1, loss / double(options.batch));
   }
+  ActionClassifier c(net, std::move(params), std::move(mean), std::move(sd), std::move(classes));
   c.set_real(measure_held_out(c, held_out));
   c.provenance()["steps"] = std::to_string(options.steps);
   return c;

@@ -95,6 +95,7 @@ TEST(EmbeddedModel, IsTheDefaultModelOfGenerate) {
   EXPECT_EQ(rec["probabilities"].size(), 8u);
   EXPECT_TRUE(rec["probabilities"].contains(rec["action"].get<std::string>()));
   EXPECT_EQ(rec["embedding"].size(), 64u);
+  EXPECT_EQ(rec["classifier"], fnv1a64_of_file(kClassifier));
 }
 
 // Two objects x every action that fits them, one sequence each.
@@ -131,6 +132,13 @@ TEST(ShippedClassifier, BadArgumentsAndFilesGetOneLine) {
   r = run_command(cli() + " train-classifier --score " + kModel + " --data /nonexistent 2>&1");
   EXPECT_EQ(r.code, 1) << r.out;
   EXPECT_TRUE(contains(r.out, "not an action classifier")) << r.out;
+  EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
+  // A classifier named by $HOIDINI_CLASSIFIER must be there (only the default may be missing).
+  r = run_command("HOIDINI_CLASSIFIER=/nonexistent/c.safetensors " + cli() +
+                  " generate --prompt 'lift the mug' --object mug --frames 40 --mode inference_only --out " +
+                  work_dir("embedded_model") + "/no_classifier 2>&1");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_TRUE(contains(r.out, "/nonexistent/c.safetensors: no such action classifier file")) << r.out;
   EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
 }
 

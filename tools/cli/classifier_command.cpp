@@ -53,7 +53,7 @@ void add_example(std::vector<train::ActionExample>& out, const data::Sequence& s
                  const std::vector<std::string>& classes) {
   const auto it = std::find(classes.begin(), classes.end(), s.action);
   HOI_CHECK(it != classes.end(), "sequence ", s.id, " has action '", s.action,
-            "', not one of the eight the classifier knows");
+            "', not one of the classifier's classes");
   out.push_back(train::action_example(s, it - classes.begin()));
 }
 

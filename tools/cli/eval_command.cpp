@@ -289,6 +289,11 @@ int run_eval(const EvalFlags& f) {
     check_requests(picks, *gen, f, modes);
     EvalRun run;
     for (auto& r : run.rows) r.resize(modes.size());
+    if (gen->classifier()) {  // whose readings the realism figures count
+      for (EvalRow& d : run.data) d.classifier = gen->classifier()->id();
+      for (auto& rows : run.rows)
+        for (EvalRow& r : rows) r.classifier = gen->classifier()->id();
+    }
     const int64_t total = static_cast<int64_t>(picks.size()) * f.seeds * static_cast<int64_t>(modes.size());
     ProgressBar bar("eval", total, "output");
     int64_t done = 0;

@@ -31,17 +31,21 @@ std::string cell(const json& ms, int digits = 1) {
   return buf;
 }
 
+json frac(int64_t ok, int64_t n) {
+  return {{"ok", ok}, {"n", n}};
+}
+
+}  // namespace
+
 std::string fraction(const json& f) {
   if (f["n"].get<int64_t>() == 0) return "–";
   return std::to_string(f["ok"].get<int64_t>()) + "/" + std::to_string(f["n"].get<int64_t>());
 }
 
-json frac(int64_t ok, int64_t n) { return {{"ok", ok}, {"n", n}}; }
-
-}  // namespace
-
 void EvalRow::add(const json& m, const std::string& asked_action) {
-  if (!asked_action.empty() && m.contains("recognition")) {
+  const bool read = !classifier.empty() && m.contains("recognition");
+  if (read && m["recognition"].value("classifier", "") != classifier) ++read_by_another;
+  if (read && !asked_action.empty() && m["recognition"].value("classifier", "") == classifier) {
     asked.push_back(asked_action);
     recognised.push_back(m["recognition"]["action"].get<std::string>());
     for (const json& v : m["recognition"]["embedding"]) embeddings.push_back(v.get<float>());
@@ -88,7 +92,8 @@ json realism_json(const EvalRow& r, const eval::RealEmbeddings* real) {
                                                     {real->mean, real->covariance, real->count}))
                       : json(nullptr)},
           {"diversity", eval::mean_pair_distance(r.embeddings, n, E)},
-          {"multimodality", eval::multimodality(r.embeddings, labels, E)}};
+          {"multimodality", eval::multimodality(r.embeddings, labels, E)},
+          {"read_by_another_classifier", r.read_by_another}};
 }
 
 }  // namespace

@@ -27,10 +27,13 @@ struct EvalRow {
   std::map<std::string, std::array<int64_t, 2>> checks;  // check name -> {passed, counted}
   int64_t outputs = 0, interactions = 0, adherent = 0, plausible = 0, within_5mm = 0;
   std::vector<double> diversity;  // per sequence: the mean distance over seed pairs
-  // Of the outputs the classifier read ("recognition"): the action asked, the one recognised, the
-  // embeddings [n, E].
+  // The classifier whose readings count (its id; "" for none). Of the outputs it read
+  // ("recognition"): the action asked, the one recognised, the embeddings [n, E]; the outputs
+  // another classifier read (a job saved before a retrain) are only counted.
+  std::string classifier;
   std::vector<std::string> asked, recognised;
   std::vector<float> embeddings;
+  int64_t read_by_another = 0;
   // One output's "metrics" (api::evaluation_json: what a result file and a saved job hold) and the
   // action it was asked to do ("" when none is known).
   void add(const nlohmann::json& metrics, const std::string& asked_action = "");
@@ -46,6 +49,8 @@ nlohmann::json real_json(const eval::RealEmbeddings& real);
 // inference_only when both are there; with `real` the realism figures against it.
 nlohmann::json eval_summary(const EvalRow& data, const std::vector<std::string>& modes,
                             const std::vector<EvalRow>& rows, const eval::RealEmbeddings* real = nullptr);
+// "ok/n" of a {ok, n} share, "–" when n is 0.
+std::string fraction(const nlohmann::json& share);
 // The Markdown tables of a summary, rows in `names` order: the metrics and shares, then the checks.
 std::string eval_table(const nlohmann::json& summary, const std::vector<std::string>& names);
 

@@ -59,10 +59,11 @@ json read_json(const std::string& path) {
 }
 
 // The tables over the saved jobs: per mode the metrics and shares (with the realism figures against
-// `real` when the jobs were read by the classifier); per mode and action the share of adherent jobs
-// and of jobs the classifier recognised as the prompt's action (its id's first part).
-std::string tables(const std::vector<Job>& jobs, const PromptEvalOptions& o, const eval::RealEmbeddings* real,
-                   json& summary) {
+// the classifier's held-out real sequences when the jobs were read by it); per mode and action the share of
+// adherent jobs and of jobs the classifier recognised as the prompt's action (its id's first part).
+std::string tables(const std::vector<Job>& jobs, const PromptEvalOptions& o,
+                   const eval::ActionClassifier* classifier, json& summary) {
+  const eval::RealEmbeddings* real = classifier ? &classifier->real() : nullptr;
   std::vector<std::string> modes, actions;
   for (dno::Mode m : o.modes) modes.push_back(dno::mode_name(m));
   std::map<std::string, EvalRow> rows;
@@ -70,6 +71,7 @@ std::string tables(const std::vector<Job>& jobs, const PromptEvalOptions& o, con
   for (const Job& j : jobs) {
     const json r = read_json(j.file);
     const std::string mode = dno::mode_name(j.mode);
+    if (classifier) rows[mode].classifier = classifier->id();
     rows[mode].add(r["metrics"], j.prompt->action);
     std::array<int64_t, 2>& n = by_action[mode][j.prompt->action];
     n[0] += r["metrics"]["prompt_checks"]["passed"].get<bool>(), ++n[1];
@@ -91,8 +93,8 @@ std::string tables(const std::vector<Job>& jobs, const PromptEvalOptions& o, con
     json per = json::object();
     for (const std::string& a : actions) {
       const std::array<int64_t, 2> n = by_action[m][a];
-      t.append(" ").append(std::to_string(n[0])).append("/").append(std::to_string(n[1])).append(" |");
       per[a] = {{"ok", n[0]}, {"n", n[1]}};
+      t.append(" ").append(fraction(per[a])).append(" |");
     }
     summary[m]["adherent_by_action"] = per;
     t += "\n";
@@ -100,11 +102,7 @@ std::string tables(const std::vector<Job>& jobs, const PromptEvalOptions& o, con
     t.append("| ").append(m).append(" recognised |");
     for (const std::string& a : actions) {
       const json& by = summary[m]["realism"]["by_action"];
-      t.append(" ")
-          .append(by.contains(a) ? std::to_string(by[a]["ok"].get<int64_t>()) + "/" +
-                                       std::to_string(by[a]["n"].get<int64_t>())
-                                 : "–")
-          .append(" |");
+      t.append(" ").append(by.contains(a) ? fraction(by[a]) : "–").append(" |");
     }
     t += "\n";
   }
@@ -147,8 +145,7 @@ std::string run_prompt_eval(const PromptEvalOptions& o) {
   }
   bar.finish();
   json summary;
-  const std::string table =
-      tables(jobs, o, gen->classifier() ? &gen->classifier()->real() : nullptr, summary);
+  const std::string table = tables(jobs, o, gen->classifier(), summary);
   const json record = {{"version", HOIDINI_VERSION}, {"prompts", o.prompts}, {"subset", o.subset.empty() ? "all" : o.subset},
                        {"jobs", jobs.size()},        {"seeds", o.seeds},     {"threads", threads},
                        {"dno", o.dno.to_json()},     {"summary", summary}};
