@@ -66,7 +66,7 @@ ActionRecognition ActionClassifier::recognise(const float* features, int64_t fra
   nn::action_net_forward<float>(nn::CView<float>(x.data(), {frames, D}), w_, config_, tape);
   ActionRecognition r;
   r.probabilities.resize(config_.classes);
-  nn::softmax_cross_entropy<float>(tape.logits.data, config_.classes, 0, r.probabilities.data());
+  nn::softmax<float>(tape.logits.data, config_.classes, r.probabilities.data());
   r.action = std::max_element(r.probabilities.begin(), r.probabilities.end()) - r.probabilities.begin();
   r.embedding.assign(tape.embedding.data, tape.embedding.data + config_.embed);
   r.classes = classes_;
@@ -80,10 +80,10 @@ void ActionClassifier::save(const std::string& path) const {
   const int64_t D = config_.in, E = config_.embed;
   w.add<float>("feature_mean", nn::CView<float>(mean_.data(), {D}));
   w.add<float>("feature_std", nn::CView<float>(std_.data(), {D}));
-  if (real_.count > 0) {
-    w.add<double>("real_mean", nn::CView<double>(real_.mean.data(), {E}));
-    w.add<double>("real_cov", nn::CView<double>(real_.covariance.data(), {E, E}));
-    w.set_metadata("held_out", json{{"sequences", real_.count},
+  if (real_.stats.count > 0) {
+    w.add<double>("real_mean", nn::CView<double>(real_.stats.mean.data(), {E}));
+    w.add<double>("real_cov", nn::CView<double>(real_.stats.covariance.data(), {E, E}));
+    w.set_metadata("held_out", json{{"sequences", real_.stats.count},
                                     {"accuracy", real_.accuracy},
                                     {"diversity", real_.diversity},
                                     {"multimodality", real_.multimodality}}
@@ -124,21 +124,22 @@ ActionClassifier ActionClassifier::load(const std::string& path) {
                      f.values<float>("feature_std"), std::move(classes));
   if (f.find("real_mean")) {
     RealEmbeddings r;
-    r.mean = f.values<double>("real_mean");
-    r.covariance = f.values<double>("real_cov");
+    EmbeddingStats& s = r.stats;
+    s.mean = f.values<double>("real_mean");
+    s.covariance = f.values<double>("real_cov");
     HOI_CHECK(
-        int64_t(r.mean.size()) == config.embed && int64_t(r.covariance.size()) == config.embed * config.embed,
+        int64_t(s.mean.size()) == config.embed && int64_t(s.covariance.size()) == config.embed * config.embed,
         path, ": real_mean/real_cov do not fit the embedding of ", config.embed);
     try {
       const json h = json::parse(meta(f, "held_out"));
-      r.count = h.at("sequences").get<int64_t>();
+      s.count = h.at("sequences").get<int64_t>();
       r.accuracy = h.at("accuracy").get<double>();
       r.diversity = h.at("diversity").get<double>();
       r.multimodality = h.at("multimodality").get<double>();
     } catch (const json::exception& e) {
       HOI_FAIL(path, ": 'held_out' is not the expected JSON (", e.what(), ")");
     }
-    HOI_CHECK(r.count > 0, path, ": 'held_out' counts ", r.count, " sequences");
+    HOI_CHECK(s.count > 0, path, ": 'held_out' counts ", s.count, " sequences");
     c.set_real(std::move(r));
   }
   for (const auto& [k, v] : f.metadata())

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "eval/realism.h"
 #include "nn/action_net.h"
 #include "nn/param_store.h"
 
@@ -32,9 +33,7 @@ struct ActionRecognition {
 
 // The held-out real sequences' embeddings, summarised.
 struct RealEmbeddings {
-  std::vector<double> mean;        // [E]
-  std::vector<double> covariance;  // [E, E], the unbiased estimate
-  int64_t count = 0;
+  EmbeddingStats stats;                     // count 0: none (the file holds no held-out statistics)
   double accuracy = 0;                      // share of them recognised as their own action
   double diversity = 0, multimodality = 0;  // realism.h's, over them
 };

@@ -18,7 +18,8 @@ Eigen::Map<const Matrix> as_matrix(const std::vector<double>& v, int64_t dim) {
   return {v.data(), dim, dim};
 }
 
-// The square root of a symmetric PSD matrix and the trace of it.
+// The eigendecomposition of a symmetric matrix (symmetrised against round-off); the square root of
+// a symmetric PSD matrix, and the trace of that square root, from it.
 Eigen::SelfAdjointEigenSolver<Matrix> eigen_of(const Matrix& m) {
   return Eigen::SelfAdjointEigenSolver<Matrix>(0.5 * (m + m.transpose()));
 }

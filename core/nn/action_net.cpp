@@ -134,15 +134,21 @@ void action_net_backward(const ActionNetW<T>& dw, CView<T> dlogits, CView<T> dem
 }
 
 template <class T>
-double softmax_cross_entropy(const T* logits, int64_t n, int64_t label, T* probs, T* dlogits, T scale) {
-  HOI_CHECK(label >= 0 && label < n, "cross entropy: label ", label, " outside [0, ", n, ")");
+double softmax(const T* logits, int64_t n, T* probs) {
   const T top = *std::max_element(logits, logits + n);
   double sum = 0;
   for (int64_t i = 0; i < n; ++i) sum += std::exp(double(logits[i] - top));
   for (int64_t i = 0; i < n; ++i) probs[i] = T(std::exp(double(logits[i] - top)) / sum);
+  return double(top) + std::log(sum);
+}
+
+template <class T>
+double softmax_cross_entropy(const T* logits, int64_t n, int64_t label, T* probs, T* dlogits, T scale) {
+  HOI_CHECK(label >= 0 && label < n, "cross entropy: label ", label, " outside [0, ", n, ")");
+  const double log_sum = softmax(logits, n, probs);
   if (dlogits)
     for (int64_t i = 0; i < n; ++i) dlogits[i] = (probs[i] - T(i == label ? 1 : 0)) * scale;
-  return std::log(sum) - double(logits[label] - top);
+  return log_sum - double(logits[label]);
 }
 
 #define HOI_INSTANTIATE(T)                                                                    \
@@ -153,6 +159,7 @@ double softmax_cross_entropy(const T* logits, int64_t n, int64_t label, T* probs
   template void action_net_backward<T>(const ActionNetW<T>&, CView<T>, CView<T>, CView<T>,    \
                                        const ActionNetW<T>&, const ActionNetConfig&,          \
                                        const ActionNetTape<T>&, Arena&);                      \
+  template double softmax<T>(const T*, int64_t, T*);                                          \
   template double softmax_cross_entropy<T>(const T*, int64_t, int64_t, T*, T*, T);
 HOI_INSTANTIATE(float)
 HOI_INSTANTIATE(double)

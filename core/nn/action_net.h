@@ -56,8 +56,13 @@ void action_net_backward(const ActionNetW<T>& dw, CView<T> dlogits, CView<T> dem
                          const ActionNetW<T>& w, const ActionNetConfig& c, const ActionNetTape<T>& tape,
                          Arena& arena);
 
-// Softmax of logits [n] into probs [n]; returns -log probs[label] and, when dlogits is not null,
-// writes (probs - onehot(label)) * scale there.
+// Softmax of logits [n] into probs [n] (in double, the largest logit subtracted); returns
+// log(sum exp(logits)).
+template <class T>
+double softmax(const T* logits, int64_t n, T* probs);
+
+// softmax() into probs [n]; returns -log probs[label] and, when dlogits is not null, writes
+// (probs - onehot(label)) * scale there.
 template <class T>
 double softmax_cross_entropy(const T* logits, int64_t n, int64_t label, T* probs, T* dlogits = nullptr,
                              T scale = T(1));

@@ -71,8 +71,7 @@ eval::RealEmbeddings measure_held_out(const ActionClassifier& c, const std::vect
   std::vector<float> emb;
   r.accuracy = recognition_accuracy(c, held_out, &emb);
   const int64_t E = c.config().embed, n = int64_t(held_out.size());
-  const eval::EmbeddingStats s = eval::embedding_stats(emb, n, E);
-  r.mean = s.mean, r.covariance = s.covariance, r.count = n;
+  r.stats = eval::embedding_stats(emb, n, E);
   std::vector<int64_t> labels;
   for (const ActionExample& e : held_out) labels.push_back(e.label);
   r.diversity = eval::mean_pair_distance(emb, n, E);

@@ -148,7 +148,7 @@ TEST(ActionTrainer, LearnsWhatOnlyTheOrderOfTheFramesTells) {
   ASSERT_EQ(losses.size(), 6u);
   EXPECT_LT(losses.back(), 0.5 * losses.front());
   EXPECT_GE(c.real().accuracy, 0.95);
-  EXPECT_EQ(c.real().count, 30);
+  EXPECT_EQ(c.real().stats.count, 30);
   EXPECT_GT(c.real().diversity, c.real().multimodality);  // the classes lie apart in the embedding
   // One step has not learnt it: the test can fail.
   o.steps = 1;
@@ -166,7 +166,8 @@ TEST(ActionClassifier, FileRoundTripRecognisesAlike) {
   const eval::ActionClassifier d = eval::ActionClassifier::load(path);
   EXPECT_EQ(d.classes(), c.classes());
   EXPECT_EQ(d.provenance().at("steps"), "20");
-  EXPECT_EQ(d.real().count, 12);
+  EXPECT_EQ(d.real().stats.count, 12);
+  EXPECT_EQ(d.real().stats.covariance, c.real().stats.covariance);
   EXPECT_DOUBLE_EQ(d.real().accuracy, c.real().accuracy);
   const auto a = c.recognise(xs[4].features.data(), xs[4].frames),
              b = d.recognise(xs[4].features.data(), xs[4].frames);

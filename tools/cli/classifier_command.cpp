@@ -5,6 +5,7 @@
 // multimodality, the data's fingerprint and the seconds taken. --score FILE instead recognises
 // every sequence of the dataset (all splits) with a classifier file and prints its accuracy.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -57,16 +58,25 @@ void add_example(std::vector<train::ActionExample>& out, const data::Sequence& s
   out.push_back(train::action_example(s, it - classes.begin()));
 }
 
-nlohmann::json per_action(const eval::ActionClassifier& c, const std::vector<train::ActionExample>& xs) {
-  nlohmann::json j = nlohmann::json::object();
-  for (size_t k = 0; k < c.classes().size(); ++k) {
-    std::vector<train::ActionExample> of;
-    for (const auto& e : xs)
-      if (e.label == int64_t(k)) of.push_back(e);
-    if (!of.empty())
-      j[c.classes()[k]] = {{"sequences", of.size()}, {"accuracy", train::recognition_accuracy(c, of)}};
+// Each example recognised once: {sequences, accuracy, per_action: {name: {sequences, accuracy}}}.
+nlohmann::json recognition_json(const eval::ActionClassifier& c,
+                                const std::vector<train::ActionExample>& xs) {
+  std::vector<std::array<int64_t, 2>> tally(c.classes().size());  // per class: recognised, seen
+  for (const train::ActionExample& e : xs) {
+    std::array<int64_t, 2>& t = tally[size_t(e.label)];
+    t[0] += c.recognise(e.features.data(), e.frames).action == e.label, ++t[1];
   }
-  return j;
+  nlohmann::json per = nlohmann::json::object();
+  int64_t right = 0;
+  for (size_t k = 0; k < tally.size(); ++k) {
+    right += tally[k][0];
+    if (tally[k][1] > 0)
+      per[c.classes()[k]] = {{"sequences", tally[k][1]},
+                             {"accuracy", double(tally[k][0]) / double(tally[k][1])}};
+  }
+  return {{"sequences", xs.size()},
+          {"accuracy", xs.empty() ? 0.0 : double(right) / double(xs.size())},
+          {"per_action", per}};
 }
 
 void run_score(const ClassifierFlags& f) {
@@ -74,11 +84,8 @@ void run_score(const ClassifierFlags& f) {
   const data::Dataset d = data::Dataset::open(f.data);
   std::vector<train::ActionExample> xs;
   for (const data::DatasetEntry& e : d.entries()) add_example(xs, d.load(e), c.classes());
-  const nlohmann::json j = {{"classifier", f.score},
-                            {"data", f.data},
-                            {"sequences", xs.size()},
-                            {"accuracy", train::recognition_accuracy(c, xs)},
-                            {"per_action", per_action(c, xs)}};
+  nlohmann::json j = {{"classifier", f.score}, {"data", f.data}};
+  j.update(recognition_json(c, xs));
   std::printf("%s\n", j.dump(2).c_str());
 }
 
@@ -119,11 +126,11 @@ void run(const ClassifierFlags& f) {
       {"train_sequences", train.size()},
       {"train_accuracy", train::recognition_accuracy(c, train)},
       {"held_out",
-       {{"sequences", r.count},
+       {{"sequences", r.stats.count},
         {"accuracy", r.accuracy},
         {"diversity", r.diversity},
         {"multimodality", r.multimodality},
-        {"per_action", per_action(c, held_out)}}},
+        {"per_action", recognition_json(c, held_out)["per_action"]}}},
       {"steps", f.train.steps},
       {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()}};
   std::printf("%s\n", j.dump(2).c_str());

@@ -85,11 +85,10 @@ json realism_json(const EvalRow& r, const eval::RealEmbeddings* real) {
     labels.push_back(it - names.begin());
     if (it == names.end()) names.push_back(r.asked[i]);
   }
-  const bool fid = real && real->count > 0 && n >= 2 && int64_t(real->mean.size()) == E;
+  const bool fid = real && real->stats.count > 0 && n >= 2 && int64_t(real->stats.mean.size()) == E;
   return {{"recognised", frac(ok, n)},
           {"by_action", by},
-          {"fid", fid ? json(eval::frechet_distance(eval::embedding_stats(r.embeddings, n, E),
-                                                    {real->mean, real->covariance, real->count}))
+          {"fid", fid ? json(eval::frechet_distance(eval::embedding_stats(r.embeddings, n, E), real->stats))
                       : json(nullptr)},
           {"diversity", eval::mean_pair_distance(r.embeddings, n, E)},
           {"multimodality", eval::multimodality(r.embeddings, labels, E)},
@@ -99,7 +98,7 @@ json realism_json(const EvalRow& r, const eval::RealEmbeddings* real) {
 }  // namespace
 
 json real_json(const eval::RealEmbeddings& real) {
-  return {{"sequences", real.count},
+  return {{"sequences", real.stats.count},
           {"accuracy", real.accuracy},
           {"diversity", real.diversity},
           {"multimodality", real.multimodality}};
@@ -129,7 +128,7 @@ json eval_summary(const EvalRow& data, const std::vector<std::string>& modes,
                   const std::vector<EvalRow>& rows, const eval::RealEmbeddings* real) {
   json j = {{"data", row_json(data, real)}};
   for (size_t m = 0; m < modes.size(); ++m) j[modes[m]] = row_json(rows[m], real);
-  if (real && real->count > 0) j["real_held_out"] = real_json(*real);
+  if (real && real->stats.count > 0) j["real_held_out"] = real_json(*real);
   if (j.contains("hoidini") && j.contains("inference_only") && !j["inference_only"]["floating_mm"]["mean"].is_null() &&
       j["inference_only"]["floating_mm"]["mean"].get<double>() > 0 && !j["hoidini"]["floating_mm"]["mean"].is_null())
     j["floating_ratio_hoidini_vs_inference_only"] =

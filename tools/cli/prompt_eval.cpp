@@ -67,11 +67,12 @@ std::string tables(const std::vector<Job>& jobs, const PromptEvalOptions& o,
   std::vector<std::string> modes, actions;
   for (dno::Mode m : o.modes) modes.push_back(dno::mode_name(m));
   std::map<std::string, EvalRow> rows;
+  if (classifier)
+    for (const std::string& m : modes) rows[m].classifier = classifier->id();
   std::map<std::string, std::map<std::string, std::array<int64_t, 2>>> by_action;  // mode -> action -> {ok, n}
   for (const Job& j : jobs) {
     const json r = read_json(j.file);
     const std::string mode = dno::mode_name(j.mode);
-    if (classifier) rows[mode].classifier = classifier->id();
     rows[mode].add(r["metrics"], j.prompt->action);
     std::array<int64_t, 2>& n = by_action[mode][j.prompt->action];
     n[0] += r["metrics"]["prompt_checks"]["passed"].get<bool>(), ++n[1];
@@ -79,7 +80,7 @@ std::string tables(const std::vector<Job>& jobs, const PromptEvalOptions& o,
   }
   summary = json::object();
   for (const std::string& m : modes) summary[m] = row_json(rows[m], real);
-  if (real && real->count > 0) summary["real_held_out"] = real_json(*real);
+  if (real && real->stats.count > 0) summary["real_held_out"] = real_json(*real);
   std::string t = eval_table(summary, modes);
   // (Appended piece by piece: GCC 12 warns falsely on chains of string + in this function.)
   t += "\nAdherent jobs by action (every prompt check passes; \"recognised\": the classifier read the action "
