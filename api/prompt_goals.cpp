@@ -31,6 +31,9 @@ constexpr int kShakeGoals = 6, kShakeEvery = 3;  // frames apart: ~3.3 Hz stroke
 // m above the start, a lift asked for alone: by default, "a little", "high"; a stated height is
 // kept within [kShortestMove, kHighestLift]
 constexpr double kLiftRise = 0.2, kLittleLift = 0.1, kHighLift = 0.35, kHighestLift = 0.45;
+// The lift's goals, as fractions of the frames after the still start: a lift alone holds it up late;
+// one that then puts it somewhere is up earlier, so that it comes down before the end's rest goals.
+constexpr double kLiftAt = 0.6, kLiftUntil = 0.8, kCarriedLiftAt = 0.35, kCarriedLiftUntil = 0.55;
 constexpr double kPassAhead = 0.35, kPassBelowMouth = 0.35;  // m, the hand-over's centre from the pelvis, mouth
 constexpr double kInspectAhead = 0.3, kInspectSide = 0.05, kInspectAboveMouth = 0.02;  // m, the centre from the mouth
 // The end spot is held over the last kRestFrames frames, a goal every kRestEvery: the check of a
@@ -82,7 +85,8 @@ class Builder {
     if (r_.asks("pour")) pour();
     if (r_.asks("shake")) shake();
     if (r_.asks("inspect")) inspect();
-    if (r_.actions == std::vector<std::string>{"lift"} && !r_.relocate && r_.end.empty()) lift();
+    if (r_.asks("lift") && !raised_by_another_step() && !(r_.relocate && back)) lift();
+    if (r_.end == "held" && !r_.relocate) hold_at_end();
     out_.second_hand.right = {float(s_.right[0]), float(s_.right[1]), float(s_.right[2])};
     if (r_.asks("pass")) {
       pass();
@@ -98,6 +102,13 @@ class Builder {
   }
 
  private:
+  // A step whose own goals hold the object up (the lift is then theirs to make).
+  bool raised_by_another_step() const {
+    for (const char* a : {"drink", "pour", "shake", "inspect", "pass"})
+      if (r_.asks(a)) return true;
+    return false;
+  }
+
   int named_hand() const { return r_.hand == "left" ? 0 : r_.hand == "right" ? 1 : -1; }
   int64_t frame(double u) const { return kStillFrames + std::llround(u * double(frames_ - 1 - kStillFrames)); }
 
@@ -219,16 +230,44 @@ class Builder {
     out_.said.push_back("prompt: asks to shake: goals swinging side to side at frames " + frames_said(from));
   }
 
-  // Straight up from where it stands, when nothing else is asked of it, as high as the words say.
-  void lift() {
-    const double rise = r_.distance_m > 0            ? std::clamp(r_.distance_m, kShortestMove, kHighestLift)
-                        : r_.degree == "little" ? kLittleLift
-                        : r_.degree == "high"   ? kHighLift
-                                                : kLiftRise;
-    const Vec3 t = pose_.translation + Vec3{0, 0, rise};
+  // m above the start, as the words say
+  double lift_rise() const {
+    return r_.distance_m > 0 && !r_.relocate ? std::clamp(r_.distance_m, kShortestMove, kHighestLift)
+           : r_.degree == "little"           ? kLittleLift
+           : r_.degree == "high"             ? kHighLift
+                                             : kLiftRise;
+  }
+
+  // Still in the hand at the end ("and keep holding it"): above its start at the last frame, as a lift
+  // holds it, so that it is neither put down nor left hanging where another step took it.
+  void hold_at_end() {
     const size_t from = out_.goals.size();
-    add(frame(0.6), t);
-    add(frame(0.8), t);
+    add(frames_ - 1, pose_.translation + Vec3{0, 0, lift_rise()});
+    out_.said.push_back(detail::concat("prompt: asks to keep holding it: a goal ",
+                                       std::llround(100 * lift_rise()), " cm above its start at frame ",
+                                       frames_said(from)));
+  }
+
+  // Up as high as the words say: straight up when nothing follows it; when the object is to end
+  // somewhere (put down, back, moved there), earlier, on the straight line from the start spot to
+  // that end spot, so it is carried there raised rather than pushed along the top.
+  void lift() {
+    const double rise = lift_rise();
+    const size_t from = out_.goals.size();
+    if (from == 0) {
+      const Vec3 t = pose_.translation + Vec3{0, 0, rise};
+      add(frame(kLiftAt), t);
+      add(frame(kLiftUntil), t);
+    } else {  // the end goals come first (build): the earliest is where the object ends
+      // too short a window to raise it and come down before the end's goals: those alone
+      if (frame(kCarriedLiftUntil) + kRestEvery > out_.goals.front().frame) return;
+      const Vec3 a = pose_.translation, b = out_.goals.front().translation;
+      const double span = double(out_.goals.front().frame - kStillFrames);
+      for (const double u : {kCarriedLiftAt, kCarriedLiftUntil}) {
+        const int64_t f = frame(u);
+        add(f, a + (double(f - kStillFrames) / span) * (b - a) + Vec3{0, 0, rise});
+      }
+    }
     out_.said.push_back(detail::concat("prompt: asks to lift it: goals ", std::llround(100 * rise),
                                        " cm above its start at frames ", frames_said(from)));
   }

@@ -15,8 +15,13 @@
 //   shake                        at chest height, alternately to either side every few frames;
 //   inspect / look at            held up before the eyes (its centre 30 cm in front of the mouth),
 //                                location only, over two frames mid-motion;
-//   lift, and nothing else       straight above its start (20 cm; 10 for "a little", 35 for "high",
-//                                or the height stated), location only, over two frames mid-motion;
+//   lift (no drink, pour, shake, inspect or pass to raise it)
+//                                above its start (20 cm; 10 for "a little", 35 for "high", or the
+//                                height stated), location only, over two frames mid-motion; when it
+//                                is then put down, back or moved, earlier and on the line from the
+//                                start spot to the end spot (carried there raised);
+//   keep holding it (end held)   above its start at the last frame, as high as a lift goes (unless
+//                                it is moved);
 //   pass                         held before the chest on the midline around the hand-over mid-motion,
 //                                and the second hand takes it there (dno::Hands::Pass);
 //   both hands, carry            the second hand holds it too (dno::Hands::Both);

@@ -87,6 +87,18 @@ bool hands_over(const std::vector<std::string>& pieces, size_t i) {
          (i == 0 || !noun.count(pieces[i - 1]));
 }
 
+// Whether pieces[i] starts "to [your|the|my] [left|right|other] hand": where an object goes to a hand
+// ("move it over to your left hand") it is handed over, not moved across the table.
+bool to_a_hand(const std::vector<std::string>& pieces, size_t i) {
+  static const std::set<std::string> whose = {"your", "the", "my", "his", "her", "their"};
+  static const std::set<std::string> which = {"left", "right", "other"};
+  if (pieces[i] != "to") return false;
+  size_t k = i + 1;
+  while (k < pieces.size() && whose.count(pieces[k])) ++k;
+  if (k < pieces.size() && which.count(pieces[k])) ++k;
+  return k < pieces.size() && (pieces[k] == "hand" || pieces[k] == "one") && k > i + 1;
+}
+
 // The words after "left" / "right" that make it a hand ("left hand", "the right one").
 const std::set<std::string>& limb_words() {
   static const std::set<std::string> limb = {"hand", "hands", "one", "arm", "palm"};
@@ -115,9 +127,11 @@ void understand(PromptReading& r) {
   const std::vector<std::string> pieces = WordTokenizer::split(r.text);
   for (size_t i = 0; i < pieces.size(); ++i) {
     const std::string& p = pieces[i];
-    if (hands_over(pieces, i) && !r.asks("pass")) r.actions.push_back("pass");
+    if ((hands_over(pieces, i) || to_a_hand(pieces, i)) && !r.asks("pass")) r.actions.push_back("pass");
     if (p == "put" || p == "set" || p == "place") putting = true;
     if (putting && (p == "back" || p == "down")) r.end = p == "back" ? "at_start" : "on_table", putting = false;
+    // "... and keep holding it" (the lexicon reads hold / keep as "held"): after an action, held
+    if (!r.actions.empty() && (p == "held" || p == "hold" || p == "holding" || p == "keep")) r.end = "held";
     if (actions.count(p) && !r.asks(actions.at(p))) r.actions.push_back(actions.at(p));
     if (r.action.empty() && actions.count(p)) r.action = actions.at(p);
     if (r.object.empty() && objects.count(p)) r.object = p == "glass" ? "wine_glass" : p;
@@ -167,9 +181,10 @@ void understand_placement(const std::vector<std::string>& pieces, PromptReading&
   static const std::map<std::string, std::string> degrees = {
       {"little", "little"}, {"bit", "little"}, {"slightly", "little"}, {"barely", "little"},
       {"high", "high"},     {"higher", "high"}, {"overhead", "high"}};
-  bool verb = false, put = false, elsewhere = false;
+  bool verb = false, put = false, elsewhere = false, handed = false;
   for (size_t i = 0; i < pieces.size(); ++i) {
     const std::string& p = pieces[i];
+    handed = handed || to_a_hand(pieces, i);
     const std::string next = i + 1 < pieces.size() ? pieces[i + 1] : "";
     if (const auto it = degrees.find(p); it != degrees.end() && r.degree.empty()) r.degree = it->second;
     verb = verb || moving.count(p) > 0;
@@ -195,8 +210,13 @@ void understand_placement(const std::vector<std::string>& pieces, PromptReading&
         if (const auto m = number_of(p.substr(0, digits))) r.distance_m = *m * unit_of(p.substr(digits));
     }
   }
-  r.relocate = verb || elsewhere || (put && !r.direction.empty());
+  // "move it to your left hand": the moving verb is the hand-over's (understand reads the pass)
+  r.relocate = (verb && !handed) || elsewhere || (put && !r.direction.empty());
   if (!r.relocate) r.direction.clear();
+  if (handed && !put) {
+    r.actions.erase(std::remove(r.actions.begin(), r.actions.end(), "place"), r.actions.end());
+    if (r.action == "place") r.action = "pass";
+  }
 }
 
 }  // namespace

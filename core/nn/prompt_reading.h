@@ -29,7 +29,8 @@ struct PromptReading {
   std::vector<std::string> actions;  // every action asked for, in order, once each ("lift", "drink")
   bool asks(const std::string& a) const { return std::find(actions.begin(), actions.end(), a) != actions.end(); }
   // "at_start" when the text asks to put it back ("put ... back", "set ... back"), "on_table" for
-  // "put ... down" (the last such request wins), "" otherwise.
+  // "put ... down", "held" for a hold or keep after an action ("... and keep holding it"; the last
+  // such request wins), "" otherwise.
   std::string end;
   // From the user's own words (not the model's): whether the prompt asks to move the object to
   // another spot on the table (a move / shift / carry verb, "elsewhere", or a put / set / place verb

@@ -203,8 +203,8 @@ TEST(PromptGoals, APassIsHandedOverBeforeTheChestAndBothHandsHold) {
   EXPECT_EQ(goals("lift the mug").second_hand.hands, dno::Hands::AsPlanned) << "no hand named";
 }
 
-// A lift asked for alone goes straight up, as high as the words say; a lift with another step
-// leaves the goals to it.
+// A lift asked for alone goes straight up, as high as the words say; a step that raises it (a
+// drink) leaves the goals to it.
 TEST(PromptGoals, ALiftAloneRisesStraightUp) {
   const diffusion::SceneSpec s = scene();
   for (const auto& [prompt, rise] : std::vector<std::pair<const char*, double>>{{"lift the cup", 0.2},
@@ -221,13 +221,62 @@ TEST(PromptGoals, ALiftAloneRisesStraightUp) {
     }
     EXPECT_LT(g.goals[0].frame, g.goals[1].frame);
   }
-  EXPECT_EQ(goals("lift the mug and put it down").goals.size(), 3u) << "the put-down's goals alone";
   EXPECT_EQ(goals("pick up the mug and drink from it").goals.size(), 2u) << "the drink's goals alone";
+}
+
+// A lift that then puts the object somewhere raises it on the way there, before the end's rest
+// goals: up at the asked height on the line from the start spot to the end spot.
+TEST(PromptGoals, ALiftThenPutCarriesItRaised) {
+  const diffusion::SceneSpec s = scene();
+  const Vec3d t0 = s.object->translation;
+  for (const auto& [prompt, rise] : std::vector<std::pair<const char*, double>>{
+           {"lift the mug and put it down", 0.2},
+           {"pick up the mug, raise it up high, then put it back", 0.35},
+           {"pick up the mug and set it down 15 cm to the left", 0.2}}) {
+    const api::PromptGoals g = goals(prompt);
+    ASSERT_EQ(g.goals.size(), 5u) << prompt << ": three rest goals and two raised";
+    const dno::GoalTarget& rest = g.goals.front();
+    for (size_t k = 3; k < 5; ++k) {
+      const dno::GoalTarget& up = g.goals[k];
+      EXPECT_LT(up.frame, rest.frame) << prompt;
+      EXPECT_GT(up.frame, api::kStillFrames) << prompt;
+      const double along = double(up.frame - api::kStillFrames) / double(rest.frame - api::kStillFrames);
+      for (int c = 0; c < 3; ++c)
+        EXPECT_NEAR(up.translation[c], t0[c] + along * (rest.translation[c] - t0[c]) + (c == 2 ? rise : 0),
+                    1e-9)
+            << prompt;
+    }
+    EXPECT_LT(g.goals[3].frame, g.goals[4].frame);
+  }
+  EXPECT_EQ(goals("lift the mug and put it down", s, 40).goals.size(), 3u)
+      << "no time to raise it: the rest alone";
+  EXPECT_EQ(goals("move the mug to the left").goals.size(), 3u) << "a move without a lift slides";
+  EXPECT_EQ(goals("pick up the mug, move it to the left and then put it back").goals.size(), 4u)
+      << "moved mid-way and back: no raised goals";
+}
+
+// Kept in hand at the end: the last frame's goal holds it above its start, as high as a lift would.
+TEST(PromptGoals, KeepHoldingItEndsAboveTheStart) {
+  const diffusion::SceneSpec s = scene();
+  for (const auto& [prompt, rise] :
+       std::vector<std::pair<const char*, double>>{{"give the mug a shake and keep holding it", 0.2},
+                                                   {"raise the mug a little and keep holding it", 0.1}}) {
+    const api::PromptGoals g = goals(prompt);
+    ASSERT_FALSE(g.goals.empty()) << prompt;
+    const dno::GoalTarget& last = g.goals.back();
+    EXPECT_EQ(last.frame, 114) << prompt;
+    EXPECT_FALSE(last.rotation.has_value());
+    for (int c = 0; c < 3; ++c)
+      EXPECT_NEAR(last.translation[c] - s.object->translation[c], c == 2 ? rise : 0, 1e-9) << prompt;
+    EXPECT_EQ(g.release_from, -1) << prompt;
+  }
+  EXPECT_EQ(goals("move the mug to the left and keep holding it").goals.size(), 3u)
+      << "moved: its own end goals";
 }
 
 TEST(PromptGoals, NoGoalsInAWindowTooShortAndNoReleaseWhenHeld) {
   EXPECT_TRUE(goals("move the mug to the left", scene(), 30).goals.empty());
-  EXPECT_EQ(goals("lift the mug and put it down").goals.size(), 3u);
+  EXPECT_EQ(goals("lift the mug and put it down").goals.size(), 5u);
   EXPECT_EQ(goals("lift the mug").release_from, -1) << "held at the end: no release";
   EXPECT_TRUE(goals("lift the mug", scene(), 30).goals.empty());
 }

@@ -95,6 +95,36 @@ TEST(PromptReading, HandingItOverIsAPass) {
   EXPECT_EQ(nn::read_prompt("hand the mug over to your left", vocabulary()).actions, std::vector<std::string>{"pass"});
 }
 
+// "keep holding it" after an action asks for the object in hand at the end; a hold that starts the
+// prompt is the grasp, and a later put-down wins.
+TEST(PromptReading, KeepHoldingItEndsHeld) {
+  for (const char* p : {"Give the camera a little shake with both hands and keep holding it.",
+                        "Could you grab the bottle with your right hand, take a drink, and keep holding it?",
+                        "lift the mug and hold it there"})
+    EXPECT_EQ(nn::read_prompt(p, vocabulary()).end, "held") << p;
+  EXPECT_EQ(nn::read_prompt("hold the bottle up and have a look at the label", vocabulary()).end, "");
+  EXPECT_EQ(nn::read_prompt("hold the can in your right hand, then put it down", vocabulary()).end,
+            "on_table");
+  EXPECT_EQ(nn::read_prompt("lift the mug, keep it up, then put it back", vocabulary()).end, "at_start");
+}
+
+// Moved to a hand is handed over, not moved across the table.
+TEST(PromptReading, MovedToAHandIsAPass) {
+  const nn::PromptReading r = nn::read_prompt(
+      "Could you grab the soda with your right hand and move it over to your left hand, please?",
+      vocabulary());
+  EXPECT_EQ(r.actions, (std::vector<std::string>{"lift", "pass"}));
+  EXPECT_FALSE(r.relocate);
+  EXPECT_EQ(r.hand, "right") << "where it starts";
+  EXPECT_EQ(nn::read_prompt("move the can to the other one", vocabulary()).action, "pass");
+  for (const char* p :
+       {"move the mug to your left", "move the mug to the left", "put the mug to the left of you"}) {
+    const nn::PromptReading m = nn::read_prompt(p, vocabulary());
+    EXPECT_FALSE(m.asks("pass")) << p;
+    EXPECT_TRUE(m.relocate) << p;
+  }
+}
+
 // A direction is not a hand: "left" / "right" names a hand only with a limb word, a possessive or a pass.
 TEST(PromptReading, AMovesDirectionAndDistanceInThePersonsWords) {
   struct Case {
