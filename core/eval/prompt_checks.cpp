@@ -87,24 +87,27 @@ double hold_share(const MotionView& m, const std::vector<bool>& over, int h) {
   return of ? double(n) / double(of) : 0;
 }
 
-double drink_distance(const MotionView& m, const PromptCheckLimits& lim) {
+// Per frame, the rim's nearest distance to the mouth point (m).
+std::vector<double> drink_distances(const MotionView& m, const PromptCheckLimits& lim) {
   const geometry::Mesh& mesh = m.object->mesh();
   const geometry::Bounds box = geometry::bounds(mesh);
   const double top = box.hi[2] - lim.rim_fraction * (double(box.hi[2]) - box.lo[2]);
   const V3 mouth_rest = body::rest_mouth_point(*m.body);
-  double best = std::numeric_limits<double>::infinity();
+  std::vector<double> d(m.frames, std::numeric_limits<double>::infinity());
   for (int64_t f = 0; f < m.frames; ++f) {
     const V3 mouth = body::posed_on_joint(*m.body, body::kHead, mouth_rest, m.joints + 3 * f * body::kJoints,
                                           m.global_rot + 9 * f * body::kJoints);
     for (int64_t v = 0; v < mesh.num_vertices(); ++v)
-      if (mesh.vertex(v)[2] >= top) best = std::min(best, length(sub(m.object_point(f, mesh.vertex(v)), mouth)));
+      if (mesh.vertex(v)[2] >= top)
+        d[f] = std::min(d[f], length(sub(m.object_point(f, mesh.vertex(v)), mouth)));
   }
-  return best;
+  return d;
 }
 
-// The smallest angle between the head's facing and the object, over lifted frames near the head.
-double gaze_angle(const MotionView& m, const Track& t, const PromptCheckLimits& lim) {
-  double best = 180;
+// Per frame, the angle between the head's facing and the object (degrees); 180 in frames not
+// lifted or with the object beyond inspect_distance of the head.
+std::vector<double> gaze_angles(const MotionView& m, const Track& t, const PromptCheckLimits& lim) {
+  std::vector<double> a(m.frames, 180);
   for (int64_t f = 0; f < m.frames; ++f) {
     if (!t.lifted[f]) continue;
     const float* head = m.joint(f, body::kHead);
@@ -112,13 +115,13 @@ double gaze_angle(const MotionView& m, const Track& t, const PromptCheckLimits& 
     if (length(to) > lim.inspect_distance) continue;
     const float* r = m.global_rot + 9 * (f * body::kJoints + body::kHead);
     const V3 facing{r[1], r[4], r[7]};  // R (0, 1, 0)
-    best = std::min(best, std::acos(std::clamp(dot(facing, to) / length(to), -1.0, 1.0)) * kDeg);
+    a[f] = std::acos(std::clamp(dot(facing, to) / length(to), -1.0, 1.0)) * kDeg;
   }
-  return best;
+  return a;
 }
 
-// Swings of the centre about its moving average along its main direction of motion.
-int64_t shake_swings(const MotionView& m, const Track& t, const PromptCheckLimits& lim) {
+// The frames of the swings of the centre about its moving average, along the axis with the most.
+std::vector<int64_t> shake_swings(const MotionView& m, const Track& t, const PromptCheckLimits& lim) {
   const int64_t F = m.frames, half = std::max<int64_t>(1, std::llround(lim.shake_window * m.fps / 2));
   std::vector<V3> d(F);
   for (int64_t f = 0; f < F; ++f) {
@@ -130,15 +133,15 @@ int64_t shake_swings(const MotionView& m, const Track& t, const PromptCheckLimit
   }
   // Per axis (a lift's ramps swing once along z and would own a common main direction), the
   // alternations between the two sides past the amplitude; the most of the three.
-  int64_t most = 0;
+  std::vector<int64_t> most;
   for (int k = 0; k < 3; ++k) {
-    int64_t swings = 0;
+    std::vector<int64_t> swings;
     int side = 0;
-    for (const V3& x : d) {
-      if (x[k] >= lim.shake_amplitude && side != 1) ++swings, side = 1;
-      if (x[k] <= -lim.shake_amplitude && side != -1) ++swings, side = -1;
+    for (int64_t f = 0; f < F; ++f) {
+      if (d[f][k] >= lim.shake_amplitude && side != 1) swings.push_back(f), side = 1;
+      if (d[f][k] <= -lim.shake_amplitude && side != -1) swings.push_back(f), side = -1;
     }
-    most = std::max(most, swings);
+    if (swings.size() > most.size()) most = std::move(swings);
   }
   return most;
 }
@@ -181,8 +184,39 @@ bool rests_at_end(const MotionView& m, const PromptCheckLimits& lim, double& mot
   return at_table && motion <= lim.still_motion && !m.touches(last);
 }
 
-CheckResult step_check(const MotionView& m, const Track& t, const AskedStep& s, const PromptCheckLimits& lim) {
+// The first and last frames in which a timed step is met (drink, inspect, pour, shake, pass); -1 when
+// never or for another step.
+struct Met {
+  int64_t first = -1, last = -1;
+  void add(int64_t f) { first = first < 0 ? f : first, last = f; }
+  // Every frame whose value is met.
+  template <class Pred>
+  static Met where(const std::vector<double>& v, Pred met) {
+    Met out;
+    for (size_t f = 0; f < v.size(); ++f)
+      if (met(v[f])) out.add(int64_t(f));
+    return out;
+  }
+};
+
+bool timed(StepKind k) {
+  return k == StepKind::Drink || k == StepKind::Inspect || k == StepKind::Pour || k == StepKind::Shake ||
+         k == StepKind::Pass;
+}
+
+// The frames in which the hand that holds it last holds it alone, after the hand-over.
+Met handed_over(const MotionView& m, const Track& t, const std::array<int, 2>& h) {
+  Met out;
+  if (h[0] < 0 || h[1] < 0 || h[0] == h[1]) return out;
+  for (int64_t f = 0; f < m.frames; ++f)
+    if (t.lifted[f] && m.touches(f, h[1]) && !m.touches(f, h[0])) out.add(f);
+  return out;
+}
+
+CheckResult step_check(const MotionView& m, const Track& t, const AskedStep& s, const PromptCheckLimits& lim,
+                       Met* met = nullptr) {
   CheckResult c{step_name(s.kind), false, 0};
+  Met when;
   double motion = 0;
   switch (s.kind) {
     case StepKind::Lift: {
@@ -191,21 +225,33 @@ CheckResult step_check(const MotionView& m, const Track& t, const AskedStep& s, 
       c.value = rise, c.passed = rise >= lim.lift_height;
       break;
     }
-    case StepKind::Drink:
-      c.value = drink_distance(m, lim), c.passed = c.value <= lim.mouth_distance;
+    case StepKind::Drink: {
+      const std::vector<double> d = drink_distances(m, lim);
+      c.value = *std::min_element(d.begin(), d.end()), c.passed = c.value <= lim.mouth_distance;
+      when = Met::where(d, [&](double x) { return x <= lim.mouth_distance; });
       break;
-    case StepKind::Inspect:
-      c.value = gaze_angle(m, t, lim), c.passed = c.value <= lim.gaze_angle;
+    }
+    case StepKind::Inspect: {
+      const std::vector<double> a = gaze_angles(m, t, lim);
+      c.value = *std::min_element(a.begin(), a.end()), c.passed = c.value <= lim.gaze_angle;
+      when = Met::where(a, [&](double x) { return x <= lim.gaze_angle; });
       break;
+    }
     case StepKind::Pour:
       c.value = *std::max_element(t.tilt_deg.begin(), t.tilt_deg.end()), c.passed = c.value >= lim.pour_tilt;
+      when = Met::where(t.tilt_deg, [&](double x) { return x >= lim.pour_tilt; });
       break;
-    case StepKind::Shake:
-      c.value = double(shake_swings(m, t, lim)), c.passed = c.value >= lim.shake_swings;
+    case StepKind::Shake: {
+      const std::vector<int64_t> swings = shake_swings(m, t, lim);
+      c.value = double(swings.size()), c.passed = c.value >= lim.shake_swings;
+      if (c.passed)
+        when = {swings[size_t(lim.shake_swings) - 1], swings.back()};  // met from the last swing it needs
       break;
+    }
     case StepKind::Pass: {
       const std::array<int, 2> h = first_and_last_holder(m, t);
       c.value = h[0] >= 0 && h[1] >= 0 && h[0] != h[1], c.passed = c.value > 0;
+      when = handed_over(m, t, h);
       break;
     }
     case StepKind::Place:
@@ -228,6 +274,21 @@ CheckResult step_check(const MotionView& m, const Track& t, const AskedStep& s, 
       c.passed = c.passed && c.value <= lim.back_distance;
       break;
   }
+  if (met) *met = when;
+  return c;
+}
+
+// Consecutive timed steps of the labels, both met, in the order asked: the earlier is met at a frame
+// no later than the last frame the next one is (1 or 0). Nullopt with fewer than two timed steps.
+std::optional<CheckResult> order_check(const std::vector<AskedStep>& steps, const std::vector<Met>& met) {
+  std::vector<Met> asked;
+  for (size_t i = 0; i < steps.size(); ++i)
+    if (timed(steps[i].kind)) asked.push_back(met[i]);
+  if (asked.size() < 2) return std::nullopt;
+  CheckResult c{"order", true, 1};
+  for (size_t i = 0; i + 1 < asked.size(); ++i)
+    if (asked[i].first >= 0 && asked[i + 1].last >= 0 && asked[i].first > asked[i + 1].last)
+      c.passed = false, c.value = 0;
   return c;
 }
 
@@ -275,7 +336,10 @@ PromptChecks prompt_checks(const MotionView& m, const PromptLabels& labels, cons
   PromptChecks out;
   out.checks.push_back(interaction_check(m, lim));
   const Track t = track(m, lim);
-  for (const AskedStep& s : labels.steps) out.checks.push_back(step_check(m, t, s, lim));
+  std::vector<Met> met(labels.steps.size());
+  for (size_t i = 0; i < labels.steps.size(); ++i)
+    out.checks.push_back(step_check(m, t, labels.steps[i], lim, &met[i]));
+  if (const std::optional<CheckResult> order = order_check(labels.steps, met)) out.checks.push_back(*order);
   out.checks.push_back(hand_check(m, t, labels, lim));
   double motion = 0;
   CheckResult end{"end", true, 0};

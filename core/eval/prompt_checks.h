@@ -22,6 +22,9 @@
 //                 that holds it last, and the last one holds it without the first;
 //   carry         both hands touch in carry_share of the lifted frames, and it ends moved
 //                 place_distance or more;
+//   order         with two or more timed steps (drink, inspect, pour, shake, pass) asked: each met
+//                 (the frames its rule holds; a shake from its shake_swings-th swing, a pass while
+//                 the second hand holds alone) at a frame no later than the last the next one is;
 //   hand          the named hand touches in hold_share of the handled frames (lifted, or the object's
 //                 centre moving at slide_speed or more: a slide is handled) and more than the other;
 //                 both: each does; either: one does;
@@ -91,7 +94,7 @@ struct CheckResult {
 };
 
 struct PromptChecks {
-  std::vector<CheckResult> checks;  // interaction first, then one per step, the hand, the end
+  std::vector<CheckResult> checks;  // interaction first, then one per step, the order, the hand, the end
   bool passed() const;              // every check
 };
 

@@ -225,6 +225,27 @@ TEST(Checks, InspectMeansTheHeadFacesTheLiftedObject) {
   EXPECT_FALSE(named(s.check({{StepKind::Inspect}}), "inspect").passed);
 }
 
+// Two timed steps must come in the order asked: a look before the eyes, then a shake at arm's length.
+TEST(Checks, TimedStepsInTheOrderAsked) {
+  Scenario s(100);
+  s.lift(15, 90, 0.3, 1);
+  const float* head = s.body.rest_joints.data() + 3 * body::kHead;
+  for (int64_t f = 20; f < 35; ++f)
+    s.object(f)[0] = head[0], s.object(f)[1] = head[1] + 0.4, s.object(f)[2] = head[2] - 0.06;
+  for (int64_t f = 50; f < 80; ++f) s.object(f)[0] += float(0.03 * std::sin(2 * M_PI * 4 * f / 20.0 + 0.5));
+  const eval::PromptChecks look_then_shake = s.check({{StepKind::Inspect}, {StepKind::Shake}});
+  EXPECT_TRUE(named(look_then_shake, "inspect").passed);
+  EXPECT_TRUE(named(look_then_shake, "shake").passed);
+  EXPECT_TRUE(named(look_then_shake, "order").passed);
+  const eval::PromptChecks shake_then_look = s.check({{StepKind::Shake}, {StepKind::Inspect}});
+  EXPECT_FALSE(named(shake_then_look, "order").passed) << "looked at before it was shaken";
+  EXPECT_FALSE(shake_then_look.passed());
+  // Lifts, places and end states are not timed: no order check for one timed step among them.
+  for (const eval::CheckResult& c :
+       s.check({{StepKind::Lift}, {StepKind::Shake}, {StepKind::PutDown}}).checks)
+    EXPECT_NE(c.name, "order");
+}
+
 TEST(Checks, FeetGlideOrStep) {
   Scenario s(60);
   EXPECT_EQ(eval::plausibility(s.view()).max_foot_glide_cm, 0);
