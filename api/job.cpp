@@ -111,6 +111,7 @@ void add_prompt_goals(const GenerationRequest& r, const body::BodyModel& body, P
   job.goals.insert(job.goals.end(), p.goals.begin(), p.goals.end());
   job.warnings.insert(job.warnings.end(), p.said.begin(), p.said.end());
   job.options.release_from = p.release_from;
+  job.options.rest_between = p.rest_between;
   job.options.second_hand = p.second_hand;
   job.options.mouth = p.mouth;
 }

@@ -43,6 +43,7 @@ json dno_json(dno::Mode mode, const dno::PipelineOptions& o, int64_t segments) {
   if (o.candidates() > 1) j["contact_candidates"] = o.candidates();
   if (o.rests_object()) j["object_rest"] = true;
   if (o.release_from >= 0 && runs_phase2(mode)) j["release_from"] = o.release_from;
+  if (o.rests_object() && o.rest_between[0] >= 0) j["rest_between"] = o.rest_between;
   if (o.mouth.active() && runs_phase2(mode)) j["mouth_frames"] = {o.mouth.first, o.mouth.last};
   if (o.rests_object() && o.second_hand.hands == dno::Hands::Both) j["second_hand"] = "both";
   if (o.rests_object() && o.second_hand.hands == dno::Hands::Pass) j["pass_at"] = o.second_hand.pass_at;

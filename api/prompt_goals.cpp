@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 
 #include "body/face.h"
 #include "body/pose.h"
@@ -34,6 +35,9 @@ constexpr double kLiftRise = 0.2, kLittleLift = 0.1, kHighLift = 0.35, kHighestL
 // The lift's goals, as fractions of the frames after the still start: a lift alone holds it up late;
 // one that then puts it somewhere is up earlier, so that it comes down before the end's rest goals.
 constexpr double kLiftAt = 0.6, kLiftUntil = 0.8, kCarriedLiftAt = 0.35, kCarriedLiftUntil = 0.55;
+// A move that then goes back rests at its spot mid-way, over these fractions (a goal at each), for
+// the move to be seen at rest on the table before it goes home.
+constexpr double kAwayRest[] = {0.45, 0.525, 0.6};
 constexpr double kPassAhead = 0.35, kPassBelowMouth = 0.35;  // m, the hand-over's centre from the pelvis, mouth
 constexpr double kInspectAhead = 0.3, kInspectSide = 0.05, kInspectAboveMouth = 0.02;  // m, the centre from the mouth
 // The end spot is held over the last kRestFrames frames, a goal every kRestEvery: the check of a
@@ -78,14 +82,20 @@ class Builder {
   PromptGoals build() {
     if (frames_ <= kStillFrames + 4) return {};
     const bool back = r_.end == "at_start";
-    if (r_.relocate) relocate(back ? frame(0.6) : frames_ - 1);
+    if (r_.relocate) relocate(back);
     // A move's own end goals put it down where it goes.
     if (back || (r_.end == "on_table" && !r_.relocate)) rest_at(pose_.translation, back ? "put it back" : "put it down");
     if (r_.asks("drink")) drink();
     if (r_.asks("pour")) pour();
     if (r_.asks("shake")) shake();
     if (r_.asks("inspect")) inspect();
-    if (r_.asks("lift") && !raised_by_another_step() && !(r_.relocate && back)) lift();
+    if (r_.asks("lift") && !raised_by_another_step()) {
+      if (r_.relocate && back) {
+        lift_out_and_back();
+      } else {
+        lift();
+      }
+    }
     if (r_.end == "held" && !r_.relocate) hold_at_end();
     out_.second_hand.right = {float(s_.right[0]), float(s_.right[1]), float(s_.right[2])};
     if (r_.asks("pass")) {
@@ -165,7 +175,8 @@ class Builder {
     return std::max(s, kShortestMove);
   }
 
-  void relocate(int64_t f) {
+  // At its spot at the end, or, when it is to go back, at rest there mid-way (kAwayRest).
+  void relocate(bool back) {
     const double want = r_.distance_m > 0 ? r_.distance_m : kDefaultMove;
     std::string named = r_.direction;
     if (named.empty()) {  // the direction with the most room
@@ -177,10 +188,11 @@ class Builder {
     const double s = room(u, want);
     const Vec3 t = pose_.translation + s * u;
     const size_t from = out_.goals.size();
-    if (f == frames_ - 1) {
-      add_at_end(t);
+    if (back) {
+      for (const double u : kAwayRest) add(frame(u), t);
+      out_.rest_between = {frame(kAwayRest[0]), frame(kAwayRest[std::size(kAwayRest) - 1]) + 1};
     } else {
-      add(f, t);
+      add_at_end(t);
     }
     out_.said.push_back(detail::concat("prompt: asks to move it ", named, r_.direction.empty() ? " (the most room)" : "",
                                        ": goals ", std::lround(100 * s), " cm that way at frames ", frames_said(from)));
@@ -242,10 +254,10 @@ class Builder {
   // holds it, so that it is neither put down nor left hanging where another step took it.
   void hold_at_end() {
     const size_t from = out_.goals.size();
-    add(frames_ - 1, pose_.translation + Vec3{0, 0, lift_rise()});
-    out_.said.push_back(detail::concat("prompt: asks to keep holding it: a goal ",
-                                       std::llround(100 * lift_rise()), " cm above its start at frame ",
-                                       frames_said(from)));
+    const double rise = lift_rise();
+    add(frames_ - 1, pose_.translation + Vec3{0, 0, rise});
+    out_.said.push_back(detail::concat("prompt: asks to keep holding it: a goal ", std::llround(100 * rise),
+                                       " cm above its start at frame ", frames_said(from)));
   }
 
   // Up as high as the words say: straight up when nothing follows it; when the object is to end
@@ -270,6 +282,22 @@ class Builder {
     }
     out_.said.push_back(detail::concat("prompt: asks to lift it: goals ", std::llround(100 * rise),
                                        " cm above its start at frames ", frames_said(from)));
+  }
+
+  // A lift of a move that goes back (relocate's rest mid-way comes first, then the end's rest at
+  // the start, build): raised half way out to the spot, and half way home when there is time
+  // (kRestEvery frames either side) between the two rests.
+  void lift_out_and_back() {
+    const double rise = lift_rise();
+    const size_t from = out_.goals.size();
+    const size_t away = std::size(kAwayRest);
+    const dno::GoalTarget &spot = out_.goals.front(), &left = out_.goals[away - 1], &home = out_.goals[away];
+    const Vec3 up{0, 0, rise}, half = 0.5 * (spot.translation + pose_.translation);
+    const int64_t out = (kStillFrames + spot.frame) / 2, in = (left.frame + home.frame) / 2;
+    if (out - kStillFrames >= kRestEvery && spot.frame - out >= kRestEvery) add(out, half + up);
+    if (in - left.frame >= kRestEvery && home.frame - in >= kRestEvery) add(in, half + up);
+    out_.said.push_back(detail::concat("prompt: asks to lift it: goals ", std::llround(100 * rise),
+                                       " cm up on the way out and back at frames ", frames_said(from)));
   }
 
   // Handed over before the chest on the midline, where both hands reach it; the second hand takes the

@@ -8,7 +8,8 @@
 //   move / place / carry         the start spot moved along the direction (the one with the most
 //                                room when none is named) by the distance (kDefaultMove when none),
 //                                shortened until the object's footprint stays on the table and
-//                                within reach; at the last frame, or mid-way when it is to go back;
+//                                within reach; at the last frame, or at rest there mid-way (three
+//                                goals over u 0.45-0.6) when it is to go back;
 //   drink                        the object's top at the start body's mouth point, tilted toward the
 //                                face, over two frames mid-motion;
 //   pour                         raised and tipped about the forward axis toward the midline;
@@ -19,7 +20,8 @@
 //                                above its start (20 cm; 10 for "a little", 35 for "high", or the
 //                                height stated), location only, over two frames mid-motion; when it
 //                                is then put down, back or moved, earlier and on the line from the
-//                                start spot to the end spot (carried there raised);
+//                                start spot to the end spot (carried there raised); moved and
+//                                back, half way out and half way home;
 //   keep holding it (end held)   above its start at the last frame, as high as a lift goes (unless
 //                                it is moved);
 //   pass                         held before the chest on the midline around the hand-over mid-motion,
@@ -32,6 +34,7 @@
 // goal), so an action's frames lie after them.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -53,6 +56,9 @@ struct PromptGoals {
   // The first frame of the last kReleaseFrames when the object is to be left resting at the end
   // (dno::PipelineOptions::release_from); -1 otherwise.
   int64_t release_from = -1;
+  // A move that then goes back: the frames it rests at its spot mid-way, [first, last + 1) of its
+  // goals there (dno::PipelineOptions::rest_between); {-1, -1} otherwise.
+  std::array<int64_t, 2> rest_between{-1, -1};
   // Both hands (a prompt naming both, or a carry) or a hand-over (pass; its frame), in the person's
   // frame (dno::PipelineOptions::second_hand).
   dno::SecondHand second_hand;

@@ -44,6 +44,13 @@ struct SamplePlan {
   const uint8_t* release;  // [F], or null: ContactPlan::release
 };
 
+SamplePlan sample_of(ContactPlan& plan, int64_t b) {
+  const int64_t F = plan.frames, A = body::kAnchors;
+  return {plan.object_rot.data() + b * F * 9, plan.object_trans.data() + b * F * 3,
+          plan.contacts.data() + b * F * A, plan.local_points.data() + b * F * A * 3,
+          plan.release.empty() ? nullptr : plan.release.data() + b * F};
+}
+
 // The rigid offset that takes the pose (rot, trans) to (to_rot, to_trans).
 struct Offset {
   float rot[9], trans[3];
@@ -141,6 +148,75 @@ void rest_sample(SamplePlan p, int64_t C, int64_t F, const geometry::Mesh& m, co
   hold_pose(p, landed + 1, F, p.rot + 9 * landed, p.trans + 3 * landed, changed);
 }
 
+// The largest distance any vertex of the object moves between frames a and b of p (m).
+double motion_between(const geometry::Mesh& m, const SamplePlan& p, int64_t a, int64_t b) {
+  double most = 0;
+  for (int64_t v = 0; v < m.num_vertices(); ++v) {
+    const geometry::Vec3d x = geometry::posed_point(p.rot + 9 * a, p.trans + 3 * a, m.vertex(v));
+    const geometry::Vec3d y = geometry::posed_point(p.rot + 9 * b, p.trans + 3 * b, m.vertex(v));
+    most = std::max(most, std::hypot(x[0] - y[0], x[1] - y[1], x[2] - y[2]));
+  }
+  return most;
+}
+
+// carry_to_release for one sample's plan.
+void carry_sample(const SamplePlan& p, int64_t first_frame, int64_t from, const geometry::Mesh& m,
+                  const geometry::Table& table, uint8_t* changed) {
+  int64_t last = -1;
+  for (int64_t f = first_frame; f < from; ++f)
+    if (labelled(p, f)) last = f;
+  if (last < 0) return;
+  bool moves = false;
+  for (int64_t f = last + 1; f < from && !moves; ++f) moves = motion_between(m, p, last, f) > kCarryMotion;
+  if (!moves) return;
+  constexpr int64_t A = body::kAnchors, H = body::kAnchorsPerHand;
+  for (int64_t f = last + 1; f < from; ++f) {
+    std::copy_n(p.contacts + last * A, A, p.contacts + f * A);
+    std::copy_n(p.local_points + last * A * 3, A * 3, p.local_points + f * A * 3);
+    for (int h = 0; h < 2; ++h)
+      if (p.release && (p.release[f] & losses::release_hand(h)))
+        std::fill_n(p.contacts + f * A + h * H, H, 0.0f);
+    const double above = clearance(m, p, f, table);
+    if (above < 0 && table.at_table_height(m, p.rot + 9 * f, p.trans + 3 * f))
+      p.trans[3 * f + 2] -= float(above / table.normal()[2]), changed[f] = 1;
+  }
+}
+
+// Frames [s, until) of p take frame s's pose moved onto the top, the offset faded in over the blend
+// frames before s and, when until < F, out over the blend frames from until.
+void hold_on_top(const SamplePlan& p, int64_t F, int64_t s, int64_t until, const geometry::Mesh& m,
+                 const geometry::Table& table, int64_t blend, uint8_t* changed) {
+  float rot[9], t[3];
+  std::copy_n(p.rot + 9 * s, 9, rot);
+  std::copy_n(p.trans + 3 * s, 3, t);
+  t[2] -= float(clearance(m, p, s, table) / table.normal()[2]);
+  const Offset in = offset_to(rot, t, p.rot + 9 * s, p.trans + 3 * s);
+  for (int64_t f = s - blend; f < s; ++f) {
+    apply_offset(p, f, in, double(f - (s - blend) + 1) / double(blend + 1));
+    changed[f] = 1;
+  }
+  if (until < F) {  // the offset from the plan's own pose at until - 1, faded out after it
+    const Offset out = offset_to(rot, t, p.rot + 9 * (until - 1), p.trans + 3 * (until - 1));
+    for (int64_t f = until; f < std::min(F, until + blend); ++f) {
+      apply_offset(p, f, out, 1 - double(f - until + 1) / double(blend + 1));
+      changed[f] = 1;
+    }
+  }
+  hold_pose(p, s, until, rot, t, changed);
+}
+
+// hold_on_top for every sample of the plan, when the window and its blend before lie in
+// [first_frame, F).
+std::vector<uint8_t> rest_on_top(ContactPlan& plan, int64_t first_frame, int64_t s, int64_t until,
+                                 const geometry::Mesh& object, const geometry::Table& table, int64_t blend) {
+  const int64_t F = plan.frames;
+  std::vector<uint8_t> changed(plan.batch * F, 0);
+  if (s - blend < first_frame || s >= until || until > F) return changed;
+  for (int64_t b = 0; b < plan.batch; ++b)
+    hold_on_top(sample_of(plan, b), F, s, until, object, table, blend, changed.data() + b * F);
+  return changed;
+}
+
 }  // namespace
 
 std::vector<uint8_t> rest_object(ContactPlan& plan, int64_t prefix_frames, const geometry::Mesh& object,
@@ -150,33 +226,31 @@ std::vector<uint8_t> rest_object(ContactPlan& plan, int64_t prefix_frames, const
   const int64_t F = plan.frames;
   std::vector<uint8_t> changed(plan.batch * F, 0);
   for (int64_t b = 0; b < plan.batch; ++b)
-    rest_sample({plan.object_rot.data() + b * F * 9, plan.object_trans.data() + b * F * 3,
-                 plan.contacts.data() + b * F * body::kAnchors, plan.local_points.data() + b * F * body::kAnchors * 3,
-                 plan.release.empty() ? nullptr : plan.release.data() + b * F},
-                prefix_frames, F, object, table, blend, changed.data() + b * F);
+    rest_sample(sample_of(plan, b), prefix_frames, F, object, table, blend, changed.data() + b * F);
   return changed;
 }
 
-std::vector<uint8_t> settle_object(ContactPlan& plan, int64_t first_frame, int64_t from, const geometry::Mesh& object,
-                                   const geometry::Table& table, int64_t blend) {
-  const int64_t F = plan.frames, s = from - kSettleFrames;
+std::vector<uint8_t> carry_to_release(ContactPlan& plan, int64_t first_frame, int64_t from,
+                                      const geometry::Mesh& object, const geometry::Table& table) {
+  const int64_t F = plan.frames;
+  HOI_CHECK(first_frame >= 0 && first_frame <= F, "carry to release: first frame ", first_frame,
+            " outside [0, ", F, "]");
   std::vector<uint8_t> changed(plan.batch * F, 0);
-  if (s - blend < first_frame || s >= F) return changed;
-  for (int64_t b = 0; b < plan.batch; ++b) {
-    SamplePlan p{plan.object_rot.data() + b * F * 9, plan.object_trans.data() + b * F * 3, nullptr, nullptr, nullptr};
-    float rot[9], t[3];
-    std::copy_n(p.rot + 9 * s, 9, rot);
-    std::copy_n(p.trans + 3 * s, 3, t);
-    t[2] -= float(clearance(object, p, s, table) / table.normal()[2]);
-    // The offset from the plan's own pose at s, faded in over the frames before it.
-    const Offset d = offset_to(rot, t, p.rot + 9 * s, p.trans + 3 * s);
-    for (int64_t f = s - blend; f < s; ++f) {
-      apply_offset(p, f, d, double(f - (s - blend) + 1) / double(blend + 1));
-      changed[b * F + f] = 1;
-    }
-    hold_pose(p, s, F, rot, t, changed.data() + b * F);
-  }
+  for (int64_t b = 0; b < plan.batch; ++b)
+    carry_sample(sample_of(plan, b), first_frame, std::min(from, F), object, table, changed.data() + b * F);
   return changed;
+}
+
+std::vector<uint8_t> settle_object(ContactPlan& plan, int64_t first_frame, int64_t from,
+                                   const geometry::Mesh& object, const geometry::Table& table,
+                                   int64_t blend) {
+  return rest_on_top(plan, first_frame, from - kSettleFrames, plan.frames, object, table, blend);
+}
+
+std::vector<uint8_t> rest_between(ContactPlan& plan, int64_t first_frame,
+                                  const std::array<int64_t, 2>& frames, const geometry::Mesh& object,
+                                  const geometry::Table& table, int64_t blend) {
+  return rest_on_top(plan, first_frame, frames[0], frames[1], object, table, blend);
 }
 
 void write_plan_object(diffusion::Rollout<float>& r, const ContactPlan& plan, const std::vector<uint8_t>& changed,

@@ -12,6 +12,7 @@
 // height before the hand arrives (docs/results.md, issue 16).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -41,6 +42,26 @@ std::vector<uint8_t> rest_object(ContactPlan& plan, int64_t prefix_frames, const
 inline constexpr int64_t kSettleFrames = 7;
 std::vector<uint8_t> settle_object(ContactPlan& plan, int64_t first_frame, int64_t from, const geometry::Mesh& object,
                                    const geometry::Table& table, int64_t blend = 5);
+
+// A rest mid-way, the hand still on it (a move that then goes back, PipelineOptions::rest_between):
+// frames [frames[0], frames[1]) keep frame frames[0]'s pose moved onto the top, the offset faded in
+// over the `blend` frames before and out over the `blend` frames after, so the object lies still
+// there and the path has no jump. Returns, per sample and frame, whether the pose changed; nothing
+// when frames[0] - blend < first_frame or the window is empty or runs past the plan.
+std::vector<uint8_t> rest_between(ContactPlan& plan, int64_t first_frame,
+                                  const std::array<int64_t, 2>& frames, const geometry::Mesh& object,
+                                  const geometry::Table& table, int64_t blend = 5);
+
+// Before a release (from frame `from`), the hand carries the object to where it is let go of: when
+// the plan still moves the object after its last labelled frame L in [first_frame, from) (a vertex
+// more than kCarryMotion from where it was at L), frames (L, from) take L's labels and contact points
+// (but for a hand the plan releases there) and any of them in which the object lies sunk under the
+// top is raised onto it. Without this the model's labels ended before the end goals (215 frames:
+// the object fell 9 cm and rested 8 cm from the spot asked; docs/results.md). Returns, per sample and
+// frame, whether the object's pose changed.
+inline constexpr double kCarryMotion = 0.01;  // m
+std::vector<uint8_t> carry_to_release(ContactPlan& plan, int64_t first_frame, int64_t from,
+                                      const geometry::Mesh& object, const geometry::Table& table);
 
 // Writes the plan's object poses of the changed generated frames (and of the frame before each, whose
 // velocity feature leads into it) into r's normalised features, so that they decode to the plan's

@@ -229,6 +229,27 @@ void write_plan_contacts(diffusion::Rollout<float>& r, const ContactPlan& plan, 
     }
 }
 
+// The plan's object before phase 2 (object_rest.h): carried to and set down before a release, still
+// on the top where a move rests mid-way, at rest where nothing moves it. Returns per sample and
+// frame whether its pose changed (empty: nothing ran).
+std::vector<uint8_t> edit_plan_object(ContactPlan& plan, const PipelineOptions& o, const LossScene& scene,
+                                      int64_t C) {
+  std::vector<uint8_t> rested;
+  const auto mark = [&](const std::vector<uint8_t>& changed) {
+    if (rested.empty()) rested.assign(changed.size(), 0);
+    for (size_t i = 0; i < changed.size(); ++i) rested[i] |= changed[i];
+  };
+  if (o.release_from >= 0) {
+    if (o.rests_object()) mark(carry_to_release(plan, C, o.release_from, scene.object_template, scene.table));
+    release_hands(plan, o.release_from);
+    mark(settle_object(plan, C, o.release_from, scene.object_template, scene.table));
+  }
+  if (o.rests_object() && o.rest_between[0] >= 0)
+    mark(rest_between(plan, C, o.rest_between, scene.object_template, scene.table));
+  if (o.rests_object()) mark(rest_object(plan, C, scene.object_template, scene.table));
+  return rested;
+}
+
 }  // namespace
 
 const char* phase_name(Phase phase) {
@@ -410,17 +431,7 @@ PipelineResult run_pipeline(diffusion::CphoiSegmentModel<float>& model, const di
                  scene);
     add_second_hand(*result.plan, prefix.shape[1], options.second_hand, scene);
   }
-  // The object's edited frames: set down before a release, at rest where nothing moves it.
-  std::vector<uint8_t> rested;
-  if (options.release_from >= 0) {
-    release_hands(*result.plan, options.release_from);
-    rested = settle_object(*result.plan, prefix.shape[1], options.release_from, scene.object_template, scene.table);
-  }
-  if (options.rests_object()) {
-    const std::vector<uint8_t> r = rest_object(*result.plan, prefix.shape[1], scene.object_template, scene.table);
-    if (rested.empty()) rested.assign(r.size(), 0);
-    for (size_t i = 0; i < r.size(); ++i) rested[i] |= r[i];
-  }
+  const std::vector<uint8_t> rested = edit_plan_object(*result.plan, options, scene, prefix.shape[1]);
   SegmentObjective<float> human(scene, normalizer, tfm, Objective::Human, options.weights, g, &*result.plan,
                                 options.phase2_refit_every());
   result.final = merge(p.run(Phase::HumanDno, p.dno(Phase::HumanDno, human, options.phase2)), *result.phase1);

@@ -106,13 +106,17 @@ struct PipelineOptions {
   // phases, candidate c's noise (c = 0 is the seed's) is sampled plainly, and a sample keeps the
   // first candidate whose generated frames have a contact label on; with none, candidate 0.
   int64_t contact_candidates = 1;
-  // The object rests until the hand moves it and after it is released (object_rest.h; hoidini and
-  // phase2_only): the plan's poses there, and so the result's.
+  // The object rests until the hand moves it and after it is released, and the hand carries it to
+  // a release (object_rest.h; hoidini and phase2_only): the plan's poses there, and so the result's.
   bool object_rest = false;
   // From this output frame on the plan releases the object (release_hands: no contact labels, the
   // hands kept clear of it in phases 2 and 3); -1: never. Set by the job layer for prompts that leave
   // the object resting at the end (api/prompt_goals.h); hoidini, phase2_only and nn_contacts.
   int64_t release_from = -1;
+  // Output frames [rest_between[0], rest_between[1]) in which the plan's object lies still on the top
+  // mid-way, a hand on it (object_rest.h rest_between; with object_rest): set by the job layer for a
+  // move that then goes back (api/prompt_goals.h); {-1, -1}: none.
+  std::array<int64_t, 2> rest_between{-1, -1};
   // Both hands, or a hand-over, for prompts that ask for them (second_hand.h; hoidini and
   // phase2_only, with object_rest). Set by the job layer.
   SecondHand second_hand;

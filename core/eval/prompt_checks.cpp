@@ -158,19 +158,19 @@ std::array<int, 2> first_and_last_holder(const MotionView& m, const Track& t) {
   return h;
 }
 
-// The move over the whole motion: how far the object's centre went horizontally, and along a
-// direction of the person's frame.
-double moved(const Track& t) {
-  const V3 d = sub(t.centre.back(), t.centre.front());
+// The move from the first frame to frame f: how far the object's centre went horizontally, and
+// along a direction of the person's frame.
+double moved(const Track& t, int64_t f) {
+  const V3 d = sub(t.centre[size_t(f)], t.centre.front());
   return std::hypot(d[0], d[1]);
 }
-double moved_along(const MotionView& m, const Track& t, Direction dir) {
+double moved_along(const MotionView& m, const Track& t, Direction dir, int64_t f) {
   const PersonFrame p = person_frame(m);
   const V3 u = dir == Direction::Right ? p.right
                : dir == Direction::Left ? V3{-p.right[0], -p.right[1], 0}
                : dir == Direction::Away ? p.forward
                                         : V3{-p.forward[0], -p.forward[1], 0};
-  const V3 d = sub(t.centre.back(), t.centre.front());
+  const V3 d = sub(t.centre[size_t(f)], t.centre.front());
   return d[0] * u[0] + d[1] * u[1];
 }
 
@@ -182,6 +182,20 @@ bool rests_at_end(const MotionView& m, const PromptCheckLimits& lim, double& mot
   const int64_t last = F - 1;
   const bool at_table = m.table->at_table_height(m.object->mesh(), m.object_rot + 9 * last, m.object_trans + 3 * last);
   return at_table && motion <= lim.still_motion && !m.touches(last);
+}
+
+// The frames at which the object rests on the table, a hand touching or not: at table height, every
+// vertex within still_motion of where it is over the still_seconds before.
+std::vector<int64_t> rest_frames(const MotionView& m, const PromptCheckLimits& lim) {
+  const int64_t n = std::max<int64_t>(1, std::llround(lim.still_seconds * m.fps));
+  std::vector<int64_t> out;
+  for (int64_t f = n; f < m.frames; ++f) {
+    if (!m.table->at_table_height(m.object->mesh(), m.object_rot + 9 * f, m.object_trans + 3 * f)) continue;
+    bool still = true;
+    for (int64_t g = f - n; g < f && still; ++g) still = m.object_motion(g, f) <= lim.still_motion;
+    if (still) out.push_back(f);
+  }
+  return out;
 }
 
 // The first and last frames in which a timed step is met (drink, inspect, pour, shake, pass); -1 when
@@ -213,8 +227,35 @@ Met handed_over(const MotionView& m, const Track& t, const std::array<int, 2>& h
   return out;
 }
 
+// A place or a carry. The last step is judged at the end (it rests there, no hand touching); one
+// that later steps follow (a put-back, a look) where it rests on the table on the way, at the rest
+// that moved it the most.
+CheckResult place_check(const MotionView& m, const Track& t, const AskedStep& s, const PromptCheckLimits& lim,
+                        bool later) {
+  const auto figure = [&](int64_t f) {
+    return s.direction == Direction::None ? moved(t, f) : moved_along(m, t, s.direction, f);
+  };
+  double motion = 0;
+  int64_t at = m.frames - 1;
+  bool rests = rests_at_end(m, lim, motion);
+  if (later) {
+    const std::vector<int64_t> r = rest_frames(m, lim);
+    rests = !r.empty();
+    if (rests)
+      at = *std::max_element(r.begin(), r.end(), [&](int64_t x, int64_t y) { return figure(x) < figure(y); });
+  }
+  const double total = moved(t, at), value = figure(at);
+  bool ok = rests && total >= lim.place_distance && value >= lim.place_distance;
+  if (s.direction != Direction::None) ok = ok && value >= lim.direction_share * total;
+  if (s.distance_m)
+    ok = ok && std::abs(value - *s.distance_m) <= std::max(0.05, lim.distance_tolerance * *s.distance_m);
+  if (s.kind == StepKind::Carry) ok = ok && hold_share(m, t.lifted, 2) >= lim.carry_share;
+  return {step_name(s.kind), ok, value};
+}
+
+// One step's check; `later`: other steps follow it in the labels. `met` gets a timed step's frames.
 CheckResult step_check(const MotionView& m, const Track& t, const AskedStep& s, const PromptCheckLimits& lim,
-                       Met* met = nullptr) {
+                       bool later = false, Met* met = nullptr) {
   CheckResult c{step_name(s.kind), false, 0};
   Met when;
   double motion = 0;
@@ -255,17 +296,9 @@ CheckResult step_check(const MotionView& m, const Track& t, const AskedStep& s, 
       break;
     }
     case StepKind::Place:
-    case StepKind::Carry: {
-      const bool rests = rests_at_end(m, lim, motion);
-      const double total = moved(t);
-      c.value = s.direction == Direction::None ? total : moved_along(m, t, s.direction);
-      bool ok = rests && total >= lim.place_distance && c.value >= lim.place_distance;
-      if (s.direction != Direction::None) ok = ok && c.value >= lim.direction_share * total;
-      if (s.distance_m) ok = ok && std::abs(c.value - *s.distance_m) <= std::max(0.05, lim.distance_tolerance * *s.distance_m);
-      if (s.kind == StepKind::Carry) ok = ok && hold_share(m, t.lifted, 2) >= lim.carry_share;
-      c.passed = ok;
+    case StepKind::Carry:
+      c = place_check(m, t, s, lim, later);
       break;
-    }
     case StepKind::PutDown:
       c.passed = rests_at_end(m, lim, motion), c.value = motion;
       break;
@@ -338,7 +371,7 @@ PromptChecks prompt_checks(const MotionView& m, const PromptLabels& labels, cons
   const Track t = track(m, lim);
   std::vector<Met> met(labels.steps.size());
   for (size_t i = 0; i < labels.steps.size(); ++i)
-    out.checks.push_back(step_check(m, t, labels.steps[i], lim, &met[i]));
+    out.checks.push_back(step_check(m, t, labels.steps[i], lim, i + 1 < labels.steps.size(), &met[i]));
   if (const std::optional<CheckResult> order = order_check(labels.steps, met)) out.checks.push_back(*order);
   out.checks.push_back(hand_check(m, t, labels, lim));
   double motion = 0;

@@ -14,14 +14,16 @@
 //   place         at the end it rests at table height moved place_distance or more, in the asked
 //                 direction of the person's own frame when one is asked (the component along it is
 //                 at least direction_share of the move), and within distance_tolerance of the
-//                 asked distance;
+//                 asked distance; a place that later steps follow ("move it left, then put it
+//                 back") is judged at its rest on the table on the way that moved it the most (at
+//                 table height, still for still_seconds, a hand touching or not);
 //   put_down      at the end it rests at table height and is still (every vertex within still_motion
 //                 over the last still_seconds), no hand touching;
 //   put_back      put_down, within back_distance of where it started;
 //   pass          the hand that first holds it (the first to touch while lifted) is not the one
 //                 that holds it last, and the last one holds it without the first;
-//   carry         both hands touch in carry_share of the lifted frames, and it ends moved
-//                 place_distance or more;
+//   carry         both hands touch in carry_share of the lifted frames, and it is moved as a
+//                 place is;
 //   order         with two or more timed steps (drink, inspect, pour, shake, pass) asked: each met
 //                 (the frames its rule holds; a shake from its shake_swings-th swing, a pass while
 //                 the second hand holds alone) at a frame no later than the last the next one is;

@@ -124,12 +124,15 @@ void understand(PromptReading& r) {
   static const std::set<std::string> objects = {"mug",   "bottle", "box",  "ball",  "bowl",  "can",
                                                 "phone", "camera", "hammer", "glass", "cup"};
   bool putting = false;  // a put / set / place verb since the last end word
+  bool carrying = false;  // a carry / bring / move / slide verb since then ("carry it back")
   const std::vector<std::string> pieces = WordTokenizer::split(r.text);
   for (size_t i = 0; i < pieces.size(); ++i) {
     const std::string& p = pieces[i];
     if ((hands_over(pieces, i) || to_a_hand(pieces, i)) && !r.asks("pass")) r.actions.push_back("pass");
     if (p == "put" || p == "set" || p == "place") putting = true;
+    if (p == "carry" || p == "bring" || p == "move" || p == "slide") carrying = true;
     if (putting && (p == "back" || p == "down")) r.end = p == "back" ? "at_start" : "on_table", putting = false;
+    if (carrying && p == "back") r.end = "at_start", carrying = false;
     // "... and keep holding it" (the lexicon reads hold / keep as "held"): after an action, held
     if (!r.actions.empty() && (p == "held" || p == "hold" || p == "holding" || p == "keep")) r.end = "held";
     if (actions.count(p) && !r.asks(actions.at(p))) r.actions.push_back(actions.at(p));

@@ -28,7 +28,8 @@ struct PromptReading {
   std::string action, object, hand;  // "lift", "drink", ...; "mug", ...; "left", "right", "both"; "" for none
   std::vector<std::string> actions;  // every action asked for, in order, once each ("lift", "drink")
   bool asks(const std::string& a) const { return std::find(actions.begin(), actions.end(), a) != actions.end(); }
-  // "at_start" when the text asks to put it back ("put ... back", "set ... back"), "on_table" for
+  // "at_start" when the text asks to put it back ("put ... back", "set ... back", "carry / bring /
+  // move / slide ... back"), "on_table" for
   // "put ... down", "held" for a hold or keep after an action ("... and keep holding it"; the last
   // such request wins), "" otherwise.
   std::string end;

@@ -174,6 +174,35 @@ TEST(Checks, PlaceInThePersonsFrameAndPutBack) {
   EXPECT_TRUE(named(s.check({}, eval::HandLabel::Either, eval::EndLabel::Held), "end").passed);
 }
 
+// "Move it to the left, then put it back": the place is judged where it rests on the way, not at the
+// end, where the put-back brings it home.
+TEST(Checks, APlaceThatLaterStepsFollowIsJudgedWhereItRestsOnTheWay) {
+  Scenario s(140);
+  s.lift(20, 40, 0.1, 1);  // up, 20 cm to the left (-x) on the way, down by frame 45
+  for (int64_t f = 20; f < 70; ++f) s.object(f)[0] -= float(0.2 * std::min(1.0, double(f - 20) / 20));
+  s.lift(70, 90, 0.1, 1);  // rests from frame 45 to 65, then up again and back home by frame 95
+  for (int64_t f = 70; f < 140; ++f) s.object(f)[0] -= float(0.2 * std::max(0.0, 1 - double(f - 70) / 20));
+  const std::vector<eval::AskedStep> out_and_back{
+      {StepKind::Lift}, {StepKind::Place, eval::Direction::Left}, {StepKind::PutBack}};
+  const eval::PromptChecks c = s.check(out_and_back, eval::HandLabel::Either, eval::EndLabel::AtStart);
+  EXPECT_TRUE(named(c, "place").passed);
+  EXPECT_NEAR(named(c, "place").value, 0.2, 1e-6);
+  EXPECT_TRUE(named(c, "put_back").passed);
+  EXPECT_TRUE(c.passed());
+  // The same place as the last step is judged at the end, which is back home.
+  EXPECT_FALSE(named(s.check({{StepKind::Place, eval::Direction::Left}}), "place").passed);
+  EXPECT_FALSE(
+      named(s.check({{StepKind::Place, eval::Direction::Right}, {StepKind::PutBack}}), "place").passed)
+      << "it rested to the left, not the right";
+  // Never set down on the way (carried across in the air and back): no rest to judge the place at.
+  Scenario a(140);
+  a.lift(20, 90, 0.1, 1);
+  for (int64_t f = 20; f < 140; ++f)
+    a.object(f)[0] -=
+        float(0.2 * std::min({1.0, double(f - 20) / 20, std::max(0.0, 1 - double(f - 70) / 20)}));
+  EXPECT_FALSE(named(a.check(out_and_back), "place").passed);
+}
+
 TEST(Checks, WhichHandHoldsItAndPassingItOver) {
   Scenario s(100);
   s.lift(20, 80, 0.15, 1);  // the right hand

@@ -451,6 +451,80 @@ TEST(Dno, TheObjectRestsUntilTheHandMovesItAndAfterItIsReleased) {
   }
 }
 
+// dno::carry_to_release: the plan's labels end at frame 29 with the box 10 cm up, and the plan brings
+// it down 2 cm into the top and slides it 10 cm to the end spot by frame 45, untouched; the release is
+// at 50. The hand keeps frame 29's grasp until the release, and the sunk frames are raised onto the
+// top. A plan whose box stays where the labels end is left as it is.
+TEST(Dno, TheHandCarriesTheObjectToWhereItIsLetGo) {
+  const geometry::Mesh box = standing_box();
+  const geometry::Table table = geometry::Table::canonical();
+  const int64_t F = 60, C = 5, A = body::kAnchors, last = 29, from = 50;
+  const auto path = [&](int64_t f) {
+    float y = 0.5f, z = 0.75f;
+    if (f >= 20 && f < 30) z += 0.1f;
+    if (f >= 30 && f < 35) z += 0.1f - 0.12f * float(f - 29) / 5;        // down to 2 cm under the top by 34
+    if (f >= 35) z -= 0.02f * float(std::max<int64_t>(0, 40 - f)) / 5;   // up onto it by 40
+    if (f >= 35) y += 0.1f * float(std::min<int64_t>(f - 35, 10)) / 10;  // the slide
+    return std::array<float, 3>{0.1f, y, z};
+  };
+  dno::ContactPlan plan = box_plan(F, 0.f, path);
+  for (int64_t f = 20; f <= last; ++f) {
+    plan.contacts[f * A + 7] = plan.contacts[f * A + 40] = 1.f;
+    plan.local_points[(f * A + 7) * 3] = 0.03f;
+  }
+  const dno::ContactPlan before = plan;
+  const std::vector<uint8_t> changed = dno::carry_to_release(plan, C, from, box, table);
+  for (int64_t f = last + 1; f < from; ++f) {
+    EXPECT_EQ(plan.contacts[f * A + 7], 1.f) << "held to the release, " << f;
+    EXPECT_EQ(plan.contacts[f * A + 40], 1.f) << f;
+    EXPECT_EQ(plan.local_points[(f * A + 7) * 3], 0.03f) << f;
+    EXPECT_GE(plan.object_trans[3 * f + 2], 0.75f - 1e-6) << "not under the top, " << f;
+    EXPECT_FLOAT_EQ(plan.object_trans[3 * f + 1], before.object_trans[3 * f + 1]) << "the plan's path, " << f;
+    EXPECT_EQ(bool(changed[f]), before.object_trans[3 * f + 2] < 0.75f - 1e-6) << f;
+  }
+  for (int64_t f = from; f < F; ++f)
+    EXPECT_EQ(plan.contacts[f * A + 7], 0.f) << "nothing after the release, " << f;
+  EXPECT_FLOAT_EQ(plan.object_trans[3 * 32 + 2], before.object_trans[3 * 32 + 2])
+      << "above the top: as planned";
+  // The box stays where the labels end (set down at 29): no carry.
+  dno::ContactPlan still = box_plan(F, 0.f, [](int64_t) { return std::array<float, 3>{0.1f, 0.5f, 0.75f}; });
+  for (int64_t f = 20; f <= last; ++f) still.contacts[f * A + 7] = 1.f;
+  const dno::ContactPlan unchanged = still;
+  dno::carry_to_release(still, C, from, box, table);
+  EXPECT_EQ(still.contacts, unchanged.contacts);
+}
+
+// dno::rest_between: the plan's box wanders 2 cm about its spot, 4 mm over the top, over frames
+// [20, 40) that are to be a rest: there it keeps frame 20's pose dropped onto the top; the offset fades
+// in over the 5 frames before and out over the 5 after, so the path has no jump; the rest of the
+// path is the plan's.
+TEST(Dno, AMoveThatGoesBackRestsMidWay) {
+  const geometry::Mesh box = standing_box();
+  const geometry::Table table = geometry::Table::canonical();
+  const int64_t F = 60, C = 5;
+  const auto path = [](int64_t f) {
+    return std::array<float, 3>{0.1f + 0.02f * float(std::sin(0.3 * double(f))), 0.5f, 0.754f};
+  };
+  dno::ContactPlan plan = box_plan(F, 0.f, path);
+  const dno::ContactPlan before = plan;
+  const std::vector<uint8_t> changed = dno::rest_between(plan, C, {20, 40}, box, table);
+  const auto t = [&](const dno::ContactPlan& p, int64_t f, int k) { return p.object_trans[3 * f + k]; };
+  for (int64_t f = 20; f < 40; ++f) {
+    EXPECT_FLOAT_EQ(t(plan, f, 0), t(before, 20, 0)) << "still, " << f;
+    EXPECT_NEAR(t(plan, f, 2), 0.75f, 1e-6) << "on the top, " << f;
+    EXPECT_TRUE(changed[f]);
+  }
+  for (int64_t f : {14, 45, 50}) {
+    EXPECT_FALSE(changed[f]) << f;
+    EXPECT_FLOAT_EQ(t(plan, f, 0), t(before, f, 0)) << "the plan's, " << f;
+  }
+  for (int64_t f = 15; f < 45; ++f) EXPECT_TRUE(changed[f]) << "the blends, " << f;
+  for (int64_t f = 1; f < F; ++f)
+    EXPECT_LT(std::abs(t(plan, f, 0) - t(plan, f - 1, 0)), 0.0075) << "no jump at frame " << f;
+  EXPECT_EQ(dno::rest_between(plan, C, {3, 20}, box, table), std::vector<uint8_t>(F, 0)) << "into the start";
+  EXPECT_EQ(dno::rest_between(plan, C, {50, 70}, box, table), std::vector<uint8_t>(F, 0)) << "past the end";
+}
+
 // dno::rest_object where the plan touches the object too early or lifts it before its first label:
 // no hand is at the object in the first kReachFrames, and the lift that comes before the plan's
 // first labelled frame gets that frame's grasp.

@@ -18,6 +18,7 @@ namespace {
 
 using geometry::Vec3d;
 using geometry::operator+;
+using geometry::operator*;
 
 const geometry::Mesh& mug() {
   static const geometry::Mesh m = geometry::load_mesh(library_mesh_file("mug")).mesh;
@@ -102,11 +103,17 @@ TEST(PromptGoals, SettingItDownElsewhereHasOnlyTheMovesEnd) {
 TEST(PromptGoals, MovingItAndPuttingItBackEndsAtTheStart) {
   const Vec3d t0 = scene().object->translation;
   const api::PromptGoals g = goals("move the mug to the right, then put it back");
-  ASSERT_EQ(g.goals.size(), 4u);
-  EXPECT_GT(translation(g.goals[0])[0] - t0[0], 0.05) << "the move, mid-way";
-  EXPECT_LT(g.goals[0].frame, g.goals[1].frame);
-  EXPECT_NEAR(distance(translation(g.goals[3]), t0), 0, 1e-12);
-  EXPECT_EQ(g.goals[3].frame, 114);
+  ASSERT_EQ(g.goals.size(), 6u) << "three at the spot mid-way, three at the start at the end";
+  for (size_t k = 0; k < 3; ++k) {
+    EXPECT_GT(translation(g.goals[k])[0] - t0[0], 0.05) << "the move, at rest mid-way";
+    EXPECT_NEAR(distance(translation(g.goals[k]), translation(g.goals[0])), 0, 1e-12);
+    EXPECT_LT(g.goals[k].frame, g.goals[k + 1].frame);
+  }
+  EXPECT_GE(g.goals[2].frame - g.goals[0].frame, 10) << "half a second at rest there";
+  EXPECT_EQ(g.rest_between, (std::array<int64_t, 2>{g.goals[0].frame, g.goals[2].frame + 1}));
+  EXPECT_EQ(goals("move the mug to the right").rest_between, (std::array<int64_t, 2>{-1, -1}));
+  EXPECT_NEAR(distance(translation(g.goals[5]), t0), 0, 1e-12);
+  EXPECT_EQ(g.goals[5].frame, 114);
 }
 
 TEST(PromptGoals, ADrinkBringsTheRimToTheMouthTiltedTowardTheFace) {
@@ -251,8 +258,17 @@ TEST(PromptGoals, ALiftThenPutCarriesItRaised) {
   EXPECT_EQ(goals("lift the mug and put it down", s, 40).goals.size(), 3u)
       << "no time to raise it: the rest alone";
   EXPECT_EQ(goals("move the mug to the left").goals.size(), 3u) << "a move without a lift slides";
-  EXPECT_EQ(goals("pick up the mug, move it to the left and then put it back").goals.size(), 4u)
-      << "moved mid-way and back: no raised goals";
+  // Moved and back: raised half way out to the spot and half way home, between the two rests.
+  const api::PromptGoals b = goals("pick up the mug, move it to the left and then put it back");
+  ASSERT_EQ(b.goals.size(), 8u) << "three at the spot, three at the start, two raised";
+  const Vec3d spot = translation(b.goals[0]), half = 0.5 * (spot + t0);
+  EXPECT_LT(b.goals[6].frame, b.goals[0].frame);
+  EXPECT_GT(b.goals[7].frame, b.goals[2].frame);
+  EXPECT_LT(b.goals[7].frame, b.goals[3].frame);
+  for (size_t k = 6; k < 8; ++k)
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(b.goals[k].translation[c], half[c] + (c == 2 ? 0.2 : 0), 1e-9);
+  EXPECT_EQ(goals("pick up the mug, move it to the left and then put it back", s, 70).goals.size(), 7u)
+      << "no time between the rests to raise it on the way home: raised on the way out alone";
 }
 
 // Kept in hand at the end: the last frame's goal holds it above its start, as high as a lift would.

@@ -95,9 +95,10 @@ TEST(PromptReading, HandingItOverIsAPass) {
   EXPECT_EQ(nn::read_prompt("hand the mug over to your left", vocabulary()).actions, std::vector<std::string>{"pass"});
 }
 
-// "keep holding it" after an action asks for the object in hand at the end; a hold that starts the
-// prompt is the grasp, and a later put-down wins.
-TEST(PromptReading, KeepHoldingItEndsHeld) {
+// "keep holding it" after an action asks for the object in hand at the end (a hold that starts the
+// prompt is the grasp, and a later put-down wins); "carry it back" puts it back, "shake it back and
+// forth" does not.
+TEST(PromptReading, TheEndAskedFor) {
   for (const char* p : {"Give the camera a little shake with both hands and keep holding it.",
                         "Could you grab the bottle with your right hand, take a drink, and keep holding it?",
                         "lift the mug and hold it there"})
@@ -106,6 +107,8 @@ TEST(PromptReading, KeepHoldingItEndsHeld) {
   EXPECT_EQ(nn::read_prompt("hold the can in your right hand, then put it down", vocabulary()).end,
             "on_table");
   EXPECT_EQ(nn::read_prompt("lift the mug, keep it up, then put it back", vocabulary()).end, "at_start");
+  EXPECT_EQ(nn::read_prompt("carry the box over there, then bring it back", vocabulary()).end, "at_start");
+  EXPECT_EQ(nn::read_prompt("lift the box and shake it back and forth", vocabulary()).end, "");
 }
 
 // Moved to a hand is handed over, not moved across the table.
