@@ -174,14 +174,23 @@ double moved_along(const MotionView& m, const Track& t, Direction dir, int64_t f
   return d[0] * u[0] + d[1] * u[1];
 }
 
+// The largest distance any object vertex moves over the n frames before frame f (fewer near the
+// start), m.
+double motion_before(const MotionView& m, int64_t f, int64_t n) {
+  double motion = 0;
+  for (int64_t g = std::max<int64_t>(0, f - n); g < f; ++g) motion = std::max(motion, m.object_motion(g, f));
+  return motion;
+}
+
+bool at_table(const MotionView& m, int64_t f) {
+  return m.table->at_table_height(m.object->mesh(), m.object_rot + 9 * f, m.object_trans + 3 * f);
+}
+
 // put_down's figure: the object's motion over the last still_seconds (m), and whether it rests then.
 bool rests_at_end(const MotionView& m, const PromptCheckLimits& lim, double& motion) {
-  const int64_t F = m.frames, n = std::min<int64_t>(F - 1, std::llround(lim.still_seconds * m.fps));
-  motion = 0;
-  for (int64_t f = F - 1 - n; f < F; ++f) motion = std::max(motion, m.object_motion(F - 1, f));
-  const int64_t last = F - 1;
-  const bool at_table = m.table->at_table_height(m.object->mesh(), m.object_rot + 9 * last, m.object_trans + 3 * last);
-  return at_table && motion <= lim.still_motion && !m.touches(last);
+  const int64_t last = m.frames - 1;
+  motion = motion_before(m, last, std::llround(lim.still_seconds * m.fps));
+  return at_table(m, last) && motion <= lim.still_motion && !m.touches(last);
 }
 
 // The frames at which the object rests on the table, a hand touching or not: at table height, every
@@ -189,12 +198,8 @@ bool rests_at_end(const MotionView& m, const PromptCheckLimits& lim, double& mot
 std::vector<int64_t> rest_frames(const MotionView& m, const PromptCheckLimits& lim) {
   const int64_t n = std::max<int64_t>(1, std::llround(lim.still_seconds * m.fps));
   std::vector<int64_t> out;
-  for (int64_t f = n; f < m.frames; ++f) {
-    if (!m.table->at_table_height(m.object->mesh(), m.object_rot + 9 * f, m.object_trans + 3 * f)) continue;
-    bool still = true;
-    for (int64_t g = f - n; g < f && still; ++g) still = m.object_motion(g, f) <= lim.still_motion;
-    if (still) out.push_back(f);
-  }
+  for (int64_t f = n; f < m.frames; ++f)
+    if (at_table(m, f) && motion_before(m, f, n) <= lim.still_motion) out.push_back(f);
   return out;
 }
 
